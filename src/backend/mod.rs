@@ -1,0 +1,76 @@
+//! The backend interface: the single place where "CPU or GPU" is decided.
+//!
+//! Minimizers keep their loop on the host and their vectors in the backend, addressed by
+//! [`Vector`] handles, so a GPU backend never copies the state to the host per iteration.
+//! Every vector holds 3N reals (x, y, z per point). Operations that return a scalar
+//! (`evaluate`, `dot`, `point_norms`) are host–device synchronisations on a GPU and are
+//! counted by [`Backend::syncs`].
+
+pub mod cpu;
+pub mod cpu_eval;
+pub mod gpu;
+
+pub use cpu_eval::Eval;
+
+use crate::model::Model;
+
+/// Floating-point precision of a backend's arithmetic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    F32,
+    F64,
+}
+
+/// Handle to a backend-resident vector of 3N reals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Vector(pub usize);
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BackendInfo {
+    /// "cpu" or "gpu".
+    pub kind: String,
+    /// Device description (CPU threads, or adapter name, backend and driver).
+    pub device: String,
+    /// "f64" or "f32".
+    pub precision: String,
+}
+
+pub trait Backend {
+    fn info(&self) -> BackendInfo;
+    fn model(&self) -> &Model;
+    /// Number of reals per vector (3N).
+    fn len(&self) -> usize {
+        3 * self.model().n_points
+    }
+    /// A new zero-filled vector.
+    fn alloc(&mut self) -> Vector;
+    fn upload(&mut self, v: Vector, data: &[f64]);
+    fn download(&mut self, v: Vector) -> Vec<f64>;
+    /// Energy at `x` and its gradient into `g` (zero at held points).
+    fn evaluate(&mut self, x: Vector, g: Vector) -> Eval;
+    fn dot(&mut self, a: Vector, b: Vector) -> f64;
+    /// y ← a·x + b·y.
+    fn axpby(&mut self, a: f64, x: Vector, b: f64, y: Vector);
+    /// y ← y + a·(w ∘ x), elementwise weights w (a diagonal preconditioner or inverse mass).
+    fn axpy_weighted(&mut self, a: f64, w: Vector, x: Vector, y: Vector);
+    fn copy(&mut self, src: Vector, dst: Vector);
+    /// x ← x + dt·v, with each point's displacement shortened to at most `cap` (per point,
+    /// stored in every component of the point).
+    fn step_capped(&mut self, x: Vector, v: Vector, dt: f64, cap: Vector);
+    /// Max and RMS over free points of the per-point Euclidean norm.
+    fn point_norms(&mut self, v: Vector) -> (f64, f64);
+    /// Host–device synchronisations so far (0 on the CPU).
+    fn syncs(&self) -> u64 {
+        0
+    }
+    /// Advance FIRE by up to `steps` iterations. The default is the host-driven reference
+    /// written once against the operations above; a GPU backend overrides it with a
+    /// device-resident batch that reads back one status record per call.
+    fn fire_steps(&mut self, state: &mut crate::minimize::fire::FireState, steps: usize) -> crate::minimize::fire::FireBatch
+    where
+        Self: Sized,
+    {
+        crate::minimize::fire::reference_steps(self, state, steps)
+    }
+}

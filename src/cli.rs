@@ -1,0 +1,308 @@
+//! Command-line interface: run, eval, lattice, analyze, theory, adapters, bench.
+
+use crate::backend::Precision;
+use crate::config::{ConfigError, SceneConfig, DEFAULT_SCENE_NAME};
+use crate::minimize::Method;
+use crate::run::{BackendChoice, RunOptions, Status};
+use crate::scene::Scene;
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::{Path, PathBuf};
+
+/// Exit statuses.
+pub const EXIT_OK: i32 = 0;
+pub const EXIT_ERROR: i32 = 1;
+pub const EXIT_BAD_INPUT: i32 = 2;
+pub const EXIT_NOT_CONVERGED: i32 = 3;
+pub const EXIT_DIVERGED: i32 = 4;
+
+#[derive(Parser)]
+#[command(name = "thinsheet", version, about = "Relax thin elastic sheets (d-cones, c-cones) to mechanical equilibrium on CPU or GPU")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum BackendKind {
+    Cpu,
+    Gpu,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Relax a scene to equilibrium and write state.vtu, summary.json, convergence.csv.
+    Run {
+        /// Scene file (TOML); without it the embedded default d-cone runs.
+        config: Option<PathBuf>,
+        /// Output directory.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        #[arg(long, value_enum, default_value = "fire")]
+        method: Method,
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: BackendKind,
+        /// GPU adapter name (substring); also WGPU_ADAPTER_NAME.
+        #[arg(long)]
+        adapter: Option<String>,
+        #[arg(long, value_enum, default_value = "f64")]
+        precision: Precision,
+        /// Override solver.max_iters.
+        #[arg(long)]
+        max_iters: Option<usize>,
+        /// Continue from OUT/checkpoint.bin.
+        #[arg(long)]
+        resume: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Stability check (§II): after converging, displace every point randomly by up to
+        /// AMPLITUDE local spacings, re-minimize, and report the distance between the minima.
+        #[arg(long)]
+        perturb: Option<f64>,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Start-state spread (§II): also relax from this many perturbed initial states.
+        #[arg(long, default_value_t = 0)]
+        starts: usize,
+        /// FIRE initial time step Δt₀ (unitless; default 0.1).
+        #[arg(long)]
+        dt0: Option<f64>,
+        /// Largest displacement of a point per step, in local spacings.
+        #[arg(long, default_value_t = 0.1)]
+        max_step: f64,
+    },
+    /// Print the energy split and gradient norms of a scene's initial state or of a state file.
+    Eval {
+        config: PathBuf,
+        /// Positions from a .vtu state file instead of the initial state.
+        #[arg(long)]
+        state: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write a scene's lattice (initial state, rest coordinates, fields) as .vtu.
+    Lattice {
+        config: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Rim observables of a run directory (rim.json, profile.csv, plots).
+    Analyze { dir: PathBuf },
+    /// Analytic solutions.
+    Theory {
+        #[command(subcommand)]
+        which: Theory,
+    },
+    /// List GPU adapters with backend, type, driver, f64 support and buffer limits.
+    Adapters,
+    /// Evaluations per second on the CPU for lattices of given ring counts.
+    Bench {
+        #[arg(long, value_delimiter = ',', default_values_t = vec![58usize, 150, 300])]
+        rings: Vec<usize>,
+        #[arg(long, default_value_t = 2.0)]
+        seconds: f64,
+    },
+}
+
+#[derive(Subcommand)]
+pub enum Theory {
+    /// The linear c-cone solution of §IV / appendix B: C_rr(r) near the rim.
+    Ccone {
+        /// Take h, R, Y, ν, θ₀ from a c-cone scene; F from --force.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        #[arg(long)]
+        h: Option<f64>,
+        #[arg(long, default_value_t = 1.0)]
+        radius: f64,
+        #[arg(long, default_value_t = 1.0)]
+        young: f64,
+        #[arg(long, default_value_t = 0.3)]
+        poisson: f64,
+        /// Half opening angle θ₀ in degrees (default: ε = cot θ₀ = 0.1).
+        #[arg(long)]
+        half_angle_deg: Option<f64>,
+        #[arg(long)]
+        force: Option<f64>,
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+/// Errors with their exit status.
+pub struct Failure {
+    pub code: i32,
+    pub message: String,
+}
+
+impl From<ConfigError> for Failure {
+    fn from(e: ConfigError) -> Self {
+        Failure { code: EXIT_BAD_INPUT, message: e.to_string() }
+    }
+}
+
+fn fail(code: i32, message: impl Into<String>) -> Failure {
+    Failure { code, message: message.into() }
+}
+
+pub fn load(config: Option<&Path>) -> Result<(SceneConfig, String), Failure> {
+    match config {
+        None => Ok((SceneConfig::default_scene(), DEFAULT_SCENE_NAME.to_string())),
+        Some(p) => Ok((SceneConfig::from_file(p)?, p.display().to_string())),
+    }
+}
+
+pub fn main_with(cli: Cli) -> Result<i32, Failure> {
+    match cli.command {
+        Command::Run { config, out, method, backend, adapter, precision, max_iters, resume, quiet, perturb, seed, starts, dt0, max_step } => {
+            let (mut cfg, name) = load(config.as_deref())?;
+            if let Some(n) = max_iters {
+                if n == 0 {
+                    return Err(fail(EXIT_BAD_INPUT, "--max-iters: must be ≥ 1"));
+                }
+                cfg.solver.max_iters = n;
+            }
+            if !(max_step.is_finite() && max_step > 0.0) {
+                return Err(fail(EXIT_BAD_INPUT, "--max-step: must be a finite number > 0"));
+            }
+            if let Some(d) = dt0 {
+                if !(d.is_finite() && d > 0.0) {
+                    return Err(fail(EXIT_BAD_INPUT, "--dt0: must be a finite number > 0"));
+                }
+            }
+            let scene = Scene::build(&cfg);
+            let mut opts = RunOptions::new(out.clone());
+            opts.method = method;
+            opts.backend = match backend {
+                BackendKind::Cpu => BackendChoice::Cpu,
+                BackendKind::Gpu => BackendChoice::Gpu { adapter, precision },
+            };
+            opts.resume = resume;
+            opts.quiet = quiet;
+            opts.dt0 = dt0;
+            opts.max_step = max_step;
+            if !quiet {
+                eprintln!(
+                    "thinsheet run: {name}: {} points, {} triangles, method {}, backend {:?}",
+                    scene.resolved.n_points,
+                    scene.resolved.n_triangles,
+                    method.name(),
+                    backend
+                );
+            }
+            let res = crate::run::run(&scene, &name, &opts).map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
+            let s = &res.summary;
+            println!(
+                "{}: {} after {} iterations, {} evaluations, {:.1} s — energy {:.12e} (stretching {:.6e}, bending {:.6e}, rim {:.3e}, push {:.3e}); max force {:.3e} (tolerance {:.3e}); ε = {:.5}{}",
+                name,
+                match s.status {
+                    Status::Converged => "converged",
+                    Status::NotConverged => "NOT CONVERGED",
+                    Status::Diverged => "DIVERGED",
+                },
+                s.iterations,
+                s.evaluations,
+                s.wall_seconds,
+                s.energy_total,
+                s.energy.stretching,
+                s.energy.bending(),
+                s.energy.rim,
+                s.energy.push,
+                s.max_force,
+                s.max_force_tol,
+                s.deflection,
+                s.reaction_force.map(|f| format!(", reaction force {f:.6e}")).unwrap_or_default()
+            );
+            println!("  ({}); outputs in {}", s.stop_reason, out.display());
+            if s.status == Status::Converged {
+                crate::stability::after_run(&scene, &name, &opts, &res, perturb, seed, starts)
+                    .map_err(|e| fail(EXIT_ERROR, e))?;
+                if let Err(e) = crate::analysis::rim::analyze_dir(&out, quiet) {
+                    eprintln!("analysis skipped: {e}");
+                }
+            }
+            Ok(match s.status {
+                Status::Converged => EXIT_OK,
+                Status::NotConverged => EXIT_NOT_CONVERGED,
+                Status::Diverged => EXIT_DIVERGED,
+            })
+        }
+        Command::Eval { config, state, json } => {
+            let (cfg, name) = load(Some(&config))?;
+            let scene = Scene::build(&cfg);
+            let x = match &state {
+                None => scene.initial.clone(),
+                Some(p) => crate::io::state::read_positions(p, scene.resolved.n_points).map_err(|e| fail(EXIT_BAD_INPUT, e))?,
+            };
+            let (e, mx, rms, _) = crate::run::evaluate_state(&scene, &x);
+            let report = serde_json::json!({
+                "scene": name,
+                "state": state.as_ref().map(|p| p.display().to_string()).unwrap_or("initial".into()),
+                "n_points": scene.resolved.n_points,
+                "n_triangles": scene.resolved.n_triangles,
+                "energy": {
+                    "stretching": e.energy.stretching,
+                    "bending_mean": e.energy.bending_mean,
+                    "bending_gauss": e.energy.bending_gauss,
+                    "rim": e.energy.rim,
+                    "push": e.energy.push,
+                    "elastic": e.energy.elastic(),
+                    "total": e.energy.total(),
+                },
+                "gradient_max_norm": mx,
+                "gradient_rms_norm": rms,
+                "reaction_force": e.reaction,
+                "resolved": scene.resolved,
+            });
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report).unwrap());
+            } else {
+                println!("{name}: {} points, {} triangles", scene.resolved.n_points, scene.resolved.n_triangles);
+                println!("  stretching      {:.12e}", e.energy.stretching);
+                println!("  bending (mean)  {:.12e}", e.energy.bending_mean);
+                println!("  bending (Gauss) {:.12e}", e.energy.bending_gauss);
+                println!("  rim wall        {:.12e}", e.energy.rim);
+                println!("  push            {:.12e}", e.energy.push);
+                println!("  total           {:.12e}", e.energy.total());
+                println!("  |∇E| max {:.6e}, RMS {:.6e} (per point)", mx, rms);
+                println!(
+                    "  density ratio centre {:.2}, rim {}",
+                    scene.resolved.density_ratio_center,
+                    scene.resolved.density_ratio_rim.map(|r| format!("{r:.2}")).unwrap_or("-".into())
+                );
+            }
+            Ok(EXIT_OK)
+        }
+        Command::Lattice { config, out } => {
+            let (cfg, name) = load(Some(&config))?;
+            let scene = Scene::build(&cfg);
+            let extra = crate::analysis::cell_fields(&scene, &scene.initial);
+            crate::io::state::write_state(&out, &scene.lattice, &scene.model, &scene.initial, None, &extra)
+                .map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
+            println!(
+                "{name}: {} points, {} triangles, {} edges ({} hinges); uniform spacing {:.5}; density ratio centre {:.2}, rim {} → {}",
+                scene.resolved.n_points,
+                scene.resolved.n_triangles,
+                scene.resolved.n_edges,
+                scene.lattice.topo.n_hinges(),
+                scene.resolved.uniform_spacing,
+                scene.resolved.density_ratio_center,
+                scene.resolved.density_ratio_rim.map(|r| format!("{r:.2}")).unwrap_or("-".into()),
+                out.display()
+            );
+            Ok(EXIT_OK)
+        }
+        Command::Analyze { dir } => {
+            crate::analysis::rim::analyze_dir(&dir, false).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
+            Ok(EXIT_OK)
+        }
+        Command::Theory { which } => crate::analysis::theory_cli::run(which).map_err(|e| fail(EXIT_BAD_INPUT, e)).map(|_| EXIT_OK),
+        Command::Adapters => {
+            Err(fail(EXIT_ERROR, "GPU adapters: not wired yet"))
+        }
+        Command::Bench { rings, seconds } => {
+            crate::bench::cpu_table(&rings, seconds);
+            Ok(EXIT_OK)
+        }
+    }
+}

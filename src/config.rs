@@ -1,0 +1,555 @@
+//! Scene files: the serde structs of the TOML configs and their validation.
+//!
+//! One table per concept: `[lattice]`, `[material]`, `[container]`, `[loading]`,
+//! `[initial]`, `[solver]`. Unknown keys are rejected. Every rule violation becomes a
+//! [`ConfigError`] naming the file, the dotted field path and the rule; the CLI maps it to
+//! exit status 2. Lengths are in units of the container radius R unless a table says
+//! otherwise; energies in units of Y·R³ when `young = 1`.
+
+use serde::{Deserialize, Deserializer, Serialize};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// The embedded default scene (`configs/dcone.toml`), used by `thinsheet run` without a CONFIG.
+pub const DEFAULT_SCENE: &str = include_str!("../configs/dcone.toml");
+pub const DEFAULT_SCENE_NAME: &str = "configs/dcone.toml (embedded default)";
+
+/// A bad input: which file, which field, which rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigError {
+    pub file: String,
+    pub field: String,
+    pub rule: String,
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: field `{}`: {}", self.file, self.field, self.rule)
+    }
+}
+impl std::error::Error for ConfigError {}
+
+/// A number, or the word "auto" meaning "derive it as documented for this field".
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum AutoOr {
+    #[serde(serialize_with = "ser_auto")]
+    Auto,
+    Value(f64),
+}
+fn ser_auto<S: serde::Serializer>(s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str("auto")
+}
+impl Default for AutoOr {
+    fn default() -> Self {
+        AutoOr::Auto
+    }
+}
+impl<'de> Deserialize<'de> for AutoOr {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = AutoOr;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number or the string \"auto\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<AutoOr, E> {
+                Ok(AutoOr::Value(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<AutoOr, E> {
+                Ok(AutoOr::Value(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<AutoOr, E> {
+                Ok(AutoOr::Value(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<AutoOr, E> {
+                if v == "auto" {
+                    Ok(AutoOr::Auto)
+                } else {
+                    Err(E::custom(format!("expected a number or \"auto\", got \"{v}\"")))
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LatticeKind {
+    /// A flat hexagonal sheet (d-cones, plates, cylinders).
+    Disk,
+    /// A hexagon cut along θ = 0, compressed by θ' = sin(θ₀)·θ and joined (c-cones, §II).
+    Cone,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BoundaryBending {
+    /// Triangles with a free edge carry stretching but no bending energy.
+    None,
+    /// A missing neighbour is a flat mirror-image ghost (hinge angle 0) in the curvature fit.
+    Ghost,
+}
+
+/// One region of the radial density map of §II: g(r) = (s/w)[atan((r−r_i)/w) − atan(−r_i/w)].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DensityRegion {
+    /// Centre r_i of the region, in the uniform (pre-map) radius, units of R.
+    pub r: f64,
+    /// Width w_i > 0, units of R.
+    pub w: f64,
+    /// Strength s_i (units of R): ∂g/∂r peaks at s/w²; negative concentrates points.
+    pub s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LatticeConfig {
+    pub kind: LatticeKind,
+    /// Number of hexagonal rings n around the centre point: 3n(n+1)+1 points.
+    pub rings: usize,
+    /// Side length ℓ of the mapped hexagon (centre-to-corner distance), units of R.
+    pub side: f64,
+    /// c-cones only: half opening angle θ₀ in degrees (ε = cot θ₀).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_angle_deg: Option<f64>,
+    #[serde(default = "default_boundary_bending")]
+    pub boundary_bending: BoundaryBending,
+    #[serde(default)]
+    pub density: Vec<DensityRegion>,
+}
+fn default_boundary_bending() -> BoundaryBending {
+    BoundaryBending::None
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialConfig {
+    /// Young's modulus Y.
+    pub young: f64,
+    /// Poisson's ratio ν, in (−1, 0.5).
+    pub poisson: f64,
+    /// Thickness h, units of R.
+    pub thickness: f64,
+    /// Gaussian rigidity κ_G; "auto" is the isotropic-plate value −(1−ν)κ.
+    #[serde(default)]
+    pub gaussian_rigidity: AutoOr,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContainerConfig {
+    /// Rim radius R (the unit of length: keep it 1 unless you know why not).
+    pub radius: f64,
+    /// Wall constant C_p of U_rim = Σ C_p/[(ρ−R)²+z²]⁴; "auto": see `model::external`.
+    #[serde(default)]
+    pub wall: AutoOr,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LoadingMode {
+    /// Push the centre point with force F: U_force = −(z₁+a)G(x₁,y₁)F (§II).
+    Force,
+    /// Hold the centre point at z = εR on the axis; report its reaction force.
+    Deflection,
+    /// Hold the outer boundary points where the initial state puts them (plate, cylinder).
+    ClampBoundary,
+    /// No load (free sheet).
+    None,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadingConfig {
+    pub mode: LoadingMode,
+    /// Pushing force F (mode = "force"), units of Y·R².
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force: Option<f64>,
+    /// Deflection ε = η/R (mode = "deflection").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deflection: Option<f64>,
+    /// ξ of G(x,y); "auto" is 0.1·a (a = local spacing at the centre).
+    #[serde(default)]
+    pub xi: AutoOr,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitialShape {
+    /// The material plane, lowered by the gap below the rim.
+    Flat,
+    /// z = depth·(1 − ρ/R) − gap inside the rim, the same slope outside. For `kind = "cone"`
+    /// lattices "cone" is the regular (unstretched) cone of half-angle θ₀.
+    Cone,
+    /// Uniform in-plane Green strain `strain = [exx, eyy, exy]` (planar-stress check).
+    Stretched,
+    /// Sheet wrapped onto a cylinder of radius `radius` with its axis along y.
+    Cylinder,
+    /// Sheet mapped onto a sphere of radius `radius` (azimuthal-equidistant wrap).
+    Sphere,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialConfig {
+    pub shape: InitialShape,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strain: Option<[f64; 3]>,
+    /// Distance of the sheet below the rim line at the start; "auto": one local radial
+    /// spacing at the rim (the equilibrium gap the auto wall constant aims for).
+    #[serde(default)]
+    pub gap: AutoOr,
+    /// Random displacement of every free point, in units of its local spacing (seeded).
+    #[serde(default)]
+    pub perturb: f64,
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+}
+fn default_seed() -> u64 {
+    1
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverConfig {
+    /// Convergence: max per-vertex force ≤ force_tol · force scale.
+    #[serde(default = "default_force_tol")]
+    pub force_tol: f64,
+    /// Convergence: RMS per-vertex force ≤ rms_tol · force scale.
+    #[serde(default = "default_rms_tol")]
+    pub rms_tol: f64,
+    /// Force scale; "auto": |F| in force control, κ/R otherwise.
+    #[serde(default)]
+    pub force_scale: AutoOr,
+    #[serde(default = "default_max_iters")]
+    pub max_iters: usize,
+    #[serde(default = "default_max_evals")]
+    pub max_evals: usize,
+    /// Wall-clock limit in seconds (0 = none).
+    #[serde(default)]
+    pub max_seconds: f64,
+    /// Checkpoint every this many iterations (0 = only at the end) …
+    #[serde(default = "default_ckpt_iters")]
+    pub checkpoint_iters: usize,
+    /// … or every this many seconds, whichever comes first.
+    #[serde(default = "default_ckpt_secs")]
+    pub checkpoint_seconds: f64,
+}
+fn default_force_tol() -> f64 {
+    1e-6
+}
+fn default_rms_tol() -> f64 {
+    1e-7
+}
+fn default_max_iters() -> usize {
+    200_000
+}
+fn default_max_evals() -> usize {
+    1_000_000
+}
+fn default_ckpt_iters() -> usize {
+    5000
+}
+fn default_ckpt_secs() -> f64 {
+    60.0
+}
+impl Default for SolverConfig {
+    fn default() -> Self {
+        SolverConfig {
+            force_tol: default_force_tol(),
+            rms_tol: default_rms_tol(),
+            force_scale: AutoOr::Auto,
+            max_iters: default_max_iters(),
+            max_evals: default_max_evals(),
+            max_seconds: 0.0,
+            checkpoint_iters: default_ckpt_iters(),
+            checkpoint_seconds: default_ckpt_secs(),
+        }
+    }
+}
+
+/// A whole scene file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneConfig {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    pub lattice: LatticeConfig,
+    pub material: MaterialConfig,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub container: Option<ContainerConfig>,
+    pub loading: LoadingConfig,
+    pub initial: InitialConfig,
+    #[serde(default)]
+    pub solver: SolverConfig,
+}
+
+/// Rough resident bytes per lattice point for the CPU path (positions, operators, per-edge
+/// derivative caches, minimizer vectors); used to refuse lattices that cannot fit.
+pub const BYTES_PER_POINT: u64 = 2_000;
+
+impl SceneConfig {
+    /// Parse TOML text; `file` names it in errors.
+    pub fn from_toml(text: &str, file: &str) -> Result<SceneConfig, ConfigError> {
+        let de = toml::Deserializer::new(text);
+        let cfg: SceneConfig = serde_path_to_error::deserialize(de).map_err(|e| {
+            let field = e.path().to_string();
+            let inner = e.into_inner();
+            let msg = inner.message().to_string();
+            let at = inner
+                .span()
+                .map(|s| {
+                    let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
+                    format!(" (line {line})")
+                })
+                .unwrap_or_default();
+            ConfigError {
+                file: file.to_string(),
+                field: if field == "." { "(top level)".into() } else { field },
+                rule: format!("{msg}{at}"),
+            }
+        })?;
+        cfg.validate(file)?;
+        Ok(cfg)
+    }
+
+    pub fn from_file(path: &Path) -> Result<SceneConfig, ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+            file: file.clone(),
+            field: "(file)".into(),
+            rule: format!("cannot be read: {e}"),
+        })?;
+        Self::from_toml(&text, &file)
+    }
+
+    pub fn default_scene() -> SceneConfig {
+        Self::from_toml(DEFAULT_SCENE, DEFAULT_SCENE_NAME).expect("embedded default scene is valid")
+    }
+
+    /// Number of lattice points: 3n(n+1)+1.
+    pub fn n_points(&self) -> usize {
+        let n = self.lattice.rings;
+        3 * n * (n + 1) + 1
+    }
+
+    /// Every rule that does not need the built lattice. Density-map folding and the rim
+    /// position are checked here too, since they only need the radial map.
+    pub fn validate(&self, file: &str) -> Result<(), ConfigError> {
+        let err = |field: &str, rule: String| ConfigError {
+            file: file.to_string(),
+            field: field.to_string(),
+            rule,
+        };
+        let pos = |field: &str, v: f64| -> Result<(), ConfigError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(err(field, format!("must be a finite number > 0 (got {v})")))
+            }
+        };
+        let l = &self.lattice;
+        if l.rings < 1 {
+            return Err(err("lattice.rings", "must be ≥ 1 (got 0)".into()));
+        }
+        if l.rings > 100_000 {
+            return Err(err("lattice.rings", format!("must be ≤ 100000 (got {})", l.rings)));
+        }
+        let need = self.n_points() as u64 * BYTES_PER_POINT;
+        let avail = available_memory_bytes();
+        if need > avail {
+            return Err(err(
+                "lattice.rings",
+                format!(
+                    "a lattice of {} rings ({} points) needs about {} MiB, more than the {} MiB of memory available",
+                    l.rings,
+                    self.n_points(),
+                    need >> 20,
+                    avail >> 20
+                ),
+            ));
+        }
+        pos("lattice.side", l.side)?;
+        match (l.kind, l.half_angle_deg) {
+            (LatticeKind::Cone, None) => {
+                return Err(err("lattice.half_angle_deg", "is required when kind = \"cone\"".into()))
+            }
+            (LatticeKind::Cone, Some(a)) if !(a > 0.0 && a < 90.0) => {
+                return Err(err("lattice.half_angle_deg", format!("must lie in (0, 90) degrees (got {a})")))
+            }
+            (LatticeKind::Disk, Some(_)) => {
+                return Err(err("lattice.half_angle_deg", "is only allowed when kind = \"cone\"".into()))
+            }
+            _ => {}
+        }
+        for (i, d) in l.density.iter().enumerate() {
+            let f = |k: &str| format!("lattice.density[{i}].{k}");
+            if !d.r.is_finite() || d.r < 0.0 {
+                return Err(err(&f("r"), format!("must be a finite number ≥ 0 (got {})", d.r)));
+            }
+            pos(&f("w"), d.w)?;
+            if !d.s.is_finite() {
+                return Err(err(&f("s"), format!("must be finite (got {})", d.s)));
+            }
+        }
+        let map = crate::lattice::density::RadialMap::new(&l.density);
+        if let Err(fold) = map.uniform_radius_for(l.side) {
+            return Err(err(
+                &format!("lattice.density[{}]", fold.region),
+                format!(
+                    "folds the lattice: the radial map r̃(r) = r + Σg stops increasing at r = {:.4} (∂r̃/∂r = {:.3} ≤ 0) before reaching the side {}; make this region's |s|/w² smaller",
+                    fold.r, fold.slope, l.side
+                ),
+            ));
+        }
+
+        let m = &self.material;
+        pos("material.young", m.young)?;
+        pos("material.thickness", m.thickness)?;
+        if !(m.poisson > -1.0 && m.poisson < 0.5) {
+            return Err(err("material.poisson", format!("must lie in (−1, 0.5) (got {})", m.poisson)));
+        }
+        if let AutoOr::Value(k) = m.gaussian_rigidity {
+            if !k.is_finite() {
+                return Err(err("material.gaussian_rigidity", format!("must be finite or \"auto\" (got {k})")));
+            }
+        }
+
+        if let Some(c) = &self.container {
+            pos("container.radius", c.radius)?;
+            if let AutoOr::Value(w) = c.wall {
+                pos("container.wall", w)?;
+            }
+            // The rim must lie inside the sheet: the inscribed circle of the hexagon has
+            // radius side·√3/2.
+            let inscribed = l.side * 3f64.sqrt() / 2.0;
+            let reach = match (l.kind, l.half_angle_deg) {
+                (LatticeKind::Cone, Some(a)) => inscribed * a.to_radians().sin(),
+                _ => inscribed,
+            };
+            if c.radius >= reach {
+                return Err(err(
+                    "container.radius",
+                    format!(
+                        "the rim (R = {}) lies outside the sheet: it must be < {reach:.4}, the sheet's inscribed radius in space",
+                        c.radius
+                    ),
+                ));
+            }
+        }
+
+        let ld = &self.loading;
+        match ld.mode {
+            LoadingMode::Force => match ld.force {
+                None => return Err(err("loading.force", "is required when mode = \"force\"".into())),
+                Some(f) => pos("loading.force", f)?,
+            },
+            LoadingMode::Deflection => match ld.deflection {
+                None => return Err(err("loading.deflection", "is required when mode = \"deflection\"".into())),
+                Some(e) => pos("loading.deflection", e)?,
+            },
+            _ => {}
+        }
+        if ld.mode != LoadingMode::Force && ld.force.is_some() {
+            return Err(err("loading.force", "is only allowed when mode = \"force\"".into()));
+        }
+        if ld.mode != LoadingMode::Deflection && ld.deflection.is_some() {
+            return Err(err("loading.deflection", "is only allowed when mode = \"deflection\"".into()));
+        }
+        if matches!(ld.mode, LoadingMode::Force | LoadingMode::Deflection) && self.container.is_none() {
+            return Err(err("container", "is required when loading.mode is \"force\" or \"deflection\"".into()));
+        }
+        if let AutoOr::Value(x) = ld.xi {
+            pos("loading.xi", x)?;
+        }
+
+        let ini = &self.initial;
+        if let AutoOr::Value(g) = ini.gap {
+            if !(g.is_finite() && g >= 0.0) {
+                return Err(err("initial.gap", format!("must be a finite number ≥ 0 (got {g})")));
+            }
+        }
+        if !(ini.perturb.is_finite() && (0.0..0.5).contains(&ini.perturb)) {
+            return Err(err("initial.perturb", format!("must lie in [0, 0.5) local spacings (got {})", ini.perturb)));
+        }
+        match ini.shape {
+            InitialShape::Cone if l.kind == LatticeKind::Disk => match ini.depth {
+                None => return Err(err("initial.depth", "is required when shape = \"cone\" on a disk lattice".into())),
+                Some(d) => {
+                    if !d.is_finite() || d < 0.0 {
+                        return Err(err("initial.depth", format!("must be a finite number ≥ 0 (got {d})")));
+                    }
+                }
+            },
+            InitialShape::Cylinder | InitialShape::Sphere => match ini.radius {
+                None => return Err(err("initial.radius", "is required for this shape".into())),
+                Some(r) => {
+                    pos("initial.radius", r)?;
+                    if r <= l.side {
+                        return Err(err(
+                            "initial.radius",
+                            format!("must exceed the sheet's side {} so the wrap does not overlap (got {r})", l.side),
+                        ));
+                    }
+                }
+            },
+            InitialShape::Stretched => match ini.strain {
+                None => return Err(err("initial.strain", "is required when shape = \"stretched\"".into())),
+                Some(s) => {
+                    if s.iter().any(|v| !v.is_finite() || v.abs() > 0.1) {
+                        return Err(err("initial.strain", "components must be finite with |value| ≤ 0.1".into()));
+                    }
+                }
+            },
+            _ => {}
+        }
+        if l.kind == LatticeKind::Cone && ini.shape != InitialShape::Cone {
+            return Err(err("initial.shape", "must be \"cone\" (the regular cone) when lattice.kind = \"cone\"".into()));
+        }
+
+        let s = &self.solver;
+        pos("solver.force_tol", s.force_tol)?;
+        pos("solver.rms_tol", s.rms_tol)?;
+        if let AutoOr::Value(v) = s.force_scale {
+            pos("solver.force_scale", v)?;
+        }
+        if s.max_iters == 0 {
+            return Err(err("solver.max_iters", "must be ≥ 1".into()));
+        }
+        if !(s.max_seconds.is_finite() && s.max_seconds >= 0.0) {
+            return Err(err("solver.max_seconds", "must be ≥ 0".into()));
+        }
+        if !(s.checkpoint_seconds.is_finite() && s.checkpoint_seconds > 0.0) {
+            return Err(err("solver.checkpoint_seconds", "must be > 0".into()));
+        }
+        Ok(())
+    }
+}
+
+/// MemAvailable from /proc/meminfo, or a large number where it cannot be read.
+pub fn available_memory_bytes() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("MemAvailable:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<u64>().ok())
+        })
+        .map(|kb| kb * 1024)
+        .unwrap_or(u64::MAX / 4)
+}
+
+/// Where a scene came from, for summaries.
+#[derive(Debug, Clone, Serialize)]
+pub struct SceneSource {
+    pub path: Option<PathBuf>,
+    pub name: String,
+}

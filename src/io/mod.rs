@@ -1,0 +1,5 @@
+//! Files: VTK XML state files, checkpoints, summaries.
+
+pub mod checkpoint;
+pub mod state;
+pub mod vtu;

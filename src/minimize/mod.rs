@@ -1,0 +1,125 @@
+//! Minimizers, written once against the [`Backend`](crate::backend::Backend) interface:
+//! the loop lives on the host, the vectors in the backend.
+
+pub mod cg;
+pub mod fire;
+pub mod lbfgs;
+pub mod line_search;
+
+use crate::backend::{Backend, Eval, Vector};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    Fire,
+    Cg,
+    Lbfgs,
+}
+
+impl Method {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Fire => "fire",
+            Method::Cg => "cg",
+            Method::Lbfgs => "lbfgs",
+        }
+    }
+}
+
+/// Where a batch of iterations left the minimizer.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Progress {
+    pub steps: u64,
+    pub eval: Eval,
+    pub max_force: f64,
+    pub rms_force: f64,
+    pub converged: bool,
+    pub failed: bool,
+}
+
+impl Progress {
+    pub fn at(eval: Eval) -> Progress {
+        Progress { eval, ..Default::default() }
+    }
+}
+
+/// One minimizer of any method, with its vectors in backend `B`.
+pub enum Minimizer {
+    Fire(fire::FireState),
+    Cg(cg::CgState),
+    Lbfgs(lbfgs::LbfgsState),
+}
+
+/// Memory of L-BFGS.
+pub const LBFGS_MEMORY: usize = 8;
+
+impl Minimizer {
+    /// `x` holds the start, `w` the per-component inverse masses (diagonal preconditioner),
+    /// `cap` each point's largest move per step; `tol` the absolute (max, rms) force targets.
+    pub fn new<B: Backend>(b: &mut B, method: Method, x: Vector, w: Vector, cap: Vector, max_move: f64, tol: (f64, f64)) -> Minimizer {
+        match method {
+            Method::Fire => {
+                let (v, g) = (b.alloc(), b.alloc());
+                let mut st = fire::FireState::new(fire::FireParams::default(), x, v, g, w, cap);
+                st.tol_max = tol.0;
+                st.tol_rms = tol.1;
+                Minimizer::Fire(st)
+            }
+            Method::Cg => Minimizer::Cg(cg::CgState::new(b, x, w, max_move)),
+            Method::Lbfgs => Minimizer::Lbfgs(lbfgs::LbfgsState::new(b, x, w, LBFGS_MEMORY, max_move)),
+        }
+    }
+
+    pub fn steps<B: Backend>(&mut self, b: &mut B, n: usize, tol: (f64, f64)) -> Progress {
+        match self {
+            Minimizer::Fire(st) => {
+                st.tol_max = tol.0;
+                st.tol_rms = tol.1;
+                let r = b.fire_steps(st, n);
+                Progress {
+                    steps: r.steps,
+                    eval: r.eval,
+                    max_force: r.max_force,
+                    rms_force: r.rms_force,
+                    converged: r.converged,
+                    failed: r.failed,
+                }
+            }
+            Minimizer::Cg(st) => st.steps(b, n, tol),
+            Minimizer::Lbfgs(st) => st.steps(b, n, tol),
+        }
+    }
+
+    /// The vector holding the current positions.
+    pub fn x(&self) -> Vector {
+        match self {
+            Minimizer::Fire(s) => s.x,
+            Minimizer::Cg(s) => s.x,
+            Minimizer::Lbfgs(s) => s.x,
+        }
+    }
+    pub fn g(&self) -> Vector {
+        match self {
+            Minimizer::Fire(s) => s.g,
+            Minimizer::Cg(s) => s.g,
+            Minimizer::Lbfgs(s) => s.g,
+        }
+    }
+
+    pub fn iterations(&self) -> u64 {
+        match self {
+            Minimizer::Fire(s) => s.s.iteration,
+            Minimizer::Cg(s) => s.s.iteration,
+            Minimizer::Lbfgs(s) => s.s.iteration,
+        }
+    }
+    /// Energy-and-gradient evaluations so far.
+    pub fn evaluations(&self) -> u64 {
+        match self {
+            Minimizer::Fire(s) => s.s.iteration + 1,
+            Minimizer::Cg(s) => s.s.evaluations,
+            Minimizer::Lbfgs(s) => s.s.evaluations,
+        }
+    }
+}

@@ -1,0 +1,58 @@
+//! External potentials of §II: the rim wall U_rim = Σ_j C_p/[(ρ_j−R)² + z_j²]⁴ and the
+//! pushing potential U_force = −(z₁+a)·G(x₁,y₁)·F with G = [(1+(x₁/ξ)²)(1+(y₁/ξ)²)]⁻¹.
+//!
+//! Automatic wall constant: the paper picks C_p "so that the shortest distance between the
+//! lattice points and the rim is approximately the local lattice spacing in the radial
+//! direction". With N_c points sharing the rim's reaction F_ref at distance s, each feels
+//! 8C_p/s⁹ = F_ref/N_c, so C_p = F_ref s⁹/(8N_c), with s the radial row spacing (√3/2 of the
+//! local edge length) at the rim and N_c = 2πR/(local edge length). F_ref is F in force
+//! control and 2πκε/R in deflection control (a dimensional estimate: s ∝ (C_p/F)^{1/9}, so
+//! a wrong estimate by 10× moves the gap by only 29%).
+
+use super::geometry::V3;
+use serde::Serialize;
+
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Wall {
+    pub radius: f64,
+    pub cp: f64,
+}
+
+impl Wall {
+    /// Energy and gradient at one point. On the axis (ρ = 0) the radial direction is
+    /// undefined; the wall's in-plane force there is C_p/R⁹-small and set to zero.
+    #[inline]
+    pub fn point(&self, x: V3) -> (f64, V3) {
+        let rho = (x[0] * x[0] + x[1] * x[1]).sqrt();
+        let dr = rho - self.radius;
+        let s2 = dr * dr + x[2] * x[2];
+        let s4 = s2 * s2;
+        let u = self.cp / (s4 * s4);
+        // dU/d(s²) = −4U/s²; ∂s²/∂x = 2(ρ−R)x/ρ, ∂s²/∂z = 2z.
+        let f = -4.0 * u / s2;
+        let radial = if rho > 0.0 { 2.0 * dr / rho } else { 0.0 };
+        (u, [f * radial * x[0], f * radial * x[1], f * 2.0 * x[2]])
+    }
+}
+
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Push {
+    pub force: f64,
+    pub xi: f64,
+    /// The offset a in −(z₁+a): the lattice spacing at the centre.
+    pub offset: f64,
+}
+
+impl Push {
+    #[inline]
+    pub fn point(&self, x: V3) -> (f64, V3) {
+        let gx = 1.0 / (1.0 + (x[0] / self.xi).powi(2));
+        let gy = 1.0 / (1.0 + (x[1] / self.xi).powi(2));
+        let g = gx * gy;
+        let zc = x[2] + self.offset;
+        // ∂G/∂x = −2x/ξ² gx² gy.
+        let dgx = -2.0 * x[0] / (self.xi * self.xi) * gx * gx * gy;
+        let dgy = -2.0 * x[1] / (self.xi * self.xi) * gy * gy * gx;
+        (-zc * g * self.force, [-zc * dgx * self.force, -zc * dgy * self.force, -g * self.force])
+    }
+}

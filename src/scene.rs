@@ -1,0 +1,226 @@
+//! A scene: config → lattice → model (with its external terms) → initial state.
+//! Every "auto" of the config is resolved here, once, and recorded in [`Resolved`].
+
+use crate::config::{AutoOr, InitialShape, LatticeKind, LoadingMode, SceneConfig};
+use crate::lattice::Lattice;
+use crate::model::{Material, Model, Push, Wall};
+use rand::{Rng, SeedableRng};
+use serde::Serialize;
+
+/// The derived parameters behind every "auto", written into summaries.
+#[derive(Debug, Clone, Serialize)]
+pub struct Resolved {
+    pub n_points: usize,
+    pub n_triangles: usize,
+    pub n_edges: usize,
+    pub uniform_spacing: f64,
+    pub kappa: f64,
+    pub kappa_g: f64,
+    /// Local edge length at the centre and at the rim (mean over points near it).
+    pub spacing_center: f64,
+    pub spacing_rim: Option<f64>,
+    pub wall_cp: Option<f64>,
+    pub xi: Option<f64>,
+    pub push_offset: Option<f64>,
+    pub gap: f64,
+    pub force_scale: f64,
+    /// Local point density relative to the mean, at the centre and at the rim (fig. 1b).
+    pub density_ratio_center: f64,
+    pub density_ratio_rim: Option<f64>,
+    /// Material radius that sits on the rim in the unloaded shape (R, or R/sin θ₀ for cones).
+    pub rim_material_radius: Option<f64>,
+}
+
+pub struct Scene {
+    pub config: SceneConfig,
+    pub lattice: Lattice,
+    pub model: Model,
+    pub initial: Vec<f64>,
+    pub resolved: Resolved,
+}
+
+impl Scene {
+    pub fn build(config: &SceneConfig) -> Scene {
+        let cfg = config.clone();
+        let lat = Lattice::build(&cfg.lattice);
+        let m = &cfg.material;
+        let kg = match m.gaussian_rigidity {
+            AutoOr::Auto => None,
+            AutoOr::Value(v) => Some(v),
+        };
+        let material = Material::new(m.young, m.poisson, m.thickness, kg);
+        let mut model = Model::from_lattice(&lat, material, cfg.lattice.boundary_bending);
+        let spacing = lat.local_spacing();
+        let spacing_center = spacing[lat.center];
+        let sin0 = lat.half_angle.map(|t| t.sin()).unwrap_or(1.0);
+
+        // Rim: material radius that meets the ring, and the local spacing there.
+        let rim_r = cfg.container.as_ref().map(|c| c.radius / sin0);
+        let spacing_rim = rim_r.map(|rr| {
+            let band = 1.5 * spacing_center.max(lat.uniform_spacing);
+            let (mut s, mut n) = (0.0, 0usize);
+            for v in 0..lat.n_points() {
+                if (lat.rest_radius(v) - rr).abs() < band {
+                    s += spacing[v];
+                    n += 1;
+                }
+            }
+            if n == 0 {
+                lat.uniform_spacing
+            } else {
+                s / n as f64
+            }
+        });
+        let radial_gap = spacing_rim.map(|s| s * 3f64.sqrt() / 2.0);
+        let gap = match cfg.initial.gap {
+            AutoOr::Value(g) => g,
+            AutoOr::Auto => radial_gap.unwrap_or(0.0),
+        };
+
+        let ld = &cfg.loading;
+        let force_ref = match ld.mode {
+            LoadingMode::Force => ld.force.unwrap(),
+            LoadingMode::Deflection => 2.0 * std::f64::consts::PI * material.kappa * ld.deflection.unwrap(),
+            _ => material.kappa,
+        };
+        let mut wall_cp = None;
+        if let Some(c) = &cfg.container {
+            let cp = match c.wall {
+                AutoOr::Value(v) => v,
+                AutoOr::Auto => {
+                    let s = radial_gap.unwrap();
+                    let n_contact = 2.0 * std::f64::consts::PI * c.radius / spacing_rim.unwrap();
+                    force_ref * s.powi(9) / (8.0 * n_contact)
+                }
+            };
+            model.wall = Some(Wall { radius: c.radius, cp });
+            wall_cp = Some(cp);
+        }
+        let (mut xi, mut offset) = (None, None);
+        match ld.mode {
+            LoadingMode::Force => {
+                let x = match ld.xi {
+                    AutoOr::Value(v) => v,
+                    AutoOr::Auto => 0.1 * spacing_center,
+                };
+                xi = Some(x);
+                offset = Some(spacing_center);
+                model.push = Some((lat.center, Push { force: ld.force.unwrap(), xi: x, offset: spacing_center }));
+            }
+            LoadingMode::Deflection => model.held[lat.center] = true,
+            LoadingMode::ClampBoundary => {
+                for v in 0..lat.n_points() {
+                    model.held[v] = lat.topo.boundary[v];
+                }
+            }
+            LoadingMode::None => {}
+        }
+        let force_scale = match cfg.solver.force_scale {
+            AutoOr::Value(v) => v,
+            AutoOr::Auto => match ld.mode {
+                LoadingMode::Force => ld.force.unwrap(),
+                _ => material.kappa / cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0),
+            },
+        };
+
+        let initial = initial_positions(&cfg, &lat, gap, &model.held, &spacing);
+        let resolved = Resolved {
+            n_points: lat.n_points(),
+            n_triangles: model.n_triangles(),
+            n_edges: model.n_edges(),
+            uniform_spacing: lat.uniform_spacing,
+            kappa: material.kappa,
+            kappa_g: material.kappa_g,
+            spacing_center,
+            spacing_rim,
+            wall_cp,
+            xi,
+            push_offset: offset,
+            gap,
+            force_scale,
+            density_ratio_center: lat.density_ratio_at(0.0),
+            density_ratio_rim: rim_r.map(|r| lat.density_ratio_at(r)),
+            rim_material_radius: rim_r,
+        };
+        Scene { config: cfg, lattice: lat, model, initial, resolved }
+    }
+}
+
+/// Initial 3D positions (x, y, z per point) from `[initial]`.
+fn initial_positions(cfg: &SceneConfig, lat: &Lattice, gap: f64, held: &[bool], spacing: &[f64]) -> Vec<f64> {
+    let ini = &cfg.initial;
+    let rim = cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0);
+    let mut x = Vec::with_capacity(3 * lat.n_points());
+    for (v, p) in lat.rest.iter().enumerate() {
+        let r = lat.rest_radius(v);
+        let pos = match (ini.shape, lat.half_angle) {
+            (InitialShape::Cone, Some(t0)) => {
+                // Regular cone of half-angle θ₀: the unstretched embedding of the sector.
+                let psi = crate::lattice::cone::angle(*p) / t0.sin();
+                let rho = r * t0.sin();
+                [rho * psi.cos(), rho * psi.sin(), (rim - rho) / t0.tan() - gap]
+            }
+            (InitialShape::Cone, None) => {
+                let d = ini.depth.unwrap();
+                [p[0], p[1], d * (1.0 - r / rim) - gap]
+            }
+            (InitialShape::Flat, _) => [p[0], p[1], -gap],
+            (InitialShape::Stretched, _) => {
+                let f = stretch_gradient(ini.strain.unwrap());
+                [f[0] * p[0] + f[1] * p[1], f[2] * p[0] + f[3] * p[1], 0.0]
+            }
+            (InitialShape::Cylinder, _) => {
+                let rc = ini.radius.unwrap();
+                let a = p[0] / rc;
+                [rc * a.sin(), p[1], rc * (a.cos() - 1.0)]
+            }
+            (InitialShape::Sphere, _) => {
+                let rs = ini.radius.unwrap();
+                let a = r / rs;
+                let (c, s) = if r > 0.0 { (p[0] / r, p[1] / r) } else { (1.0, 0.0) };
+                [rs * a.sin() * c, rs * a.sin() * s, rs * (a.cos() - 1.0)]
+            }
+        };
+        x.extend_from_slice(&pos);
+    }
+    if cfg.loading.mode == LoadingMode::Deflection {
+        let c = lat.center;
+        x[3 * c] = 0.0;
+        x[3 * c + 1] = 0.0;
+        x[3 * c + 2] = cfg.loading.deflection.unwrap() * rim;
+    }
+    if ini.perturb > 0.0 {
+        perturb(&mut x, held, spacing, ini.perturb, ini.seed);
+    }
+    let _ = LatticeKind::Disk;
+    x
+}
+
+/// Displace every free point by a random vector, uniform in a ball of radius
+/// `amplitude` × its local spacing (seeded, reproducible).
+pub fn perturb(x: &mut [f64], held: &[bool], spacing: &[f64], amplitude: f64, seed: u64) {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    for v in 0..held.len() {
+        let d = loop {
+            let d: [f64; 3] = [rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)];
+            if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= 1.0 {
+                break d;
+            }
+        };
+        if !held[v] {
+            for k in 0..3 {
+                x[3 * v + k] += amplitude * spacing[v] * d[k];
+            }
+        }
+    }
+}
+
+/// Symmetric deformation gradient F = (I + 2E)^{1/2} (row-major 2×2) whose Green strain is
+/// E = [[exx, exy], [exy, eyy]].
+pub fn stretch_gradient(e: [f64; 3]) -> [f64; 4] {
+    let c = nalgebra::Matrix2::new(1.0 + 2.0 * e[0], 2.0 * e[2], 2.0 * e[2], 1.0 + 2.0 * e[1]);
+    let eig = c.symmetric_eigen();
+    let d = nalgebra::Matrix2::from_diagonal(&eig.eigenvalues.map(|l| l.sqrt()));
+    let f = eig.eigenvectors * d * eig.eigenvectors.transpose();
+    [f[(0, 0)], f[(0, 1)], f[(1, 0)], f[(1, 1)]]
+}
