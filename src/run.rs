@@ -229,7 +229,7 @@ pub fn run_with<B: Backend>(b: &mut B, scene: &Scene, scene_name: &str, opts: &R
     let (wv, capv, xv) = (b.alloc(), b.alloc(), b.alloc());
     b.upload(wv, &w);
     b.upload(capv, &cap);
-    let start = opts.start.clone().unwrap_or_else(|| scene.initial.clone());
+    let start = scene.loaded(opts.start.clone().unwrap_or_else(|| scene.initial.clone()));
     assert_eq!(start.len(), n);
     b.upload(xv, &start);
 

@@ -146,6 +146,22 @@ impl Scene {
     }
 }
 
+impl Scene {
+    /// The state a run starts from: the configured initial state with the load applied
+    /// (in deflection control the held centre point is put at z = εR on the axis).
+    /// `eval` reports the configured initial state itself.
+    pub fn loaded(&self, mut x: Vec<f64>) -> Vec<f64> {
+        if self.config.loading.mode == LoadingMode::Deflection {
+            let c = self.lattice.center;
+            let rim = self.config.container.as_ref().map(|c| c.radius).unwrap_or(1.0);
+            x[3 * c] = 0.0;
+            x[3 * c + 1] = 0.0;
+            x[3 * c + 2] = self.config.loading.deflection.unwrap() * rim;
+        }
+        x
+    }
+}
+
 /// Initial 3D positions (x, y, z per point) from `[initial]`.
 fn initial_positions(cfg: &SceneConfig, lat: &Lattice, gap: f64, held: &[bool], spacing: &[f64]) -> Vec<f64> {
     let ini = &cfg.initial;
@@ -182,12 +198,6 @@ fn initial_positions(cfg: &SceneConfig, lat: &Lattice, gap: f64, held: &[bool], 
             }
         };
         x.extend_from_slice(&pos);
-    }
-    if cfg.loading.mode == LoadingMode::Deflection {
-        let c = lat.center;
-        x[3 * c] = 0.0;
-        x[3 * c + 1] = 0.0;
-        x[3 * c + 2] = cfg.loading.deflection.unwrap() * rim;
     }
     if ini.perturb > 0.0 {
         perturb(&mut x, held, spacing, ini.perturb, ini.seed);

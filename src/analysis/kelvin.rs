@@ -221,10 +221,26 @@ fn first_kind(x: f64, scaled: bool) -> KelvinPair {
     }
     let (f, fp, factor) = if x <= I0_SERIES_MAX {
         let (f, fp) = i0_by_series(x);
-        (f, fp, if scaled { (-x * FRAC_1_SQRT_2).exp() } else { 1.0 })
+        (
+            f,
+            fp,
+            if scaled {
+                (-x * FRAC_1_SQRT_2).exp()
+            } else {
+                1.0
+            },
+        )
     } else {
         let (f, fp) = i0_by_asymptotic_scaled(x);
-        (f, fp, if scaled { 1.0 } else { (x * FRAC_1_SQRT_2).exp() })
+        (
+            f,
+            fp,
+            if scaled {
+                1.0
+            } else {
+                (x * FRAC_1_SQRT_2).exp()
+            },
+        )
     };
     KelvinPair::from_complex(f.scale(factor), fp.scale(factor))
 }
@@ -245,14 +261,30 @@ fn second_kind(x: f64, scaled: bool) -> KelvinPair {
     }
     let (g, gp, factor) = if x <= K0_SERIES_MAX {
         let (g, gp) = k0_by_series(x);
-        (g, gp, if scaled { (x * FRAC_1_SQRT_2).exp() } else { 1.0 })
+        (
+            g,
+            gp,
+            if scaled {
+                (x * FRAC_1_SQRT_2).exp()
+            } else {
+                1.0
+            },
+        )
     } else {
         let (g, gp) = if x >= K0_ASYMPTOTIC_MIN {
             k0_by_asymptotic_scaled(x)
         } else {
             k0_by_integral_scaled(x)
         };
-        (g, gp, if scaled { 1.0 } else { (-x * FRAC_1_SQRT_2).exp() })
+        (
+            g,
+            gp,
+            if scaled {
+                1.0
+            } else {
+                (-x * FRAC_1_SQRT_2).exp()
+            },
+        )
     };
     KelvinPair::from_complex(g.scale(factor), gp.scale(factor))
 }
@@ -427,7 +459,7 @@ fn k0_by_integral_scaled(x: f64) -> (C64, C64) {
 fn k01_trapezoid_exp_scaled(x: f64) -> (C64, C64) {
     let dt = K0_TRAPEZOID_STEP;
     let a = x * FRAC_1_SQRT_2; // Re w = Im w
-    // t = 0 (half weight): integrand 1 for both.
+                               // t = 0 (half weight): integrand 1 for both.
     let mut s0 = C64::new(0.5, 0.0);
     let mut s1 = C64::new(0.5, 0.0);
     for j in 1..10_000 {
@@ -510,22 +542,39 @@ mod tests {
         for x in [0.5, K0_SERIES_MAX, 3.0] {
             let e = (x * FRAC_1_SQRT_2).exp();
             let (g, gp) = k0_by_series(x);
-            assert!(close((g.scale(e), gp.scale(e)), k0_by_integral_scaled(x), 1e-14), "{x}");
+            assert!(
+                close((g.scale(e), gp.scale(e)), k0_by_integral_scaled(x), 1e-14),
+                "{x}"
+            );
         }
         for x in [16.0, K0_ASYMPTOTIC_MIN, 20.0] {
-            assert!(close(k0_by_integral_scaled(x), k0_by_asymptotic_scaled(x), 1e-14), "{x}");
+            assert!(
+                close(k0_by_integral_scaled(x), k0_by_asymptotic_scaled(x), 1e-14),
+                "{x}"
+            );
         }
         for x in [16.0, I0_SERIES_MAX] {
             let e = (-x * FRAC_1_SQRT_2).exp();
             let (f, fp) = i0_by_series(x);
-            assert!(close((f.scale(e), fp.scale(e)), i0_by_asymptotic_scaled(x), 2e-14), "{x}");
+            assert!(
+                close((f.scale(e), fp.scale(e)), i0_by_asymptotic_scaled(x), 2e-14),
+                "{x}"
+            );
         }
     }
 
     #[test]
     fn domain_edges() {
         assert!(ber(-1.0).is_nan() && ker(f64::NAN).is_nan());
-        assert_eq!(ber_bei(0.0), KelvinPair { re: 1.0, im: 0.0, re_p: 0.0, im_p: 0.0 });
+        assert_eq!(
+            ber_bei(0.0),
+            KelvinPair {
+                re: 1.0,
+                im: 0.0,
+                re_p: 0.0,
+                im_p: 0.0
+            }
+        );
         assert_eq!(kei(0.0), -FRAC_PI_4);
         assert!(ker(1e-300).is_finite() && (kei(1e-300) + FRAC_PI_4).abs() < 1e-15);
     }

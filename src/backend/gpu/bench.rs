@@ -1,0 +1,157 @@
+//! GPU benchmark: evaluations per second and FIRE iterations per second for d-cone
+//! lattices of given sizes, beside the memory floor (bytes one evaluation must move ÷
+//! memory bandwidth). Used by `benches/gpu.rs` (and `benches/gpu-check.sh`); works on
+//! lavapipe for small sizes.
+//!
+//! Throughput is measured without host synchronisation inside the timed region except
+//! one readback at its end: `count` evaluations are recorded into command buffers, then
+//! one small buffer is read back (timing the device, not the host round trip).
+
+use super::{Buf, GpuBackend, GpuError, GpuOptions, Precision};
+use crate::backend::Backend;
+use crate::minimize::fire::{FireParams, FireState};
+use std::time::Instant;
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BenchRow {
+    pub adapter: String,
+    pub precision: String,
+    pub rings: usize,
+    pub points: usize,
+    pub edges: usize,
+    pub triangles: usize,
+    pub evals_per_s: f64,
+    pub fire_iters_per_s: f64,
+    /// Bytes one evaluation must move (lower bound, `layout::eval_bytes`).
+    pub bytes_per_eval: u64,
+    /// Measured seconds per evaluation.
+    pub eval_s: f64,
+    /// bytes_per_eval / bandwidth, when a bandwidth is given.
+    pub floor_s: Option<f64>,
+    /// Achieved bandwidth in GB/s if the evaluation moved exactly bytes_per_eval.
+    pub effective_gbs: f64,
+}
+
+/// A d-cone scene of `rings` hexagonal rings (3n(n+1)+1 points).
+pub fn dcone_scene(rings: usize) -> crate::scene::Scene {
+    let text = format!(
+        "name = \"bench\"\n[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 1.5\n[material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.01\n[container]\nradius = 1.0\nwall = \"auto\"\n[loading]\nmode = \"deflection\"\ndeflection = 0.1\n[initial]\nshape = \"cone\"\ndepth = 0.1\nperturb = 0.01\nseed = 1\n"
+    );
+    let cfg = crate::config::SceneConfig::from_toml(&text, "bench").expect("bench scene");
+    crate::scene::Scene::build(&cfg)
+}
+
+impl GpuBackend {
+    /// Seconds for `count` evaluations at x into g recorded back to back, then one read.
+    pub fn time_evaluations(&mut self, x: crate::backend::Vector, g: crate::backend::Vector, count: usize) -> f64 {
+        let t0 = Instant::now();
+        let mut done = 0;
+        while done < count {
+            let n = (count - done).min(64);
+            let last = done + n == count;
+            let size = super::ctrl_bytes(self.acc);
+            let read = if last { Some((Buf::ECtrl, size)) } else { None };
+            self.run(
+                |b, pass| {
+                    for _ in 0..n {
+                        b.record_eval(pass, Buf::V(x.0), Buf::V(g.0), Buf::ECtrl);
+                    }
+                },
+                read,
+            );
+            done += n;
+        }
+        t0.elapsed().as_secs_f64()
+    }
+}
+
+fn calibrate(mut f: impl FnMut(usize) -> f64, budget_s: f64) -> (usize, f64) {
+    // Warm-up (pipeline caches, first-touch allocation), then one probe, then the run.
+    f(1);
+    let t1 = f(2).max(1e-6) / 2.0;
+    let n = ((budget_s / t1) as usize).clamp(3, 100_000);
+    (n, f(n))
+}
+
+/// Run the benchmark for every (rings, precision). `bandwidth_gbs` (e.g. 3350 for an H100
+/// SXM) gives the memory floor; `budget_s` is the measuring time per case and quantity.
+pub fn bench_gpu(
+    rings: &[usize],
+    precisions: &[Precision],
+    bandwidth_gbs: Option<f64>,
+    budget_s: f64,
+    adapter: Option<String>,
+) -> Result<Vec<BenchRow>, GpuError> {
+    let mut rows = Vec::new();
+    for &r in rings {
+        let scene = dcone_scene(r);
+        for &p in precisions {
+            let opts = GpuOptions { adapter: adapter.clone(), precision: p, ..Default::default() };
+            let mut b = GpuBackend::new(scene.model.clone(), &opts)?;
+            let x = b.alloc();
+            let g = b.alloc();
+            b.upload(x, &scene.initial);
+            let (ne, te) = calibrate(|n| b.time_evaluations(x, g, n), budget_s);
+            let eval_s = te / ne as f64;
+            // FIRE: tolerances 0 so that no batch stops early.
+            let v = b.alloc();
+            let w = b.alloc();
+            let cap = b.alloc();
+            let len = b.len();
+            b.upload(w, &vec![1.0; len]);
+            b.upload(cap, &vec![1e-3; len]);
+            let mut st = FireState::new(FireParams::default(), x, v, g, w, cap);
+            let (nf, tf) = calibrate(
+                |n| {
+                    let t0 = Instant::now();
+                    st.s.n_neg = 0;
+                    let _ = b.fire_steps(&mut st, n);
+                    t0.elapsed().as_secs_f64()
+                },
+                budget_s,
+            );
+            b.health()?;
+            let bytes = b.eval_bytes();
+            rows.push(BenchRow {
+                adapter: b.adapter_report().name.clone(),
+                precision: p.name().into(),
+                rings: r,
+                points: scene.model.n_points,
+                edges: scene.model.n_edges(),
+                triangles: scene.model.n_triangles(),
+                evals_per_s: 1.0 / eval_s,
+                fire_iters_per_s: nf as f64 / tf,
+                bytes_per_eval: bytes,
+                eval_s,
+                floor_s: bandwidth_gbs.map(|bw| bytes as f64 / (bw * 1e9)),
+                effective_gbs: bytes as f64 / eval_s / 1e9,
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// The rows as a Markdown table.
+pub fn bench_table(rows: &[BenchRow], bandwidth_gbs: Option<f64>) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "| adapter | precision | points | evals/s | FIRE iters/s | ms/eval | MB/eval | floor ms/eval{} | effective GB/s |\n",
+        bandwidth_gbs.map(|b| format!(" @ {b} GB/s")).unwrap_or_default()
+    ));
+    s.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    for r in rows {
+        s.push_str(&format!(
+            "| {} | {} | {} | {:.1} | {:.1} | {:.3} | {:.1} | {} | {:.1} |\n",
+            r.adapter,
+            r.precision,
+            r.points,
+            r.evals_per_s,
+            r.fire_iters_per_s,
+            r.eval_s * 1e3,
+            r.bytes_per_eval as f64 / 1e6,
+            r.floor_s.map(|f| format!("{:.4}", f * 1e3)).unwrap_or_else(|| "-".into()),
+            r.effective_gbs
+        ));
+    }
+    s
+}

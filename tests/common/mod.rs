@@ -1,0 +1,72 @@
+//! Scenes and helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use thinsheet::backend::cpu::CpuBackend;
+use thinsheet::backend::{Backend, Eval};
+use thinsheet::config::SceneConfig;
+use thinsheet::model::Model;
+use thinsheet::scene::Scene;
+
+pub fn scene(text: &str) -> Scene {
+    Scene::build(&SceneConfig::from_toml(text, "test.toml").unwrap_or_else(|e| panic!("{e}")))
+}
+
+/// A small uniform d-cone (deflection control) of `rings` rings and thickness h.
+pub fn dcone(rings: usize, h: f64, extra_lattice: &str) -> String {
+    format!(
+        "[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 1.5\n{extra_lattice}\n[material]\nyoung = 1.0\npoisson = 0.3\nthickness = {h}\n\
+         [container]\nradius = 1.0\n[loading]\nmode = \"deflection\"\ndeflection = 0.1\n[initial]\nshape = \"cone\"\ndepth = 0.1\nperturb = 0.01\n"
+    )
+}
+
+/// A variable-density d-cone in force control.
+pub fn dcone_force(rings: usize, h: f64, force: f64) -> String {
+    format!(
+        "[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 1.5\n\
+         [[lattice.density]]\nr = 0.0\nw = 0.2\ns = -0.01\n[[lattice.density]]\nr = 1.0\nw = 0.1\ns = -0.004\n\
+         [material]\nyoung = 1.0\npoisson = 0.3\nthickness = {h}\n\
+         [container]\nradius = 1.0\n[loading]\nmode = \"force\"\nforce = {force}\n[initial]\nshape = \"cone\"\ndepth = 0.08\nperturb = 0.02\n"
+    )
+}
+
+/// A c-cone (half-angle 84.29°, ε = 0.1) in force control.
+pub fn ccone(rings: usize, h: f64, force: f64) -> String {
+    format!(
+        "[lattice]\nkind = \"cone\"\nrings = {rings}\nside = 1.5\nhalf_angle_deg = 84.29\n\
+         [material]\nyoung = 1.0\npoisson = 0.3\nthickness = {h}\n\
+         [container]\nradius = 1.0\n[loading]\nmode = \"force\"\nforce = {force}\n[initial]\nshape = \"cone\"\n"
+    )
+}
+
+pub fn eval(model: &Model, x: &[f64]) -> (Eval, Vec<f64>) {
+    let mut b = CpuBackend::new(model.clone());
+    let (xv, gv) = (b.alloc(), b.alloc());
+    b.upload(xv, x);
+    let e = b.evaluate(xv, gv);
+    (e, b.download(gv))
+}
+
+/// Deterministic pseudo-random numbers in [-1, 1).
+pub struct Lcg(pub u64);
+impl Lcg {
+    pub fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+}
+
+/// x displaced by amp × spacing × random, for every free point.
+pub fn jiggle(model: &Model, x: &[f64], amp: f64, seed: u64) -> Vec<f64> {
+    let s = model.local_spacing();
+    let mut r = Lcg(seed);
+    let mut y = x.to_vec();
+    for v in 0..model.n_points {
+        for k in 0..3 {
+            let d = amp * s[v] * r.next();
+            if !model.held[v] {
+                y[3 * v + k] += d;
+            }
+        }
+    }
+    y
+}
