@@ -1,0 +1,99 @@
+//! Every invalid config gives one clear error naming the file, the field and the rule,
+//! and `thinsheet` exits with status 2 — never a panic, never a silent default.
+
+use std::process::Command;
+use thinsheet::config::SceneConfig;
+
+const GOOD: &str = r#"
+[lattice]
+kind = "disk"
+rings = 6
+side = 1.5
+[material]
+young = 1.0
+poisson = 0.3
+thickness = 0.01
+[container]
+radius = 1.0
+[loading]
+mode = "deflection"
+deflection = 0.1
+[initial]
+shape = "flat"
+"#;
+
+fn expect_error(text: &str, field: &str, rule_part: &str) {
+    let e = SceneConfig::from_toml(text, "bad.toml").expect_err("config should be rejected");
+    assert_eq!(e.file, "bad.toml");
+    assert!(e.field.contains(field), "field `{}` does not name `{field}` ({e})", e.field);
+    assert!(e.rule.contains(rule_part), "rule `{}` does not say `{rule_part}`", e.rule);
+}
+
+#[test]
+fn the_good_config_is_accepted() {
+    SceneConfig::from_toml(GOOD, "good.toml").unwrap();
+}
+
+#[test]
+fn wrong_type() {
+    expect_error(&GOOD.replace("thickness = 0.01", "thickness = \"thin\""), "material.thickness", "invalid type");
+}
+
+#[test]
+fn missing_field() {
+    expect_error(&GOOD.replace("young = 1.0\n", ""), "material", "young");
+}
+
+#[test]
+fn unknown_key() {
+    expect_error(&GOOD.replace("young = 1.0", "young = 1.0\nyoungs = 2.0"), "material", "unknown field");
+}
+
+#[test]
+fn non_positive_thickness() {
+    expect_error(&GOOD.replace("thickness = 0.01", "thickness = 0.0"), "material.thickness", "> 0");
+    expect_error(&GOOD.replace("thickness = 0.01", "thickness = -0.01"), "material.thickness", "> 0");
+}
+
+#[test]
+fn poisson_out_of_range() {
+    expect_error(&GOOD.replace("poisson = 0.3", "poisson = 0.5"), "material.poisson", "(−1, 0.5)");
+    expect_error(&GOOD.replace("poisson = 0.3", "poisson = -1.0"), "material.poisson", "(−1, 0.5)");
+}
+
+#[test]
+fn folding_density_map_names_the_region() {
+    let t = GOOD.replace("side = 1.5", "side = 1.5\n[[lattice.density]]\nr = 0.2\nw = 0.1\ns = -0.001\n[[lattice.density]]\nr = 1.0\nw = 0.1\ns = -0.02");
+    expect_error(&t, "lattice.density[1]", "folds");
+}
+
+#[test]
+fn rim_outside_the_sheet() {
+    expect_error(&GOOD.replace("radius = 1.0", "radius = 1.4"), "container.radius", "outside the sheet");
+}
+
+#[test]
+fn lattice_too_large_for_memory() {
+    expect_error(&GOOD.replace("rings = 6", "rings = 90000"), "lattice.rings", "memory");
+}
+
+#[test]
+fn mode_requires_its_parameter() {
+    expect_error(&GOOD.replace("deflection = 0.1\n", ""), "loading.deflection", "required");
+}
+
+#[test]
+fn the_cli_exits_2_with_the_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.toml");
+    std::fs::write(&p, GOOD.replace("poisson = 0.3", "poisson = 0.7")).unwrap();
+    for cmd in [vec!["eval", p.to_str().unwrap()], vec!["run", p.to_str().unwrap(), "--quiet", "--out", dir.path().to_str().unwrap()]] {
+        let o = Command::new(env!("CARGO_BIN_EXE_thinsheet")).args(&cmd).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{cmd:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("bad.toml") && err.contains("material.poisson") && err.contains("(−1, 0.5)"), "{err}");
+        assert!(!err.contains("panicked"));
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_thinsheet")).args(["eval", "/nonexistent.toml"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -1,0 +1,178 @@
+//! Minimizers and end-to-end runs: agreement of FIRE, CG and L-BFGS, a known minimum,
+//! checkpoint/resume, damaged checkpoints, divergence detection.
+
+mod common;
+use common::*;
+use std::process::Command;
+use thinsheet::minimize::Method;
+use thinsheet::run::{run, RunOptions, Status};
+
+fn tight(text: &str) -> String {
+    format!("{text}\n[solver]\nforce_tol = 1e-9\nrms_tol = 1e-10\nmax_iters = 100000\n")
+}
+
+fn relax(text: &str, method: Method, out: Option<&std::path::Path>) -> thinsheet::run::RunResult {
+    let s = scene(text);
+    let mut o = RunOptions::new(out.map(|p| p.to_path_buf()).unwrap_or_default());
+    o.method = method;
+    o.write = out.is_some();
+    run(&s, "test", &o).unwrap()
+}
+
+#[test]
+fn fire_cg_and_lbfgs_reach_the_same_dcone_minimum() {
+    let text = tight(&dcone(8, 0.03, ""));
+    let runs: Vec<_> = [Method::Fire, Method::Cg, Method::Lbfgs].iter().map(|&m| relax(&text, m, None)).collect();
+    for r in &runs {
+        assert_eq!(r.summary.status, Status::Converged, "{} did not converge: {}", r.summary.method, r.summary.stop_reason);
+    }
+    let e0 = runs[0].summary.energy_total;
+    for r in &runs[1..] {
+        let rel = (r.summary.energy_total - e0).abs() / e0;
+        assert!(rel <= 1e-8, "{}: energy differs from FIRE's by {rel:e}", r.summary.method);
+        // The d-cone may settle at any rotation about the axis (an exact symmetry of the
+        // scene): compare after the best such rotation.
+        let d = distance_modulo_axial_rotation(&r.positions, &runs[0].positions);
+        assert!(d <= 1e-6, "{}: positions differ from FIRE's by {d:e} R", r.summary.method);
+    }
+}
+
+fn distance_modulo_axial_rotation(a: &[f64], b: &[f64]) -> f64 {
+    let (mut c, mut s) = (0.0, 0.0);
+    for (p, q) in a.chunks(3).zip(b.chunks(3)) {
+        c += p[0] * q[0] + p[1] * q[1];
+        s += p[0] * q[1] - p[1] * q[0];
+    }
+    let phi = s.atan2(c);
+    let (sn, cs) = phi.sin_cos();
+    a.chunks(3)
+        .zip(b.chunks(3))
+        .map(|(p, q)| {
+            let x = cs * p[0] - sn * p[1];
+            let y = sn * p[0] + cs * p[1];
+            ((x - q[0]).powi(2) + (y - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn every_minimizer_solves_the_clamped_plate_to_the_uniform_strain() {
+    let text = tight(&std::fs::read_to_string("configs/plate.toml").unwrap());
+    let s = scene(&text);
+    let m = s.model.material;
+    let e = s.config.initial.strain.unwrap();
+    let area: f64 = s.model.area.iter().sum();
+    let tr = e[0] + e[1];
+    let exact = area * m.stretch * (tr * tr + 2.0 * (m.poisson - 1.0) * (e[0] * e[1] - e[2] * e[2]));
+    for method in [Method::Fire, Method::Cg, Method::Lbfgs] {
+        let r = relax(&text, method, None);
+        assert_eq!(r.summary.status, Status::Converged, "{method:?}: {}", r.summary.stop_reason);
+        let rel = (r.summary.energy_total - exact).abs() / exact;
+        assert!(rel < 1e-8, "{method:?}: energy {} vs continuum {exact} (rel {rel:e})", r.summary.energy_total);
+    }
+}
+
+#[test]
+fn a_run_stopped_and_resumed_reaches_the_uninterrupted_state() {
+    let text = dcone(8, 0.03, "");
+    for method in [Method::Fire, Method::Cg, Method::Lbfgs] {
+        let full = relax(&text, method, None);
+        let dir = tempfile::tempdir().unwrap();
+        let s = scene(&text);
+        let mut cfg = s.config.clone();
+        cfg.solver.max_iters = 150;
+        let short = thinsheet::scene::Scene::build(&cfg);
+        let mut o = RunOptions::new(dir.path().to_path_buf());
+        o.method = method;
+        let first = run(&short, "test", &o).unwrap();
+        assert_eq!(first.summary.status, Status::NotConverged);
+        o.resume = true;
+        let resumed = run(&s, "test", &o).unwrap();
+        assert_eq!(resumed.summary.status, Status::Converged);
+        assert_eq!(resumed.summary.iterations, full.summary.iterations, "{method:?}");
+        assert_eq!(resumed.positions, full.positions, "{method:?}: resumed state differs from the uninterrupted one");
+    }
+}
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_thinsheet"))
+}
+
+fn write_scene(dir: &std::path::Path, text: &str) -> std::path::PathBuf {
+    let p = dir.join("scene.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn damaged_or_foreign_checkpoints_give_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
+    let st = bin().args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--max-iters", "50"]).status().unwrap();
+    assert_eq!(st.code(), Some(3), "a run stopped by its iteration limit exits 3 (not converged)");
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"converged\": false") && summary.contains("not-converged"));
+    let ck = out.join("checkpoint.bin");
+    let mut bytes = std::fs::read(&ck).unwrap();
+    // Another scene: a different thickness.
+    let other = write_scene(dir.path(), &dcone(6, 0.02, ""));
+    let o = bin().args(["run", other.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("different scene"), "{}", String::from_utf8_lossy(&o.stderr));
+    // A flipped byte.
+    let k = bytes.len() / 2;
+    bytes[k] ^= 0x5a;
+    std::fs::write(&ck, &bytes).unwrap();
+    let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
+    let o = bin().args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("damaged") && !err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn sigkill_at_any_moment_leaves_a_valid_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let text = format!("{}\n[solver]\ncheckpoint_iters = 20\n", dcone(12, 0.03, ""));
+    let cfg = write_scene(dir.path(), &text);
+    for delay_ms in [300u64, 700, 1100] {
+        let mut child = bin()
+            .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"])
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        let ck = out.join("checkpoint.bin");
+        if ck.exists() {
+            thinsheet::io::checkpoint::Checkpoint::read(&ck).expect("checkpoint torn by SIGKILL");
+        }
+    }
+    // And the run can be finished from there.
+    let st = bin().args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"]).status().unwrap();
+    assert_eq!(st.code(), Some(0));
+}
+
+#[test]
+fn an_absurd_time_step_is_reported_as_divergence_without_nan_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
+    let o = bin()
+        .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--dt0", "1e12", "--max-step", "1e12"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(4), "{}", String::from_utf8_lossy(&o.stdout));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("DIVERGED"));
+    for f in std::fs::read_dir(&out).unwrap() {
+        let p = f.unwrap().path();
+        if p.extension().map(|e| e != "bin").unwrap_or(true) {
+            let text = std::fs::read_to_string(&p).unwrap();
+            assert!(!text.to_lowercase().contains("nan") && !text.contains("inf"), "{} contains a non-finite number", p.display());
+        }
+    }
+    assert!(!out.join("state.vtu").exists(), "a diverged state must not be written");
+}
