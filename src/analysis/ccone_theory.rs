@@ -110,10 +110,11 @@ pub enum CconeError {
     /// θ0 outside (0, π/2).
     #[error("half opening angle theta0 must lie in (0, pi/2) radians, got {0}")]
     Angle(f64),
-    /// The rim boundary-layer parameter `ζ_c` is too small (`< 1`) for the paper's rim
-    /// approximation (dropping B7, B8 and −A2/r), or the matching system is singular.
-    #[error("sheet too thick for the rim solution: zeta at the rim is {0} (need >= 1)")]
-    TooThick(f64),
+    /// The rim parameter `ζ_c` (carried) is not in `[1, ∞)`: the sheet is too thick for the
+    /// paper's rim approximation (dropping B7, B8 and −A2/r), or so thin that derived
+    /// quantities overflow; or the matching system came out singular.
+    #[error("zeta at the rim is {0}; the rim solution needs a finite zeta_c >= 1")]
+    Degenerate(f64),
 }
 
 /// Which analytic expression to evaluate: the inner one (B5, B6; physical for `r ≤ r_c`) or
@@ -218,8 +219,9 @@ impl CconeSolution {
         let zeta_coef = 2.0 * a1.sqrt().sqrt();
         let zeta_c = zeta_coef * r_c.sqrt();
         let jump = -p.force / (2.0 * PI * sin_t * kappa * p.rim_radius);
-        if !(zeta_c >= 1.0) {
-            return Err(CconeError::TooThick(zeta_c));
+        let finite = zeta_c.is_finite() && jump.is_finite() && kappa > 0.0;
+        if !finite || zeta_c < 1.0 {
+            return Err(CconeError::Degenerate(zeta_c));
         }
 
         let mut sol = CconeSolution {
@@ -241,8 +243,8 @@ impl CconeSolution {
         let t_q = im_conj_mul(qout[0], qout[2]);
         let rhs = 4.0 * r_c * r_c * jump / (zeta_c * zeta_c);
         let det = s_p * t_q - s_q * t_p;
-        if !(det.abs() > 0.0) || !det.is_finite() {
-            return Err(CconeError::TooThick(zeta_c));
+        if det == 0.0 || !det.is_finite() {
+            return Err(CconeError::Degenerate(zeta_c));
         }
         let alpha = s_q * rhs / det;
         let beta = s_p * rhs / det;
@@ -324,7 +326,7 @@ impl CconeSolution {
     /// `r d/dr = ½ ζ d/dζ`. The order-2 Bessel equation is *not* used, so the residual of the
     /// paper's ODE is an independent check.
     pub fn branch_derivatives(&self, r: f64, branch: Branch) -> [f64; 5] {
-        if !(r > 0.0) {
+        if r.is_nan() || r <= 0.0 {
             return [f64::NAN; 5];
         }
         let zeta = self.zeta(r);
@@ -496,7 +498,7 @@ impl CconeSolution {
         let mut b = a;
         for _ in 0..256 {
             b += dir * l / 32.0;
-            if !(b > 0.0) {
+            if b.is_nan() || b <= 0.0 {
                 return None;
             }
             if g(b).signum() != ga.signum() {
@@ -513,7 +515,7 @@ impl CconeSolution {
         let mut a = r0;
         for _ in 0..4096 {
             let b = a + dir * l / 32.0;
-            if !(b > 0.0) {
+            if b.is_nan() || b <= 0.0 {
                 return None;
             }
             if h(b) <= 0.0 {

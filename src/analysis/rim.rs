@@ -1,5 +1,272 @@
-//! Rim observables (in progress).
+//! Rim observables of §II–III: the buckled region, the radial C_rr profile in a sector,
+//! the rim values of C_rr and C_θθ and their ratio, the rim width b (FWHM of the C_rr
+//! peak) and depth d, for d-cones and c-cones.
+
+use super::curvature::{analyze, TriangleCurvature};
+use crate::backend::cpu_eval::triangle_tensors;
+use crate::config::SceneConfig;
+use crate::scene::Scene;
+use serde::Serialize;
+use std::f64::consts::{PI, TAU};
 use std::path::Path;
-pub fn analyze_dir(_dir: &Path, _quiet: bool) -> Result<(), String> {
-    Err("rim analysis not implemented yet".into())
+
+/// Analysis settings (the paper's values by default).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct RimSettings {
+    /// Angular width of the profile sector (rad).
+    pub sector_width: f64,
+    /// Angle between the sector's centre line and the buckled region's (rad).
+    pub separation: f64,
+    /// Number of sectors averaged (evenly spaced, skipping the buckled region).
+    pub sectors: usize,
+    /// Angular bins used to find where the sheet lifts off the rim.
+    pub bins: usize,
+}
+
+impl Default for RimSettings {
+    fn default() -> Self {
+        RimSettings { sector_width: 0.05, separation: 5.0 * PI / 6.0, sectors: 1, bins: 120 }
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Buckle {
+    /// Azimuth of the buckled region's centre line and its angular width (rad).
+    pub center: f64,
+    pub width: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RimReport {
+    pub settings: RimSettings,
+    pub buckled_region: Option<Buckle>,
+    /// Centre lines of the sectors used (material angle, rad).
+    pub sector_centers: Vec<f64>,
+    /// Material radius of the rim contact (R, or R/sin θ₀ for c-cones).
+    pub rim_material_radius: f64,
+    /// Mean of the four largest C_rr near the peak (signed as the peak), the mean of their
+    /// C_θθ, and |C_rr/C_θθ|.
+    pub c_rr_rim: f64,
+    pub c_tt_rim: f64,
+    pub ratio: f64,
+    /// Material radius of the peak and the FWHM b of the C_rr peak.
+    pub peak_radius: f64,
+    pub width_b: f64,
+    /// Largest deviation d of the meridian from the straight line through its flanks.
+    /// None when the flanks 3b–6b lie outside the sheet.
+    pub depth_d: Option<f64>,
+    pub deflection: f64,
+    /// c-cones in force control: the analytic linear solution's C_rr peak and FWHM at the
+    /// same h, R, Y, ν, θ₀, F (§IV), and simulated/analytic peak ratio.
+    pub analytic_c_rr_peak: Option<f64>,
+    pub analytic_width_b: Option<f64>,
+    pub peak_ratio_to_analytic: Option<f64>,
+    pub pushing_force: Option<f64>,
+    pub reaction_force: Option<f64>,
+}
+
+/// Where the sheet lifts off the ring: per azimuthal bin, the closest approach of the
+/// sheet to the ring line; bins farther than twice the closest approach are lifted, and the
+/// longest circular run of lifted bins is the buckled region.
+pub fn buckled_region(x: &[f64], rim: f64, bins: usize) -> Option<Buckle> {
+    let mut near = vec![f64::INFINITY; bins];
+    for p in x.chunks(3) {
+        let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
+        if rho == 0.0 {
+            continue;
+        }
+        let psi = p[1].atan2(p[0]).rem_euclid(TAU);
+        let k = ((psi / TAU * bins as f64) as usize).min(bins - 1);
+        let d = ((rho - rim).powi(2) + p[2] * p[2]).sqrt();
+        near[k] = near[k].min(d);
+    }
+    let dmin = near.iter().cloned().fold(f64::INFINITY, f64::min);
+    if !dmin.is_finite() {
+        return None;
+    }
+    let lifted: Vec<bool> = near.iter().map(|&d| d > 2.0 * dmin).collect();
+    if lifted.iter().all(|&l| l) || !lifted.iter().any(|&l| l) {
+        return None;
+    }
+    // Longest circular run.
+    let start = lifted.iter().position(|&l| !l).unwrap();
+    let (mut best, mut best_start, mut run, mut run_start) = (0, 0, 0, 0);
+    for i in 1..=bins {
+        let k = (start + i) % bins;
+        if lifted[k] {
+            if run == 0 {
+                run_start = k;
+            }
+            run += 1;
+            if run > best {
+                best = run;
+                best_start = run_start;
+            }
+        } else {
+            run = 0;
+        }
+    }
+    let w = TAU / bins as f64;
+    Some(Buckle { center: ((best_start as f64 + best as f64 / 2.0) * w).rem_euclid(TAU), width: best as f64 * w })
+}
+
+fn angle_diff(a: f64, b: f64) -> f64 {
+    (a - b + PI).rem_euclid(TAU) - PI
+}
+
+pub fn report(scene: &Scene, x: &[f64], settings: RimSettings, pushing: Option<f64>, reaction: Option<f64>) -> Result<(RimReport, Vec<[f64; 3]>), String> {
+    let cfg = &scene.config;
+    let rim = cfg.container.as_ref().ok_or("the scene has no container: no rim to analyze")?.radius;
+    let sin0 = scene.lattice.half_angle.map(|t| t.sin()).unwrap_or(1.0);
+    let r_rim = rim / sin0;
+    let period = scene.lattice.period.unwrap_or(TAU);
+    let curv: Vec<[f64; 3]> = triangle_tensors(&scene.model, x).into_iter().map(|(_, c)| c).collect();
+    let tri = analyze(&scene.lattice, &curv);
+    let buckle = if scene.lattice.half_angle.is_some() { None } else { buckled_region(x, rim, settings.bins) };
+    // Material angle of the sector centre lines: the buckle's azimuth + separation (d-cones
+    // map material to space angles one to one); c-cones use the angle opposite the seam.
+    let base = match &buckle {
+        Some(b) => (b.center + settings.separation).rem_euclid(TAU),
+        None => 0.5 * period,
+    };
+    let mut centers = Vec::new();
+    for k in 0..settings.sectors.max(1) {
+        let c = (base + period * k as f64 / settings.sectors.max(1) as f64).rem_euclid(period);
+        if let Some(b) = &buckle {
+            if angle_diff(c, b.center).abs() < 0.5 * b.width + settings.sector_width {
+                continue;
+            }
+        }
+        centers.push(c);
+    }
+    if centers.is_empty() {
+        centers.push(base);
+    }
+    // Profile: (r, C_rr, C_θθ) of triangles in the sectors, by radius.
+    let mut prof: Vec<&TriangleCurvature> = tri
+        .iter()
+        .enumerate()
+        .filter(|(t, tc)| scene.model.bend_area[*t] > 0.0 && centers.iter().any(|&c| angle_diff(tc.theta, c).abs() <= 0.5 * settings.sector_width))
+        .map(|(_, tc)| tc)
+        .collect();
+    prof.sort_by(|a, b| a.r.partial_cmp(&b.r).unwrap());
+    if prof.len() < 8 {
+        return Err(format!("only {} triangles in the profile sector: the lattice is too coarse for a sector of {} rad", prof.len(), settings.sector_width));
+    }
+    let profile: Vec<[f64; 3]> = prof.iter().map(|t| [t.r, t.c_rr, t.c_tt]).collect();
+    // Rim peak: the extremum of C_rr within 0.25 R of the rim.
+    let near: Vec<usize> = (0..profile.len()).filter(|&i| (profile[i][0] - r_rim).abs() < 0.25 * rim).collect();
+    if near.is_empty() {
+        return Err("no profile triangles near the rim".into());
+    }
+    let ipk = *near.iter().max_by(|&&a, &&b| profile[a][1].abs().partial_cmp(&profile[b][1].abs()).unwrap()).unwrap();
+    let sign = profile[ipk][1].signum();
+    let mut order = near.clone();
+    order.sort_by(|&a, &b| (sign * profile[b][1]).partial_cmp(&(sign * profile[a][1])).unwrap());
+    let top: Vec<usize> = order.into_iter().take(4).collect();
+    let c_rr = top.iter().map(|&i| profile[i][1]).sum::<f64>() / top.len() as f64;
+    let c_tt = top.iter().map(|&i| profile[i][2]).sum::<f64>() / top.len() as f64;
+    // FWHM of the peak, on the radially ordered profile.
+    let half = 0.5 * sign * profile[ipk][1];
+    let crossing = |dir: isize| -> f64 {
+        let mut i = ipk as isize;
+        loop {
+            let j = i + dir;
+            if j < 0 || j as usize >= profile.len() {
+                return profile[i as usize][0];
+            }
+            let (a, b) = (profile[i as usize], profile[j as usize]);
+            if sign * b[1] < half {
+                let t = (sign * a[1] - half) / (sign * a[1] - sign * b[1]);
+                return a[0] + t * (b[0] - a[0]);
+            }
+            i = j;
+        }
+    };
+    let b = crossing(1) - crossing(-1);
+    // Depth: deviation of the meridian (ρ, z) in the sector from the straight line fitted
+    // to its flanks 3b–6b either side of the peak.
+    let mut mer: Vec<(f64, f64, f64)> = Vec::new(); // (r, rho, z)
+    for (v, p) in scene.lattice.rest.iter().enumerate() {
+        let r = (p[0] * p[0] + p[1] * p[1]).sqrt();
+        let th = crate::lattice::cone::angle(*p);
+        if centers.iter().any(|&c| angle_diff(th, c).abs() <= settings.sector_width) {
+            let q = &x[3 * v..3 * v + 3];
+            mer.push((r, (q[0] * q[0] + q[1] * q[1]).sqrt(), q[2]));
+        }
+    }
+    let rp = profile[ipk][0];
+    let flank: Vec<&(f64, f64, f64)> = mer.iter().filter(|m| ((m.0 - rp).abs() >= 3.0 * b) && ((m.0 - rp).abs() <= 6.0 * b)).collect();
+    let depth = if flank.len() >= 2 {
+        Some({
+        let n = flank.len() as f64;
+        let (sx, sy) = flank.iter().fold((0.0, 0.0), |a, m| (a.0 + m.1, a.1 + m.2));
+        let (mx, my) = (sx / n, sy / n);
+        let (sxx, sxy) = flank.iter().fold((0.0, 0.0), |a, m| (a.0 + (m.1 - mx).powi(2), a.1 + (m.1 - mx) * (m.2 - my)));
+        let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+        mer.iter()
+            .filter(|m| (m.0 - rp).abs() < 3.0 * b)
+            .map(|m| (m.2 - (my + slope * (m.1 - mx))).abs() / (1.0 + slope * slope).sqrt())
+            .fold(0.0, f64::max)
+        })
+    } else {
+        None
+    };
+    let c = scene.model.center;
+    let analytic = pushing
+        .and_then(|f| super::theory_cli::params_for(cfg, f))
+        .and_then(|p| super::ccone_theory::CconeSolution::new(&p).ok())
+        .and_then(|s| s.rim_peak());
+    let rep = RimReport {
+        analytic_c_rr_peak: analytic.map(|a| a.crr_peak),
+        analytic_width_b: analytic.map(|a| a.fwhm),
+        peak_ratio_to_analytic: analytic.map(|a| c_rr / a.crr_peak),
+        settings,
+        buckled_region: buckle,
+        sector_centers: centers,
+        rim_material_radius: r_rim,
+        c_rr_rim: c_rr,
+        c_tt_rim: c_tt,
+        ratio: (c_rr / c_tt).abs(),
+        peak_radius: rp,
+        width_b: b,
+        depth_d: depth,
+        deflection: x[3 * c + 2] / rim,
+        pushing_force: pushing,
+        reaction_force: reaction,
+    };
+    Ok((rep, profile))
+}
+
+/// `thinsheet analyze DIR`: read DIR/summary.json and DIR/state.vtu, write DIR/rim.json
+/// and DIR/profile.csv.
+pub fn analyze_dir(dir: &Path, quiet: bool) -> Result<(), String> {
+    let sp = dir.join("summary.json");
+    let text = std::fs::read_to_string(&sp).map_err(|e| format!("{}: cannot be read: {e}", sp.display()))?;
+    let js: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", sp.display()))?;
+    let cfg: SceneConfig = serde_json::from_value(js["config"].clone()).map_err(|e| format!("{}: field `config`: {e}", sp.display()))?;
+    cfg.validate(&sp.display().to_string()).map_err(|e| e.to_string())?;
+    let scene = Scene::build(&cfg);
+    let x = crate::io::state::read_positions(&dir.join("state.vtu"), scene.resolved.n_points)?;
+    let (rep, profile) = report(&scene, &x, RimSettings::default(), js["pushing_force"].as_f64(), js["reaction_force"].as_f64())?;
+    let mut csv = String::from("r,c_rr,c_tt\n");
+    for p in &profile {
+        csv.push_str(&format!("{:e},{:e},{:e}\n", p[0], p[1], p[2]));
+    }
+    crate::io::checkpoint::write_atomic(&dir.join("profile.csv"), csv.as_bytes()).map_err(|e| e.to_string())?;
+    let out = serde_json::to_string_pretty(&rep).unwrap();
+    crate::io::checkpoint::write_atomic(&dir.join("rim.json"), out.as_bytes()).map_err(|e| e.to_string())?;
+    if !quiet {
+        println!(
+            "rim: C_rr = {:.4e}, C_θθ = {:.4e}, |C_rr/C_θθ| = {:.4}, b = {:.4e}, d = {}, ε = {:.4}{}",
+            rep.c_rr_rim,
+            rep.c_tt_rim,
+            rep.ratio,
+            rep.width_b,
+            rep.depth_d.map(|d| format!("{d:.4e}")).unwrap_or("n/a (flanks outside the sheet)".into()),
+            rep.deflection,
+            rep.buckled_region.as_ref().map(|b| format!(", buckled region at {:.3} rad, width {:.3} rad", b.center, b.width)).unwrap_or_default()
+        );
+    }
+    Ok(())
 }
