@@ -65,7 +65,11 @@ pub struct Series {
 impl Series {
     /// A series from a label, its points and a style.
     pub fn new(label: impl Into<String>, points: Vec<(f64, f64)>, style: Style) -> Self {
-        Self { label: label.into(), points, style }
+        Self {
+            label: label.into(),
+            points,
+            style,
+        }
     }
 }
 
@@ -111,10 +115,20 @@ impl Chart {
 pub enum PlotError {
     /// Drawing or writing the file failed (e.g. the directory does not exist).
     #[error("{}: cannot write the chart: {message}", path.display())]
-    Draw { path: PathBuf, message: String },
+    Draw {
+        /// The file being written.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
     /// The arguments do not fit together (e.g. `points` and `values` of different lengths).
     #[error("{}: {message}", path.display())]
-    InvalidInput { path: PathBuf, message: String },
+    InvalidInput {
+        /// The first file that would have been written.
+        path: PathBuf,
+        /// What does not fit.
+        message: String,
+    },
 }
 
 /// Writes `chart` to `stem.svg` and `stem.png` (900×600) and returns the two paths.
@@ -127,7 +141,13 @@ pub enum PlotError {
 /// line); a chart with no drawable point says "no data". Errors come only from the file
 /// system or the drawing library, never from the data.
 pub fn write_chart(chart: &Chart, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
-    render_both(stem, &ChartDrawing { chart, prepared: prepare(chart) })
+    render_both(
+        stem,
+        &ChartDrawing {
+            chart,
+            prepared: prepare(chart),
+        },
+    )
 }
 
 /// Writes a scatter map of a sheet to `stem.svg` and `stem.png` and returns the two paths:
@@ -151,7 +171,11 @@ pub fn write_scatter_map(
     if points.len() != values.len() {
         return Err(PlotError::InvalidInput {
             path: with_ext(stem, "svg"),
-            message: format!("scatter map: {} points but {} values", points.len(), values.len()),
+            message: format!(
+                "scatter map: {} points but {} values",
+                points.len(),
+                values.len()
+            ),
         });
     }
     let valid = points
@@ -160,7 +184,16 @@ pub fn write_scatter_map(
         .filter(|((x, y), v)| x.is_finite() && y.is_finite() && v.is_finite())
         .map(|(&p, &v)| (p, v))
         .collect();
-    render_both(stem, &ScatterMap { title, x_label, y_label, colorbar_label, valid })
+    render_both(
+        stem,
+        &ScatterMap {
+            title,
+            x_label,
+            y_label,
+            colorbar_label,
+            valid,
+        },
+    )
 }
 
 /// The viridis colour map (matplotlib's default: perceptually uniform, readable in grey scale
@@ -178,19 +211,71 @@ pub fn viridis(t: f64) -> [u8; 3] {
 
 /// matplotlib's viridis at entries `round(i × 255 / 64)`, i = 0…64.
 const VIRIDIS: [[u8; 3]; 65] = [
-    [68, 1, 84], [70, 7, 90], [71, 13, 96], [71, 19, 101], [72, 24, 106],
-    [72, 29, 111], [72, 35, 116], [72, 40, 120], [71, 45, 123], [70, 50, 126],
-    [69, 55, 129], [68, 59, 132], [66, 64, 134], [64, 69, 136], [62, 73, 137],
-    [61, 78, 138], [59, 82, 139], [57, 86, 140], [55, 91, 141], [53, 95, 141],
-    [51, 99, 141], [49, 103, 142], [47, 107, 142], [46, 111, 142], [44, 114, 142],
-    [42, 118, 142], [41, 122, 142], [39, 126, 142], [38, 130, 142], [37, 133, 142],
-    [35, 137, 142], [34, 141, 141], [33, 145, 140], [32, 147, 140], [31, 151, 139],
-    [30, 155, 138], [31, 159, 136], [31, 162, 135], [33, 166, 133], [36, 170, 131],
-    [39, 173, 129], [44, 177, 126], [49, 181, 123], [55, 184, 120], [61, 188, 116],
-    [68, 191, 112], [76, 194, 108], [84, 197, 104], [92, 200, 99], [101, 203, 94],
-    [110, 206, 88], [119, 209, 83], [129, 211, 77], [139, 214, 70], [149, 216, 64],
-    [160, 218, 57], [170, 220, 50], [181, 222, 43], [192, 223, 37], [202, 225, 31],
-    [213, 226, 26], [223, 227, 24], [234, 229, 26], [244, 230, 30], [253, 231, 37],
+    [68, 1, 84],
+    [70, 7, 90],
+    [71, 13, 96],
+    [71, 19, 101],
+    [72, 24, 106],
+    [72, 29, 111],
+    [72, 35, 116],
+    [72, 40, 120],
+    [71, 45, 123],
+    [70, 50, 126],
+    [69, 55, 129],
+    [68, 59, 132],
+    [66, 64, 134],
+    [64, 69, 136],
+    [62, 73, 137],
+    [61, 78, 138],
+    [59, 82, 139],
+    [57, 86, 140],
+    [55, 91, 141],
+    [53, 95, 141],
+    [51, 99, 141],
+    [49, 103, 142],
+    [47, 107, 142],
+    [46, 111, 142],
+    [44, 114, 142],
+    [42, 118, 142],
+    [41, 122, 142],
+    [39, 126, 142],
+    [38, 130, 142],
+    [37, 133, 142],
+    [35, 137, 142],
+    [34, 141, 141],
+    [33, 145, 140],
+    [32, 147, 140],
+    [31, 151, 139],
+    [30, 155, 138],
+    [31, 159, 136],
+    [31, 162, 135],
+    [33, 166, 133],
+    [36, 170, 131],
+    [39, 173, 129],
+    [44, 177, 126],
+    [49, 181, 123],
+    [55, 184, 120],
+    [61, 188, 116],
+    [68, 191, 112],
+    [76, 194, 108],
+    [84, 197, 104],
+    [92, 200, 99],
+    [101, 203, 94],
+    [110, 206, 88],
+    [119, 209, 83],
+    [129, 211, 77],
+    [139, 214, 70],
+    [149, 216, 64],
+    [160, 218, 57],
+    [170, 220, 50],
+    [181, 222, 43],
+    [192, 223, 37],
+    [202, 225, 31],
+    [213, 226, 26],
+    [223, 227, 24],
+    [234, 229, 26],
+    [244, 230, 30],
+    [253, 231, 37],
 ];
 
 fn viridis_color(t: f64) -> RGBColor {
@@ -213,7 +298,11 @@ pub fn format_tick(v: f64) -> String {
         // Six significant digits hide the rounding noise of computed tick positions.
         let decimals = (5 - a.log10().floor() as i32).clamp(0, 8) as usize;
         let s = format!("{a:.decimals$}");
-        let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.') } else { &s };
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            &s
+        };
         format!("{sign}{s}")
     } else {
         let (m, e) = mantissa_exponent(a);
@@ -300,7 +389,10 @@ trait Drawing {
 fn render_both(stem: &Path, drawing: &impl Drawing) -> Result<Vec<PathBuf>, PlotError> {
     let svg = with_ext(stem, "svg");
     let png = with_ext(stem, "png");
-    let fail = |path: &Path, message: String| PlotError::Draw { path: path.to_path_buf(), message };
+    let fail = |path: &Path, message: String| PlotError::Draw {
+        path: path.to_path_buf(),
+        message,
+    };
     ensure_fonts().map_err(|m| fail(&svg, m))?;
     let guarded = |path: &Path, f: &dyn Fn() -> Result<(), String>| {
         catch_unwind(AssertUnwindSafe(f))
@@ -337,7 +429,9 @@ fn titled<DB: DrawingBackend>(
     if title.is_empty() {
         return Ok(root.margin(12, 0, 0, 0));
     }
-    root.margin(10, 0, 0, 0).titled(title, font(TITLE_SIZE)).map_err(draw_err)
+    root.margin(10, 0, 0, 0)
+        .titled(title, font(TITLE_SIZE))
+        .map_err(draw_err)
 }
 
 /// Pixel width of the widest of `labels`.
@@ -355,20 +449,30 @@ fn max_text_width<DB: DrawingBackend>(
 }
 
 /// Draws a frame around a chart's plotting area.
-fn frame<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: (std::ops::Range<i32>, std::ops::Range<i32>)) -> Result<(), String> {
+fn frame<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    plot: (std::ops::Range<i32>, std::ops::Range<i32>),
+) -> Result<(), String> {
     let (xs, ys) = plot;
-    root.draw(&Rectangle::new([(xs.start, ys.start), (xs.end - 1, ys.end - 1)], BLACK.stroke_width(1)))
-        .map_err(draw_err)
+    root.draw(&Rectangle::new(
+        [(xs.start, ys.start), (xs.end - 1, ys.end - 1)],
+        BLACK.stroke_width(1),
+    ))
+    .map_err(draw_err)
 }
 
 /// Grey "no data" in the middle of `plot` (pixel ranges of the root area).
-fn no_data<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: (std::ops::Range<i32>, std::ops::Range<i32>)) -> Result<(), String> {
+fn no_data<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    plot: (std::ops::Range<i32>, std::ops::Range<i32>),
+) -> Result<(), String> {
     let (xs, ys) = plot;
     let style = font(DESC_SIZE + 4.0)
         .color(&RGBColor(110, 110, 110))
         .pos(Pos::new(HPos::Center, VPos::Center));
     let centre = ((xs.start + xs.end) / 2, (ys.start + ys.end) / 2);
-    root.draw(&Text::new("no data", centre, style)).map_err(draw_err)
+    root.draw(&Text::new("no data", centre, style))
+        .map_err(draw_err)
 }
 
 /// Axis range with a margin around the data: 5 % on linear axes, 5 % of the decades on
@@ -412,7 +516,9 @@ fn axis_range(data: Option<(f64, f64)>, log: bool) -> (f64, f64) {
 }
 
 fn bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
-    values.fold(None, |r, v| Some(r.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v)))))
+    values.fold(None, |r, v| {
+        Some(r.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))))
+    })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -503,7 +609,10 @@ fn marker_shape(shape: usize) -> Vec<(i32, i32)> {
         0 => (0..16)
             .map(|k| {
                 let a = std::f64::consts::TAU * f64::from(k) / 16.0;
-                ((4.5 * a.cos()).round() as i32, (4.5 * a.sin()).round() as i32)
+                (
+                    (4.5 * a.cos()).round() as i32,
+                    (4.5 * a.sin()).round() as i32,
+                )
             })
             .collect(),
         1 => vec![(0, -6), (5, 3), (-5, 3)],
@@ -544,7 +653,12 @@ impl ChartDrawing<'_> {
             .collect()
     }
 
-    fn draw_in<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, x: Axis, y: Axis) -> Result<(), String> {
+    fn draw_in<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        x: Axis,
+        y: Axis,
+    ) -> Result<(), String> {
         let chart = self.chart;
         let body = titled(root, &chart.title)?;
         let x_fmt = x.formatter();
@@ -553,7 +667,11 @@ impl ChartDrawing<'_> {
         // Legend box size.
         let entries = self.legend_entries();
         let row = (LEGEND_SIZE * 1.35).round() as i32;
-        let text_w = max_text_width(root, entries.iter().map(|(_, l)| l.to_string()), LEGEND_SIZE);
+        let text_w = max_text_width(
+            root,
+            entries.iter().map(|(_, l)| l.to_string()),
+            LEGEND_SIZE,
+        );
         let legend = (!entries.is_empty()).then(|| {
             (
                 3 * LEGEND_PAD + LEGEND_SAMPLE + text_w as i32,
@@ -601,7 +719,8 @@ impl ChartDrawing<'_> {
             let (line, fill) = (s.color.stroke_width(2), s.color.filled());
             if s.line {
                 for run in &s.runs {
-                    ctx.draw_series(LineSeries::new(run.iter().copied(), line)).map_err(draw_err)?;
+                    ctx.draw_series(LineSeries::new(run.iter().copied(), line))
+                        .map_err(draw_err)?;
                 }
             }
             if let Some(marker) = &s.marker {
@@ -626,8 +745,12 @@ impl ChartDrawing<'_> {
             let top_left = match place {
                 LegendPlace::Right => (xs.end + 14, ys.start),
                 LegendPlace::Inside(SeriesLabelPosition::UpperLeft) => (xs.start + m, ys.start + m),
-                LegendPlace::Inside(SeriesLabelPosition::LowerLeft) => (xs.start + m, ys.end - m - size.1),
-                LegendPlace::Inside(SeriesLabelPosition::LowerRight) => (xs.end - m - size.0, ys.end - m - size.1),
+                LegendPlace::Inside(SeriesLabelPosition::LowerLeft) => {
+                    (xs.start + m, ys.end - m - size.1)
+                }
+                LegendPlace::Inside(SeriesLabelPosition::LowerRight) => {
+                    (xs.end - m - size.0, ys.end - m - size.1)
+                }
                 LegendPlace::Inside(_) => (xs.end - m - size.0, ys.start + m),
             };
             self.draw_legend(root, &entries, top_left, size, row)?;
@@ -692,25 +815,41 @@ impl ChartDrawing<'_> {
         (w, h): (i32, i32),
         row: i32,
     ) -> Result<(), String> {
-        root.draw(&Rectangle::new([(x, y), (x + w, y + h)], WHITE.mix(0.9).filled()))
-            .map_err(draw_err)?;
-        root.draw(&Rectangle::new([(x, y), (x + w, y + h)], RGBColor(160, 160, 160).stroke_width(1)))
-            .map_err(draw_err)?;
+        root.draw(&Rectangle::new(
+            [(x, y), (x + w, y + h)],
+            WHITE.mix(0.9).filled(),
+        ))
+        .map_err(draw_err)?;
+        root.draw(&Rectangle::new(
+            [(x, y), (x + w, y + h)],
+            RGBColor(160, 160, 160).stroke_width(1),
+        ))
+        .map_err(draw_err)?;
         let text = font(LEGEND_SIZE).pos(Pos::new(HPos::Left, VPos::Center));
         for (k, &(i, label)) in entries.iter().enumerate() {
             let s = &self.prepared.series[i];
             let cy = y + LEGEND_PAD + row * k as i32 + row / 2;
             let x0 = x + LEGEND_PAD;
             if s.line {
-                root.draw(&PathElement::new(vec![(x0, cy), (x0 + LEGEND_SAMPLE, cy)], s.color.stroke_width(2)))
-                    .map_err(draw_err)?;
+                root.draw(&PathElement::new(
+                    vec![(x0, cy), (x0 + LEGEND_SAMPLE, cy)],
+                    s.color.stroke_width(2),
+                ))
+                .map_err(draw_err)?;
             }
             if let Some(marker) = &s.marker {
-                root.draw(&(EmptyElement::at((x0 + LEGEND_SAMPLE / 2, cy)) + Polygon::new(marker.clone(), s.color.filled())))
-                    .map_err(draw_err)?;
-            }
-            root.draw(&Text::new(label.to_string(), (x0 + LEGEND_SAMPLE + LEGEND_PAD, cy), text.clone()))
+                root.draw(
+                    &(EmptyElement::at((x0 + LEGEND_SAMPLE / 2, cy))
+                        + Polygon::new(marker.clone(), s.color.filled())),
+                )
                 .map_err(draw_err)?;
+            }
+            root.draw(&Text::new(
+                label.to_string(),
+                (x0 + LEGEND_SAMPLE + LEGEND_PAD, cy),
+                text.clone(),
+            ))
+            .map_err(draw_err)?;
         }
         Ok(())
     }
@@ -767,7 +906,13 @@ impl Axis {
     /// [`format_tick`] otherwise.
     fn formatter(&self) -> impl Fn(&f64) -> String {
         let wide_log = self.log && (self.hi / self.lo).log10() >= 3.0;
-        move |v: &f64| if wide_log { format_log_tick(*v) } else { format_tick(*v) }
+        move |v: &f64| {
+            if wide_log {
+                format_log_tick(*v)
+            } else {
+                format_tick(*v)
+            }
+        }
     }
 
     /// Multiples of `step` inside the axis range.
@@ -780,7 +925,9 @@ impl Axis {
         if !(k0.is_finite() && k1.is_finite()) || k1 - k0 > 1000.0 {
             return Vec::new();
         }
-        (0..=(k1 - k0) as i64).map(|i| (k0 + i as f64) * step).collect()
+        (0..=(k1 - k0) as i64)
+            .map(|i| (k0 + i as f64) * step)
+            .collect()
     }
 
     /// Linear bold ticks for at most about `max` labels, or the minor ticks between them.
@@ -801,7 +948,9 @@ impl Axis {
 
     /// `m × 10^d` as the nearest double to the decimal number (nicer labels than `powi`).
     fn decimal(m: u32, d: i32) -> f64 {
-        format!("{m}e{d}").parse().unwrap_or_else(|_| f64::from(m) * 10f64.powi(d))
+        format!("{m}e{d}")
+            .parse()
+            .unwrap_or_else(|_| f64::from(m) * 10f64.powi(d))
     }
 
     /// Logarithmic ticks: powers of ten (every 1st, 2nd, 5th, 10th, … so that about `max`
@@ -852,11 +1001,16 @@ impl Ranged for Axis {
         let t = self.fraction(*value);
         let p = f64::from(limit.0) + t * (f64::from(limit.1) - f64::from(limit.0));
         // Far-off (or NaN) positions are pinned instead of overflowing the pixel type.
-        if p.is_nan() { limit.0 } else { p.clamp(-1e6, 1e6).round() as i32 }
+        if p.is_nan() {
+            limit.0
+        } else {
+            p.clamp(-1e6, 1e6).round() as i32
+        }
     }
 
     fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
-        let minor = hint.weight().allow_light_points() && hint.max_num_points() > hint.bold_points();
+        let minor =
+            hint.weight().allow_light_points() && hint.max_num_points() > hint.bold_points();
         let max = hint.bold_points();
         if max == 0 {
             return Vec::new();
@@ -910,7 +1064,9 @@ impl Drawing for ScatterMap<'_> {
                 .map_err(draw_err)
         };
         // Equal scales: widen the range of the axis with fewer units per pixel.
-        let (pw, ph) = build_map((0.0, 1.0), (0.0, 1.0))?.plotting_area().dim_in_pixel();
+        let (pw, ph) = build_map((0.0, 1.0), (0.0, 1.0))?
+            .plotting_area()
+            .dim_in_pixel();
         let (pw, ph) = (f64::from(pw.max(1)), f64::from(ph.max(1)));
         let s = ((x1 - x0) / pw).max((y1 - y0) / ph);
         let (cx, cy) = (x0 / 2.0 + x1 / 2.0, y0 / 2.0 + y1 / 2.0);
@@ -959,7 +1115,11 @@ impl Drawing for ScatterMap<'_> {
         // Colour bar, as tall as the plot, with ticks on its right and the label beyond.
         const BAR_WIDTH: u32 = 26;
         let c_axis = Axis::new((c0, c1), false);
-        let tick_w = max_text_width(root, c_axis.key_points(7).iter().map(|v| format_tick(*v)), TICK_SIZE);
+        let tick_w = max_text_width(
+            root,
+            c_axis.key_points(7).iter().map(|v| format_tick(*v)),
+            TICK_SIZE,
+        );
         let label_area = tick_w + 16;
         let (bar_xs, bar_ys) = bar_area.get_pixel_range();
         let mut bar = ChartBuilder::on(&bar_area)
@@ -993,8 +1153,12 @@ impl Drawing for ScatterMap<'_> {
         let label = font(DESC_SIZE)
             .transform(FontTransform::Rotate270)
             .pos(Pos::new(HPos::Center, VPos::Center));
-        let label_x = bar_xs.start + (10 + BAR_WIDTH + label_area) as i32 + (DESC_SIZE * 0.7) as i32;
-        let centre = (label_x.min(bar_xs.end - (DESC_SIZE * 0.6) as i32), (plot.1.start + plot.1.end) / 2);
+        let label_x =
+            bar_xs.start + (10 + BAR_WIDTH + label_area) as i32 + (DESC_SIZE * 0.7) as i32;
+        let centre = (
+            label_x.min(bar_xs.end - (DESC_SIZE * 0.6) as i32),
+            (plot.1.start + plot.1.end) / 2,
+        );
         root.draw(&Text::new(self.colorbar_label.to_string(), centre, label))
             .map_err(draw_err)?;
         Ok(())
@@ -1021,23 +1185,47 @@ mod tests {
     #[test]
     fn viridis_matches_matplotlib() {
         // matplotlib's viridis at 0, 0.25, 0.5, 0.75, 1.
-        let reference = [(68, 1, 84), (59, 82, 139), (33, 145, 140), (94, 201, 98), (253, 231, 37)];
+        let reference = [
+            (68, 1, 84),
+            (59, 82, 139),
+            (33, 145, 140),
+            (94, 201, 98),
+            (253, 231, 37),
+        ];
         assert_eq!(viridis(f64::NAN), viridis(-1.0));
         for (k, &(r, g, b)) in reference.iter().enumerate() {
             let c = viridis(k as f64 / 4.0);
             for (got, want) in [(c[0], r), (c[1], g), (c[2], b)] {
-                assert!((i32::from(got) - want).abs() <= 2, "{k}: {c:?} vs {:?}", (r, g, b));
+                assert!(
+                    (i32::from(got) - want).abs() <= 2,
+                    "{k}: {c:?} vs {:?}",
+                    (r, g, b)
+                );
             }
         }
     }
 
     #[test]
     fn ranges_are_never_degenerate() {
-        for data in [Some((1.0, 1.0)), Some((0.0, 0.0)), Some((-f64::MAX, f64::MAX)), Some((5e-324, 5e-324)), None] {
+        for data in [
+            Some((1.0, 1.0)),
+            Some((0.0, 0.0)),
+            Some((-f64::MAX, f64::MAX)),
+            Some((5e-324, 5e-324)),
+            None,
+        ] {
             let (a, b) = axis_range(data, false);
-            assert!(a.is_finite() && b.is_finite() && a < b && (b - a).is_finite(), "{data:?}");
+            assert!(
+                a.is_finite() && b.is_finite() && a < b && (b - a).is_finite(),
+                "{data:?}"
+            );
         }
-        for data in [Some((1.0, 1.0)), Some((1e-300, 1e300)), Some((2.0, 5.0)), None] {
+        for data in [
+            Some((1.0, 1.0)),
+            Some((1e-300, 1e300)),
+            Some((2.0, 5.0)),
+            None,
+        ] {
             let (a, b) = axis_range(data, true);
             assert!(a > 0.0 && b.is_finite() && a < b, "{data:?}");
         }

@@ -49,7 +49,11 @@ pub struct Field<'a> {
 impl<'a> Field<'a> {
     /// A field of `components` values per point or cell.
     pub fn new(name: &'a str, components: usize, data: &'a [f64]) -> Self {
-        Self { name, components, data }
+        Self {
+            name,
+            components,
+            data,
+        }
     }
 
     /// A scalar field: one value per point or cell.
@@ -124,14 +128,17 @@ pub enum VtuError {
     /// The operating system refused to read, write, sync or rename.
     #[error("{}: {action}: {source}", path.display())]
     Io {
+        /// The file (for a failed write: the target, not the temporary file).
         path: PathBuf,
         /// What was being done, e.g. "cannot create temporary file".
         action: String,
+        /// The operating system's error.
         source: io::Error,
     },
     /// A point coordinate or a field value is NaN or infinite; nothing was written.
     #[error("cannot write {}: {}", path.display(), non_finite_message(field.as_deref(), *location, *index, *component, *components, *value))]
     NonFinite {
+        /// The file that was not written.
         path: PathBuf,
         /// The field name, or `None` for the point coordinates.
         field: Option<String>,
@@ -147,16 +154,42 @@ pub enum VtuError {
     },
     /// The arguments of [`write_vtu`] are inconsistent (wrong lengths, bad index, bad name).
     #[error("cannot write {}: {message}", path.display())]
-    InvalidInput { path: PathBuf, message: String },
+    InvalidInput {
+        /// The file that was not written.
+        path: PathBuf,
+        /// What is inconsistent.
+        message: String,
+    },
     /// The file is not well-formed XML (or not UTF-8).
     #[error("{}: malformed XML at line {line}: {message}", path.display())]
-    Malformed { path: PathBuf, line: usize, message: String },
+    Malformed {
+        /// The file read.
+        path: PathBuf,
+        /// 1-based line of the problem.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
     /// The XML is fine but is not a valid unstructured grid (missing Points, wrong counts, …).
     #[error("{}: invalid .vtu{}: {message}", path.display(), line.map(|l| format!(" at line {l}")).unwrap_or_default())]
-    Invalid { path: PathBuf, line: Option<usize>, message: String },
+    Invalid {
+        /// The file read.
+        path: PathBuf,
+        /// 1-based line of the problem, where known.
+        line: Option<usize>,
+        /// What is wrong.
+        message: String,
+    },
     /// A valid VTK file that this reader does not handle (binary data, other cell types, …).
     #[error("{}: unsupported .vtu{}: {message}", path.display(), line.map(|l| format!(" at line {l}")).unwrap_or_default())]
-    Unsupported { path: PathBuf, line: Option<usize>, message: String },
+    Unsupported {
+        /// The file read.
+        path: PathBuf,
+        /// 1-based line of the problem, where known.
+        line: Option<usize>,
+        /// What is wrong.
+        message: String,
+    },
 }
 
 fn non_finite_message(
@@ -171,7 +204,11 @@ fn non_finite_message(
         Some(f) => format!("field `{f}` has"),
         None => "the point coordinates have".to_string(),
     };
-    let which = if components > 1 { format!("component {component}: ") } else { String::new() };
+    let which = if components > 1 {
+        format!("component {component}: ")
+    } else {
+        String::new()
+    };
     format!("{what} a non-finite value at {location} {index} ({which}{value})")
 }
 
@@ -212,7 +249,10 @@ fn validate(
     point_data: &[Field],
     cell_data: &[Field],
 ) -> Result<(), VtuError> {
-    let invalid = |message: String| VtuError::InvalidInput { path: path.to_path_buf(), message };
+    let invalid = |message: String| VtuError::InvalidInput {
+        path: path.to_path_buf(),
+        message,
+    };
     for (index, p) in points.iter().enumerate() {
         if let Some(component) = p.iter().position(|v| !v.is_finite()) {
             return Err(VtuError::NonFinite {
@@ -253,7 +293,10 @@ fn validate(
                 )));
             }
             if fields[..i].iter().any(|f| f.name == field.name) {
-                return Err(invalid(format!("{section} field `{}` appears twice", field.name)));
+                return Err(invalid(format!(
+                    "{section} field `{}` appears twice",
+                    field.name
+                )));
             }
             if field.components == 0 {
                 return Err(invalid(format!("field `{}` has 0 components", field.name)));
@@ -336,7 +379,10 @@ fn push_float_array(out: &mut String, name: &str, components: usize, data: &[f64
 }
 
 fn push_int_array(out: &mut String, ty: &str, name: &str, values: impl Iterator<Item = u64>) {
-    let _ = writeln!(out, "        <DataArray type=\"{ty}\" Name=\"{name}\" format=\"ascii\">");
+    let _ = writeln!(
+        out,
+        "        <DataArray type=\"{ty}\" Name=\"{name}\" format=\"ascii\">"
+    );
     let mut in_line = 0;
     for v in values {
         if in_line == 0 {
@@ -395,7 +441,12 @@ fn render(
         "connectivity",
         triangles.as_flattened().iter().map(|&v| u64::from(v)),
     );
-    push_int_array(&mut out, "Int64", "offsets", (1..=triangles.len() as u64).map(|i| 3 * i));
+    push_int_array(
+        &mut out,
+        "Int64",
+        "offsets",
+        (1..=triangles.len() as u64).map(|i| 3 * i),
+    );
     push_int_array(
         &mut out,
         "UInt8",
@@ -441,11 +492,13 @@ fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), VtuError> {
     };
     let result = (|| -> Result<(), VtuError> {
         let mut w = BufWriter::new(file);
-        w.write_all(bytes).map_err(|e| io_err("cannot write temporary file", e))?;
+        w.write_all(bytes)
+            .map_err(|e| io_err("cannot write temporary file", e))?;
         let file = w
             .into_inner()
             .map_err(|e| io_err("cannot write temporary file", e.into_error()))?;
-        file.sync_all().map_err(|e| io_err("cannot sync temporary file", e))?;
+        file.sync_all()
+            .map_err(|e| io_err("cannot sync temporary file", e))?;
         drop(file);
         fs::rename(&tmp, path).map_err(|e| io_err("cannot rename temporary file over it", e))
     })();
@@ -493,25 +546,23 @@ pub fn read_vtu(path: &Path) -> Result<VtuData, VtuError> {
 
 /// Parses the bytes of a `.vtu` file; `path` is only used in error messages.
 fn parse_vtu(path: &Path, bytes: &[u8]) -> Result<VtuData, VtuError> {
-    let text = match std::str::from_utf8(bytes) {
-        Ok(t) => t,
-        Err(e) => {
-            let at = e.valid_up_to();
-            let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count();
-            if contains(bytes, b"<AppendedData") {
-                return Err(VtuError::Unsupported {
-                    path: path.to_path_buf(),
-                    line: Some(line),
-                    message: UNSUPPORTED_MODE.to_string(),
-                });
-            }
-            return Err(VtuError::Malformed {
-                path: path.to_path_buf(),
-                line,
-                message: "the file is not UTF-8 text".to_string(),
-            });
-        }
-    };
+    // Appended data (raw or base64, VTK's default mode) can hold any bytes, '<' included, so
+    // it is recognised before the XML is scanned.
+    if let Some(at) = find(bytes, b"<AppendedData") {
+        return Err(VtuError::Unsupported {
+            path: path.to_path_buf(),
+            line: Some(1 + bytes[..at].iter().filter(|&&b| b == b'\n').count()),
+            message: UNSUPPORTED_MODE.to_string(),
+        });
+    }
+    let text = std::str::from_utf8(bytes).map_err(|e| VtuError::Malformed {
+        path: path.to_path_buf(),
+        line: 1 + bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count(),
+        message: "the file is not UTF-8 text".to_string(),
+    })?;
     let root = xml::parse(text).map_err(|e| VtuError::Malformed {
         path: path.to_path_buf(),
         line: line_of(text, e.pos),
@@ -523,13 +574,17 @@ fn parse_vtu(path: &Path, bytes: &[u8]) -> Result<VtuData, VtuError> {
 const UNSUPPORTED_MODE: &str =
     "only ascii .vtu is supported; save with data mode ASCII in ParaView";
 
-fn contains(haystack: &[u8], needle: &[u8]) -> bool {
-    haystack.windows(needle.len()).any(|w| w == needle)
+/// Offset of the first occurrence of `needle` in `haystack`.
+fn find(haystack: &[u8], needle: &[u8]) -> Option<usize> {
+    haystack.windows(needle.len()).position(|w| w == needle)
 }
 
 /// 1-based line number of byte offset `pos`.
 fn line_of(text: &str, pos: usize) -> usize {
-    1 + text.as_bytes()[..pos.min(text.len())].iter().filter(|&&b| b == b'\n').count()
+    1 + text.as_bytes()[..pos.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
 }
 
 /// A parsed `<DataArray>`: numbers as `f64` (integers up to 2^53 are exact).
@@ -574,12 +629,11 @@ impl Reader<'_> {
             Some(other) => {
                 return Err(self.unsupported(
                     Some(root.pos),
-                    format!("VTKFile type is \"{other}\"; only UnstructuredGrid (.vtu) is supported"),
+                    format!(
+                        "VTKFile type is \"{other}\"; only UnstructuredGrid (.vtu) is supported"
+                    ),
                 ))
             }
-        }
-        if root.child("AppendedData").is_some() {
-            return Err(self.unsupported(None, UNSUPPORTED_MODE));
         }
         let grid = root
             .child("UnstructuredGrid")
@@ -613,11 +667,15 @@ impl Reader<'_> {
                 if arr.components != 3 {
                     return Err(self.invalid(
                         Some(arr.pos),
-                        format!("the Points array has {} components, expected 3", arr.components),
+                        format!(
+                            "the Points array has {} components, expected 3",
+                            arr.components
+                        ),
                     ));
                 }
                 self.check_len(&arr, n_points, "NumberOfPoints")?;
-                data.points.extend(arr.values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+                data.points
+                    .extend(arr.values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
             }
             None if n_points == 0 => {}
             None => {
@@ -631,7 +689,10 @@ impl Reader<'_> {
         // Cells.
         let cells = piece.child("Cells");
         let find = |name: &str| {
-            cells.and_then(|c| c.children_named("DataArray").find(|a| a.attr("Name") == Some(name)))
+            cells.and_then(|c| {
+                c.children_named("DataArray")
+                    .find(|a| a.attr("Name") == Some(name))
+            })
         };
         let (conn, offsets, types) = (find("connectivity"), find("offsets"), find("types"));
         if n_cells > 0 || conn.is_some() {
@@ -709,7 +770,15 @@ impl Reader<'_> {
                     if arr.name.is_empty() {
                         arr.name = format!("array{i}");
                     }
-                    self.check_len(&arr, n, if tag == "PointData" { "NumberOfPoints" } else { "NumberOfCells" })?;
+                    self.check_len(
+                        &arr,
+                        n,
+                        if tag == "PointData" {
+                            "NumberOfPoints"
+                        } else {
+                            "NumberOfCells"
+                        },
+                    )?;
                     arrays.push(arr);
                 }
             }
@@ -717,7 +786,10 @@ impl Reader<'_> {
                 out.extend(arrays.into_iter().map(|a| (a.name, a.components, a.values)));
             } else {
                 if arrays.len() != out.len()
-                    || arrays.iter().zip(out.iter()).any(|(a, o)| a.name != o.0 || a.components != o.1)
+                    || arrays
+                        .iter()
+                        .zip(out.iter())
+                        .any(|(a, o)| a.name != o.0 || a.components != o.1)
                 {
                     return Err(self.unsupported(
                         Some(piece.pos),
@@ -742,7 +814,10 @@ impl Reader<'_> {
             } else {
                 format!("an integer in 0..={max}")
             };
-            Err(self.invalid(Some(arr.pos), format!("\"{}\" holds {v}, expected {expected}", arr.name)))
+            Err(self.invalid(
+                Some(arr.pos),
+                format!("\"{}\" holds {v}, expected {expected}", arr.name),
+            ))
         }
     }
 
@@ -764,11 +839,17 @@ impl Reader<'_> {
     }
 
     fn count_attr(&self, el: &xml::Element, name: &str) -> Result<usize, VtuError> {
-        let v = el
-            .attr(name)
-            .ok_or_else(|| self.invalid(Some(el.pos), format!("<{}> has no {name} attribute", el.name)))?;
+        let v = el.attr(name).ok_or_else(|| {
+            self.invalid(
+                Some(el.pos),
+                format!("<{}> has no {name} attribute", el.name),
+            )
+        })?;
         v.trim().parse().map_err(|_| {
-            self.invalid(Some(el.pos), format!("{name}=\"{v}\" is not a non-negative integer"))
+            self.invalid(
+                Some(el.pos),
+                format!("{name}=\"{v}\" is not a non-negative integer"),
+            )
         })
     }
 
@@ -798,9 +879,23 @@ impl Reader<'_> {
         let is_float = matches!(ty, "Float32" | "Float64");
         let is_int = matches!(
             ty,
-            "Int8" | "Int16" | "Int32" | "Int64" | "UInt8" | "UInt16" | "UInt32" | "UInt64"
-                | "Char" | "UnsignedChar" | "Short" | "UnsignedShort" | "Int" | "UnsignedInt"
-                | "Long" | "UnsignedLong" | "IdType"
+            "Int8"
+                | "Int16"
+                | "Int32"
+                | "Int64"
+                | "UInt8"
+                | "UInt16"
+                | "UInt32"
+                | "UInt64"
+                | "Char"
+                | "UnsignedChar"
+                | "Short"
+                | "UnsignedShort"
+                | "Int"
+                | "UnsignedInt"
+                | "Long"
+                | "UnsignedLong"
+                | "IdType"
         );
         if !is_float && !is_int {
             return Err(self.unsupported(
@@ -834,7 +929,12 @@ impl Reader<'_> {
                 }
             }
         }
-        Ok(Array { name, components, values, pos: el.pos })
+        Ok(Array {
+            name,
+            components,
+            values,
+            pos: el.pos,
+        })
     }
 }
 
@@ -875,14 +975,20 @@ mod xml {
 
     impl<'a> Element<'a> {
         pub fn attr(&self, name: &str) -> Option<&str> {
-            self.attrs.iter().find(|(k, _)| *k == name).map(|(_, v)| v.as_ref())
+            self.attrs
+                .iter()
+                .find(|(k, _)| *k == name)
+                .map(|(_, v)| v.as_ref())
         }
 
         pub fn child(&self, name: &str) -> Option<&Element<'a>> {
             self.children.iter().find(|c| c.name == name)
         }
 
-        pub fn children_named<'s>(&'s self, name: &'s str) -> impl Iterator<Item = &'s Element<'a>> + 's {
+        pub fn children_named<'s>(
+            &'s self,
+            name: &'s str,
+        ) -> impl Iterator<Item = &'s Element<'a>> + 's {
             self.children.iter().filter(move |c| c.name == name)
         }
     }
@@ -895,7 +1001,10 @@ mod xml {
     }
 
     fn err<T>(pos: usize, message: impl Into<String>) -> Result<T, Error> {
-        Err(Error { pos, message: message.into() })
+        Err(Error {
+            pos,
+            message: message.into(),
+        })
     }
 
     /// Parses a whole document and returns its root element.
@@ -914,10 +1023,10 @@ mod xml {
                 p.pos = p.skip_past(after, "?>", "unterminated processing instruction")?;
             } else if let Some(after) = rest.strip_prefix("<![CDATA[") {
                 let start = p.pos + 9;
-                let end = after
-                    .find("]]>")
-                    .map(|i| start + i)
-                    .ok_or_else(|| Error { pos: p.pos, message: "unterminated CDATA section".into() })?;
+                let end = after.find("]]>").map(|i| start + i).ok_or_else(|| Error {
+                    pos: p.pos,
+                    message: "unterminated CDATA section".into(),
+                })?;
                 match stack.last_mut() {
                     Some(el) => el.text.push(&src[start..end]),
                     None => return err(p.pos, "CDATA outside the root element"),
@@ -936,10 +1045,18 @@ mod xml {
                 p.pos += 1;
                 let el = match stack.pop() {
                     Some(el) => el,
-                    None => return err(start, format!("closing tag </{name}> without an open element")),
+                    None => {
+                        return err(
+                            start,
+                            format!("closing tag </{name}> without an open element"),
+                        )
+                    }
                 };
                 if el.name != name {
-                    return err(start, format!("closing tag </{name}> does not match <{}>", el.name));
+                    return err(
+                        start,
+                        format!("closing tag </{name}> does not match <{}>", el.name),
+                    );
                 }
                 match stack.last_mut() {
                     Some(parent) => parent.children.push(el),
@@ -969,15 +1086,29 @@ mod xml {
                 match stack.last_mut() {
                     Some(el) => el.text.push(text),
                     None if text.trim().is_empty() => {}
-                    None => return err(p.pos, "text outside the root element (is this an XML file?)"),
+                    None => {
+                        return err(
+                            p.pos,
+                            "text outside the root element (is this an XML file?)",
+                        )
+                    }
                 }
                 p.pos = end;
             }
         }
         if let Some(open) = stack.last() {
-            return err(src.len(), format!("unexpected end of file inside <{}> (truncated file?)", open.name));
+            return err(
+                src.len(),
+                format!(
+                    "unexpected end of file inside <{}> (truncated file?)",
+                    open.name
+                ),
+            );
         }
-        root.ok_or(Error { pos: src.len(), message: "no root element (empty file?)".into() })
+        root.ok_or(Error {
+            pos: src.len(),
+            message: "no root element (empty file?)".into(),
+        })
     }
 
     struct Parser<'a> {
@@ -1020,7 +1151,9 @@ mod xml {
         fn name(&mut self) -> Result<&'a str, Error> {
             let rest = &self.src[self.pos..];
             let len = rest
-                .find(|c: char| c.is_ascii_whitespace() || matches!(c, '/' | '>' | '=' | '<' | '"' | '\''))
+                .find(|c: char| {
+                    c.is_ascii_whitespace() || matches!(c, '/' | '>' | '=' | '<' | '"' | '\'')
+                })
                 .unwrap_or(rest.len());
             if len == 0 {
                 return err(self.pos, "expected a name");
@@ -1032,7 +1165,11 @@ mod xml {
         /// Parses a start tag after its `<`; returns the element and whether it ended in `/>`.
         fn start_tag(&mut self, start: usize) -> Result<(Element<'a>, bool), Error> {
             let name = self.name()?;
-            let mut el = Element { name, pos: start, ..Element::default() };
+            let mut el = Element {
+                name,
+                pos: start,
+                ..Element::default()
+            };
             loop {
                 let before = self.pos;
                 self.skip_ws();
@@ -1049,23 +1186,35 @@ mod xml {
                     return err(start, format!("unexpected end of file in the <{name}> tag"));
                 }
                 if self.pos == before {
-                    return err(self.pos, format!("expected white space between attributes of <{name}>"));
+                    return err(
+                        self.pos,
+                        format!("expected white space between attributes of <{name}>"),
+                    );
                 }
                 let key = self.name()?;
                 self.skip_ws();
                 if !self.src[self.pos..].starts_with('=') {
-                    return err(self.pos, format!("expected '=' after attribute {key} of <{name}>"));
+                    return err(
+                        self.pos,
+                        format!("expected '=' after attribute {key} of <{name}>"),
+                    );
                 }
                 self.pos += 1;
                 self.skip_ws();
                 let quote = match self.src[self.pos..].chars().next() {
                     Some(q @ ('"' | '\'')) => q,
-                    _ => return err(self.pos, format!("expected a quoted value for attribute {key}")),
+                    _ => {
+                        return err(
+                            self.pos,
+                            format!("expected a quoted value for attribute {key}"),
+                        )
+                    }
                 };
                 let vstart = self.pos + 1;
-                let vlen = self.src[vstart..]
-                    .find(quote)
-                    .ok_or_else(|| Error { pos: self.pos, message: format!("unterminated value of attribute {key}") })?;
+                let vlen = self.src[vstart..].find(quote).ok_or_else(|| Error {
+                    pos: self.pos,
+                    message: format!("unterminated value of attribute {key}"),
+                })?;
                 let raw = &self.src[vstart..vstart + vlen];
                 if raw.contains('<') {
                     return err(vstart, format!("'<' in the value of attribute {key}"));
@@ -1101,7 +1250,10 @@ mod xml {
                 "quot" => '"',
                 "apos" => '\'',
                 _ => {
-                    let code = if let Some(hex) = entity.strip_prefix("#x").or_else(|| entity.strip_prefix("#X")) {
+                    let code = if let Some(hex) = entity
+                        .strip_prefix("#x")
+                        .or_else(|| entity.strip_prefix("#X"))
+                    {
                         u32::from_str_radix(hex, 16).ok()?
                     } else {
                         entity.strip_prefix('#')?.parse().ok()?
@@ -1134,7 +1286,16 @@ mod tests {
 
     #[test]
     fn scanner_rejects_bad_nesting_and_truncation() {
-        for bad in ["<a><b></a></b>", "<a><b>", "<a", "<a k=1/>", "x", "", "<a></a><b/>", "<a k='1' k='2'/>"] {
+        for bad in [
+            "<a><b></a></b>",
+            "<a><b>",
+            "<a",
+            "<a k=1/>",
+            "x",
+            "",
+            "<a></a><b/>",
+            "<a k='1' k='2'/>",
+        ] {
             assert!(xml::parse(bad).is_err(), "{bad:?} was accepted");
         }
         let deep = "<a>".repeat(1000);
@@ -1143,7 +1304,18 @@ mod tests {
 
     #[test]
     fn float_format_round_trips() {
-        for v in [0.0, -0.0, 1.0, 0.1, 1e-300, 5e-324, -1.7976931348623157e308, 123456.789, 1e15, 1e-4] {
+        for v in [
+            0.0,
+            -0.0,
+            1.0,
+            0.1,
+            1e-300,
+            5e-324,
+            -1.7976931348623157e308,
+            123456.789,
+            1e15,
+            1e-4,
+        ] {
             let mut s = String::new();
             push_f64(&mut s, v);
             assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{s}");
