@@ -2,6 +2,7 @@
 
 pub mod ccone_theory;
 pub mod curvature;
+pub mod figures;
 pub mod kelvin;
 pub mod plots;
 pub mod rim;

@@ -256,6 +256,21 @@ pub fn analyze_dir(dir: &Path, quiet: bool) -> Result<(), String> {
     crate::io::checkpoint::write_atomic(&dir.join("profile.csv"), csv.as_bytes()).map_err(|e| e.to_string())?;
     let out = serde_json::to_string_pretty(&rep).unwrap();
     crate::io::checkpoint::write_atomic(&dir.join("rim.json"), out.as_bytes()).map_err(|e| e.to_string())?;
+    // Figures: the profile (with the analytic c-cone curve), shape views, convergence.
+    let analytic = js["pushing_force"]
+        .as_f64()
+        .and_then(|f| super::theory_cli::params_for(&cfg, f))
+        .and_then(|p| super::ccone_theory::CconeSolution::new(&p).ok())
+        .map(|s| {
+            let (lo, hi) = (profile.first().unwrap()[0], profile.last().unwrap()[0]);
+            s.profile(lo.max(1e-6), hi, 600)
+        });
+    super::figures::profile(dir, &profile, analytic.as_deref(), &format!("C_rr profile ({})", cfg.name.clone().unwrap_or_default()))?;
+    let rr: Vec<f64> = (0..scene.lattice.n_points()).map(|v| scene.lattice.rest_radius(v)).collect();
+    super::figures::shape(dir, &x, &rr)?;
+    if let Ok(rows) = read_history(&dir.join("convergence.csv")) {
+        super::figures::convergence(dir, &rows, js["force_scale"].as_f64().unwrap_or(1.0))?;
+    }
     if !quiet {
         println!(
             "rim: C_rr = {:.4e}, C_θθ = {:.4e}, |C_rr/C_θθ| = {:.4}, b = {:.4e}, d = {}, ε = {:.4}{}",
@@ -269,4 +284,18 @@ pub fn analyze_dir(dir: &Path, quiet: bool) -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+/// Rows of a convergence.csv written by `run`.
+pub fn read_history(path: &Path) -> Result<Vec<crate::run::HistoryRow>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut rows = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let f: Vec<f64> = line.split(',').map(|v| v.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|e| format!("{}: line {}: {e}", path.display(), i + 1))?;
+        if f.len() != 6 {
+            return Err(format!("{}: line {}: expected 6 columns", path.display(), i + 1));
+        }
+        rows.push(crate::run::HistoryRow { iteration: f[0] as u64, evaluations: f[1] as u64, seconds: f[2], energy: f[3], max_force: f[4], rms_force: f[5] });
+    }
+    Ok(rows)
 }
