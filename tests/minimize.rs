@@ -176,3 +176,24 @@ fn an_absurd_time_step_is_reported_as_divergence_without_nan_outputs() {
     }
     assert!(!out.join("state.vtu").exists(), "a diverged state must not be written");
 }
+
+#[test]
+fn stability_checks_report_the_distance_between_minima() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
+    let st = bin()
+        .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--method", "lbfgs", "--perturb", "0.05", "--seed", "3", "--starts", "1"])
+        .status()
+        .unwrap();
+    assert_eq!(st.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("stability.json")).unwrap()).unwrap();
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for r in rows {
+        assert!(r["converged"].as_bool().unwrap());
+        let d = r["max_distance"].as_f64().unwrap();
+        assert!(d.is_finite() && d >= 0.0);
+        assert!(r["relative_energy_change"].as_f64().unwrap().abs() < 0.05);
+    }
+}
