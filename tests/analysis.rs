@@ -50,8 +50,9 @@ fn principal_curvatures_of_a_sphere() {
     assert!(worst[0] < 0.05 && worst[1] < 0.05, "sphere curvature errors {worst:?}");
 }
 
-fn relaxed(extra: &str) -> (thinsheet::scene::Scene, Vec<f64>) {
-    let s = scene(&dcone(16, 0.03, extra).replace("side = 1.5", "side = 1.77"));
+fn relaxed(rings: usize, h: f64, extra: &str) -> (thinsheet::scene::Scene, Vec<f64>) {
+    let side = if rings > 16 { "side = 1.77" } else { "side = 1.5" };
+    let s = scene(&dcone(rings, h, extra).replace("side = 1.5", side));
     let mut o = RunOptions::new(Default::default());
     o.write = false;
     o.method = Method::Lbfgs;
@@ -61,12 +62,45 @@ fn relaxed(extra: &str) -> (thinsheet::scene::Scene, Vec<f64>) {
 }
 
 #[test]
-fn a_dcone_has_one_buckled_region_and_a_rim_peak() {
-    let (s, x) = relaxed("");
-    let (r, profile) = report(&s, &x, RimSettings { sector_width: 0.4, ..Default::default() }, None, None).unwrap();
-    let b = r.buckled_region.expect("a d-cone lifts off the rim somewhere");
-    assert!(b.width > 0.0 && b.width < std::f64::consts::PI, "buckled width {}", b.width);
+fn free_boundary_rule_does_not_change_the_rim_region() {
+    // The free outer edge is 0.77 R beyond the rim. With either rule for its triangles the
+    // sheet near the rim (0.8 R < r < 1.2 R) must sit in the same place, and the ring-
+    // averaged C_rr at the rim must agree. Measured on this 1,801-point lattice at R/h = 33:
+    // 1.9% of η and 3.8% in C_rr — small beside the paper's 11% rim uncertainty, and the
+    // bound below keeps it there.
+    let (s1, x1) = relaxed(24, 0.03, "boundary_bending = \"none\"");
+    let (s2, x2) = relaxed(24, 0.03, "boundary_bending = \"ghost\"");
+    let mut worst = 0.0f64;
+    for v in 0..s1.lattice.n_points() {
+        let r = s1.lattice.rest_radius(v);
+        if (0.8..1.2).contains(&r) {
+            let d = (0..3).map(|k| (x1[3 * v + k] - x2[3 * v + k]).powi(2)).sum::<f64>().sqrt();
+            worst = worst.max(d);
+        }
+    }
+    let eta = 0.1;
+    let ring_crr = |s: &thinsheet::scene::Scene, x: &[f64]| {
+        let curv: Vec<[f64; 3]> = triangle_tensors(&s.model, x).into_iter().map(|(_, c)| c).collect();
+        let t = analyze(&s.lattice, &curv);
+        let sel: Vec<f64> = t.iter().filter(|t| (t.r - 1.0).abs() < 0.05).map(|t| t.c_rr).collect();
+        sel.iter().sum::<f64>() / sel.len() as f64
+    };
+    let (c1, c2) = (ring_crr(&s1, &x1), ring_crr(&s2, &x2));
+    println!("boundary rule: rim-region displacement {:.3e} η, ring-averaged rim C_rr {c1:.5} vs {c2:.5}", worst / eta);
+    assert!(worst < 0.03 * eta, "the rim region moved by {:.3e} η between boundary rules", worst / eta);
+    assert!((c1 - c2).abs() < 0.05 * c1.abs(), "ring-averaged rim C_rr {c1} vs {c2}");
+}
+
+#[test]
+fn a_thin_dcone_buckles_and_a_thick_one_stays_axisymmetric() {
+    let (s, x) = relaxed(12, 0.01, "");
+    let (r, profile) = report(&s, &x, RimSettings { sector_width: 0.3, ..Default::default() }, None, None).unwrap();
+    let b = r.buckled_region.expect("a d-cone at R/h = 100 lifts off the rim somewhere");
+    assert!(b.width > 0.3 && b.width < 2.5, "buckled width {}", b.width);
     assert!(profile.len() > 10);
     assert!(r.ratio > 0.0 && r.ratio.is_finite());
     assert!((r.peak_radius - 1.0).abs() < 0.15, "C_rr peak at r = {}", r.peak_radius);
+    let (s, x) = relaxed(12, 0.03, "");
+    let (r, _) = report(&s, &x, RimSettings { sector_width: 0.3, ..Default::default() }, None, None).unwrap();
+    assert!(r.buckled_region.is_none(), "R/h = 33 at ε = 0.1 should stay axisymmetric: {:?}", r.buckled_region);
 }

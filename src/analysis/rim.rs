@@ -67,8 +67,15 @@ pub struct RimReport {
 
 /// Where the sheet lifts off the ring: per azimuthal bin, the closest approach of the
 /// sheet to the ring line; bins farther than twice the closest approach are lifted, and the
-/// longest circular run of lifted bins is the buckled region.
-pub fn buckled_region(x: &[f64], rim: f64, bins: usize) -> Option<Buckle> {
+/// longest circular run of lifted bins is the buckled region. Bins are made coarse enough
+/// that each holds several points near the ring, and a run narrower than 0.1 rad or than
+/// two bins is lattice noise: an axisymmetric sheet has no buckled region.
+pub fn buckled_region(x: &[f64], rim: f64, max_bins: usize) -> Option<Buckle> {
+    let close = x
+        .chunks(3)
+        .filter(|p| ((p[0] * p[0] + p[1] * p[1]).sqrt() - rim).abs() < 0.1 * rim)
+        .count();
+    let bins = (close / 4).clamp(8, max_bins.max(8));
     let mut near = vec![f64::INFINITY; bins];
     for p in x.chunks(3) {
         let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
@@ -107,6 +114,9 @@ pub fn buckled_region(x: &[f64], rim: f64, bins: usize) -> Option<Buckle> {
         }
     }
     let w = TAU / bins as f64;
+    if best < 2 || (best as f64) * w < 0.1 {
+        return None;
+    }
     Some(Buckle { center: ((best_start as f64 + best as f64 / 2.0) * w).rem_euclid(TAU), width: best as f64 * w })
 }
 
