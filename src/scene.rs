@@ -7,6 +7,11 @@ use crate::model::{Material, Model, Push, Wall};
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
 
+/// Estimate of a d-cone's pushing force in units of κε/R, for the automatic wall constant
+/// in deflection control: measured F = 24, 30, 37 κ/R at ε = 0.1 and R/h = 33, 50, 100
+/// (README), so about 300 κε/R. The gap depends on it only as F^(-1/9).
+pub const FORCE_PER_KAPPA_EPSILON: f64 = 300.0;
+
 /// The derived parameters behind every "auto", written into summaries.
 #[derive(Debug, Clone, Serialize)]
 pub struct Resolved {
@@ -80,7 +85,7 @@ impl Scene {
         let ld = &cfg.loading;
         let force_ref = match ld.mode {
             LoadingMode::Force => ld.force.unwrap(),
-            LoadingMode::Deflection => 2.0 * std::f64::consts::PI * material.kappa * ld.deflection.unwrap(),
+            LoadingMode::Deflection => FORCE_PER_KAPPA_EPSILON * material.kappa * ld.deflection.unwrap() / cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0),
             _ => material.kappa,
         };
         let mut wall_cp = None;

@@ -197,3 +197,20 @@ fn stability_checks_report_the_distance_between_minima() {
         assert!(r["relative_energy_change"].as_f64().unwrap().abs() < 0.05);
     }
 }
+
+#[test]
+fn force_control_at_the_reaction_force_reproduces_the_held_deflection() {
+    let held = relax(&dcone(8, 0.03, ""), Method::Lbfgs, None);
+    assert_eq!(held.summary.status, Status::Converged);
+    let f = held.summary.reaction_force.unwrap();
+    assert!(f > 0.0);
+    // The same wall in both (the automatic C_p depends on the expected force).
+    let cp = held.summary.resolved.wall_cp.unwrap();
+    let pushed_text = dcone(8, 0.03, "")
+        .replace("mode = \"deflection\"\ndeflection = 0.1", &format!("mode = \"force\"\nforce = {f:e}"))
+        .replace("radius = 1.0\n", &format!("radius = 1.0\nwall = {cp:e}\n"));
+    let pushed = relax(&pushed_text, Method::Lbfgs, None);
+    assert_eq!(pushed.summary.status, Status::Converged);
+    // The push potential's G(x, y) and offset a shift the balance slightly; 2% in ε.
+    assert!((pushed.summary.deflection - 0.1).abs() < 0.002, "ε = {} under F = {f:e}", pushed.summary.deflection);
+}

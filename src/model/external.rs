@@ -6,8 +6,9 @@
 //! direction". With N_c points sharing the rim's reaction F_ref at distance s, each feels
 //! 8C_p/s⁹ = F_ref/N_c, so C_p = F_ref s⁹/(8N_c), with s the radial row spacing (√3/2 of the
 //! local edge length) at the rim and N_c = 2πR/(local edge length). F_ref is F in force
-//! control and 2πκε/R in deflection control (a dimensional estimate: s ∝ (C_p/F)^{1/9}, so
-//! a wrong estimate by 10× moves the gap by only 29%).
+//! control and the measured d-cone force 300κε/R in deflection control
+//! (`scene::FORCE_PER_KAPPA_EPSILON`; s ∝ (C_p/F)^{1/9}, so a wrong estimate by 10× moves
+//! the gap by only 29%).
 
 use super::geometry::V3;
 use serde::Serialize;
