@@ -47,3 +47,36 @@ pub fn cpu_table(rings: &[usize], seconds: f64) {
         );
     }
 }
+
+/// Iterations, evaluations and wall time to converge the embedded default d-cone with each
+/// method, at the given thicknesses (the README's table).
+pub fn convergence_table(thicknesses: &[f64]) {
+    use crate::minimize::Method;
+    use crate::run::{run, RunOptions};
+    println!("| R/h | method | converged | iterations | evaluations | seconds | energy |");
+    println!("|---:|---|---|---:|---:|---:|---:|");
+    for &h in thicknesses {
+        let mut cfg = SceneConfig::default_scene();
+        cfg.material.thickness = h;
+        cfg.solver.max_iters = 400_000;
+        let scene = Scene::build(&cfg);
+        for m in [Method::Fire, Method::Cg, Method::Lbfgs] {
+            let mut o = RunOptions::new(Default::default());
+            o.write = false;
+            o.method = m;
+            match run(&scene, "default", &o) {
+                Ok(r) => println!(
+                    "| {:.0} | {} | {} | {} | {} | {:.1} | {:.9e} |",
+                    1.0 / h,
+                    m.name(),
+                    r.summary.converged,
+                    r.summary.iterations,
+                    r.summary.evaluations,
+                    r.summary.wall_seconds,
+                    r.summary.energy_total
+                ),
+                Err(e) => println!("| {:.0} | {} | error: {e} | | | | |", 1.0 / h, m.name()),
+            }
+        }
+    }
+}

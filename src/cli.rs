@@ -95,12 +95,24 @@ pub enum Command {
     },
     /// List GPU adapters with backend, type, driver, f64 support and buffer limits.
     Adapters,
-    /// Evaluations per second on the CPU for lattices of given ring counts.
+    /// Evaluations per second on the CPU for lattices of given ring counts; with
+    /// --converge, iterations and time to converge the default d-cone per method.
     Bench {
         #[arg(long, value_delimiter = ',', default_values_t = vec![58usize, 150, 300])]
         rings: Vec<usize>,
         #[arg(long, default_value_t = 2.0)]
         seconds: f64,
+        /// Thicknesses h/R for the convergence table (e.g. 0.03,0.02,0.01).
+        #[arg(long, value_delimiter = ',')]
+        converge: Vec<f64>,
+        /// Also benchmark the GPU (f32 and f64 where available) on these lattices.
+        #[arg(long)]
+        gpu: bool,
+        /// GPU memory bandwidth in GB/s, for the memory floor column.
+        #[arg(long)]
+        bandwidth: Option<f64>,
+        #[arg(long)]
+        adapter: Option<String>,
     },
 }
 
@@ -298,10 +310,36 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
         }
         Command::Theory { which } => crate::analysis::theory_cli::run(which).map_err(|e| fail(EXIT_BAD_INPUT, e)).map(|_| EXIT_OK),
         Command::Adapters => {
-            Err(fail(EXIT_ERROR, "GPU adapters: not wired yet"))
+            let list = crate::backend::gpu::list_adapters();
+            if list.is_empty() {
+                return Err(fail(EXIT_ERROR, format!("no GPU adapter found. {}", crate::backend::gpu::HOW_TO_GET_AN_ADAPTER)));
+            }
+            for a in &list {
+                println!("{}", a.describe());
+                println!(
+                    "    max storage binding {} MiB, max buffer {} MiB, {} storage buffers per stage, {} KiB workgroup memory",
+                    a.max_storage_buffer_binding_size >> 20,
+                    a.max_buffer_size >> 20,
+                    a.max_storage_buffers_per_shader_stage,
+                    a.max_compute_workgroup_storage_size >> 10
+                );
+            }
+            Ok(EXIT_OK)
         }
-        Command::Bench { rings, seconds } => {
-            crate::bench::cpu_table(&rings, seconds);
+        Command::Bench { rings, seconds, converge, gpu, bandwidth, adapter } => {
+            if converge.iter().any(|h| !(h.is_finite() && *h > 0.0)) {
+                return Err(fail(EXIT_BAD_INPUT, "--converge: thicknesses must be finite and > 0"));
+            }
+            if converge.is_empty() {
+                crate::bench::cpu_table(&rings, seconds);
+                if gpu {
+                    let rows = crate::backend::gpu::bench_gpu(&rings, &[Precision::F32, Precision::F64], bandwidth, seconds, adapter)
+                        .map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
+                    println!("{}", crate::backend::gpu::bench_table(&rows, bandwidth));
+                }
+            } else {
+                crate::bench::convergence_table(&converge);
+            }
             Ok(EXIT_OK)
         }
     }

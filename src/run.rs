@@ -130,8 +130,12 @@ pub fn run(scene: &Scene, scene_name: &str, opts: &RunOptions) -> Result<RunResu
             run_with(&mut b, scene, scene_name, opts)
         }
         BackendChoice::Gpu { adapter, precision } => {
-            let _ = (adapter, precision);
-            Err(RunError("GPU backend: not wired yet".into()))
+            let gopts = crate::backend::gpu::GpuOptions { adapter: adapter.clone(), precision: *precision, ..Default::default() };
+            let mut b = crate::backend::gpu::GpuBackend::new(scene.model.clone(), &gopts).map_err(|e| RunError(e.to_string()))?;
+            if !opts.quiet {
+                eprintln!("GPU adapter: {}", b.adapter_description());
+            }
+            run_with(&mut b, scene, scene_name, opts)
         }
     }
 }
@@ -300,6 +304,12 @@ pub fn run_with<B: Backend>(b: &mut B, scene: &Scene, scene_name: &str, opts: &R
             bar.set_position(it);
             let rate = (it as f64 - 0.0) / t0.elapsed().as_secs_f64().max(1e-9);
             bar.set_message(format!("E {:.9e}  max|F|/scale {:.2e}  {:.0} it/s", row.energy, p.max_force / scene.resolved.force_scale, rate));
+        }
+        if let Err(e) = b.health() {
+            return Err(RunError(format!(
+                "{e}; the last checkpoint in {} stays valid: rerun with --resume",
+                opts.out.display()
+            )));
         }
         if p.failed || !p.eval.energy.is_finite() {
             stop_reason = if p.eval.energy.is_finite() {

@@ -60,6 +60,10 @@ pub trait Backend {
     fn step_capped(&mut self, x: Vector, v: Vector, dt: f64, cap: Vector);
     /// Max and RMS over free points of the per-point Euclidean norm.
     fn point_norms(&mut self, v: Vector) -> (f64, f64);
+    /// Whether the device still works (a GPU can be lost mid-run).
+    fn health(&self) -> Result<(), String> {
+        Ok(())
+    }
     /// Host–device synchronisations so far (0 on the CPU).
     fn syncs(&self) -> u64 {
         0

@@ -73,6 +73,24 @@ pub fn list_adapters() -> Vec<AdapterReport> {
     pollster::block_on(inst.enumerate_adapters(backends())).iter().map(report).collect()
 }
 
+/// "vulkan, metal, dx12" (the searched set, as WGPU_BACKEND spells it).
+pub(crate) fn backend_names(b: wgpu::Backends) -> String {
+    let built = wgpu::Instance::enabled_backend_features();
+    let mut v = Vec::new();
+    for (flag, name) in
+        [(wgpu::Backends::VULKAN, "vulkan"), (wgpu::Backends::METAL, "metal"), (wgpu::Backends::DX12, "dx12"), (wgpu::Backends::GL, "gl")]
+    {
+        if b.contains(flag) {
+            v.push(if built.contains(flag) { name.to_string() } else { format!("{name} (not built for this platform)") });
+        }
+    }
+    if v.is_empty() {
+        "(none: check WGPU_BACKEND)".into()
+    } else {
+        v.join(", ")
+    }
+}
+
 fn rank(t: wgpu::DeviceType) -> u32 {
     match t {
         wgpu::DeviceType::DiscreteGpu => 0,
@@ -97,7 +115,11 @@ pub(crate) fn choose(inst: &wgpu::Instance, wanted: Option<String>, precision: P
     };
     let mut cands: Vec<wgpu::Adapter> = all.iter().filter(|a| matches(a)).cloned().collect();
     if cands.is_empty() {
-        return Err(GpuError::NoAdapter { wanted, available: all.iter().map(|a| report(a).describe()).collect() });
+        return Err(GpuError::NoAdapter {
+            wanted,
+            backends: backend_names(backends()),
+            available: all.iter().map(|a| report(a).describe()).collect(),
+        });
     }
     cands.sort_by_key(|a| rank(a.get_info().device_type));
     if precision == Precision::F64 {

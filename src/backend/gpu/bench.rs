@@ -7,7 +7,7 @@
 //! one readback at its end: `count` evaluations are recorded into command buffers, then
 //! one small buffer is read back (timing the device, not the host round trip).
 
-use super::{Buf, GpuBackend, GpuError, GpuOptions, Precision};
+use super::{Buf, GpuBackend, GpuError, GpuOptions, Precision, PrecisionExt};
 use crate::backend::Backend;
 use crate::minimize::fire::{FireParams, FireState};
 use std::time::Instant;

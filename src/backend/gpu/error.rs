@@ -5,13 +5,16 @@
 use thiserror::Error;
 
 /// How to get a GPU adapter where there is none (CI, containers, headless servers).
-pub const HOW_TO_GET_AN_ADAPTER: &str = "install a Vulkan driver, e.g. `apt-get install mesa-vulkan-drivers` for the lavapipe software adapter, and set WGPU_BACKEND=vulkan";
+pub const HOW_TO_GET_AN_ADAPTER: &str =
+    "install a Vulkan driver, e.g. `apt-get install mesa-vulkan-drivers` for the lavapipe software adapter, and set WGPU_BACKEND=vulkan";
 
 #[derive(Debug, Clone, Error)]
 pub enum GpuError {
     /// No adapter at all, or none whose name matches the requested one.
-    #[error("no GPU adapter found{}{}: {}", .wanted.as_ref().map(|w| format!(" matching \"{w}\"")).unwrap_or_default(), if .available.is_empty() { String::new() } else { format!(" (available: {})", .available.join("; ")) }, HOW_TO_GET_AN_ADAPTER)]
+    #[error("no GPU adapter found{} on backends {backends}{}: {}", .wanted.as_ref().map(|w| format!(" matching \"{w}\"")).unwrap_or_default(), if .available.is_empty() { String::new() } else { format!(" (available: {})", .available.join("; ")) }, HOW_TO_GET_AN_ADAPTER)]
     NoAdapter {
+        /// The backends searched (WGPU_BACKEND, else all compiled in).
+        backends: String,
         /// The requested name (option or WGPU_ADAPTER_NAME), if any.
         wanted: Option<String>,
         /// Adapters that exist but did not match.

@@ -1,0 +1,182 @@
+// Shared declarations of every thinsheet kernel. The Rust side prepends a header
+//     alias real = f32|f64;   // storage and arithmetic type of the kernel
+//     alias acc  = f32|f64;   // accumulation type of reductions and FIRE scalars
+//     const REAL_MAX / ACC_MAX
+// and then this file, then the kernel's own source (see src/backend/gpu/kernels.rs).
+// f64 needs no `enable` directive in naga's WGSL: the SHADER_F64 device feature alone
+// allows the type.
+//
+// Only exactly rounded operations appear in the kernels: + - * / sqrt abs min max select
+// (lavapipe's f64 sin/exp/log/pow are garbage and its f64 atan2/acos single precision, so
+// atan2 is written here from those operations). tests/gpu_consistency.rs checks each of
+// them against the CPU and scans the sources for any other built-in.
+
+const WG: u32 = 256u;
+const NONE: u32 = 0xffffffffu;
+
+// Uniform block of sizes and offsets (layout mirrored by `Dims` in layout.rs).
+struct Dims {
+    n_points: u32,
+    n_edges: u32,
+    n_tris: u32,
+    n_comp: u32,
+    center: u32,
+    wall_on: u32,
+    push_on: u32,
+    push_pt: u32,
+    held_off: u32,   // csr: held flags start here
+    inc_off: u32,    // csr: incidence entries (edge << 2 | role) start here
+    n_wg_tri: u32,   // workgroups dispatched over triangles (= partials written)
+    n_wg_pts: u32,   // workgroups dispatched over points
+    n_free: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
+}
+
+// FIRE scalars and evaluation results (layout mirrored by fire.rs). Also used, with
+// active = 1 and count = 0, as the control block of a stand-alone evaluation.
+struct Fire {
+    u: array<u32, 16>,
+    r: array<acc, 32>,
+}
+const U_ACTIVE: u32 = 0u;    // 0: every kernel of the batch is a no-op
+const U_UPHILL: u32 = 1u;    // this iteration: half step back and v = 0
+const U_MIX: u32 = 2u;       // this iteration: mix v with the force direction
+const U_CONV: u32 = 3u;
+const U_FAILED: u32 = 4u;
+const U_NPOS: u32 = 5u;
+const U_NNEG: u32 = 6u;
+const U_STEPS: u32 = 7u;     // iterations done in this batch
+const U_ITER_LO: u32 = 8u;   // FireScalars::iteration (u64)
+const U_ITER_HI: u32 = 9u;
+const U_COUNT: u32 = 10u;    // the next evaluation counts as an iteration
+const U_NDELAY: u32 = 11u;
+const U_NNEGMAX: u32 = 12u;
+
+const R_DT: u32 = 0u;
+const R_ALPHA: u32 = 1u;
+const R_FMAX: u32 = 2u;
+const R_FRMS: u32 = 3u;
+const R_GN: u32 = 4u;
+const R_MIXA: u32 = 5u;
+const R_MIXB: u32 = 6u;
+const R_ES: u32 = 7u;        // energy terms: stretching, bending mean, bending gauss,
+const R_EM: u32 = 8u;        // rim, push, then the reaction
+const R_EG: u32 = 9u;
+const R_ER: u32 = 10u;
+const R_EP: u32 = 11u;
+const R_REACT: u32 = 12u;
+const R_DT0: u32 = 13u;
+const R_DTMAXF: u32 = 14u;
+const R_DTMINF: u32 = 15u;
+const R_FINC: u32 = 16u;
+const R_FDEC: u32 = 17u;
+const R_ALPHA0: u32 = 18u;
+const R_FALPHA: u32 = 19u;
+const R_TOLMAX: u32 = 20u;
+const R_TOLRMS: u32 = 21u;
+const R_NF: u32 = 22u;       // max(number of free points, 1)
+const R_VN: u32 = 23u;
+const R_POWER: u32 = 24u;
+
+// Material and external parameters (prm buffer, type real; layout in layout.rs).
+const P_STRETCH: u32 = 0u;
+const P_POISSON: u32 = 1u;
+const P_KAPPA: u32 = 2u;
+const P_KAPPAG: u32 = 3u;
+const P_WALL_R: u32 = 4u;
+const P_WALL_CP: u32 = 5u;
+const P_PUSH_F: u32 = 6u;
+const P_PUSH_XI: u32 = 7u;
+const P_PUSH_OFF: u32 = 8u;
+
+// Invocation index on a 2-D grid of workgroups (more than 65535 workgroups are laid out
+// as rows of nwg.x).
+fn linear_id(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    return gid.x + gid.y * nwg.x * WG;
+}
+fn group_id(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    return wid.x + wid.y * nwg.x;
+}
+
+// Finite test without isnan/isinf (WGSL has neither): NaN fails every comparison.
+fn finite_acc(v: acc) -> bool {
+    return abs(v) <= ACC_MAX;
+}
+
+// Sums and products in the order of the CPU code (src/model/geometry.rs), so that the f64
+// kernels round like the reference; WGSL's dot/cross built-ins leave the order open.
+fn dot3(a: vec3<real>, b: vec3<real>) -> real {
+    return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+fn cross3(a: vec3<real>, b: vec3<real>) -> vec3<real> {
+    return vec3<real>(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
+
+// atan on |t| <= tan(pi/8): fdlibm's degree-11 odd polynomial (s_atan.c, valid to 7/16,
+// error below 1 ulp).
+fn atan_kernel(t: real) -> real {
+    let z = t * t;
+    let w = z * z;
+    let s1 = z * (real(3.33333333333329318027e-01) + w * (real(1.42857142725034663711e-01)
+        + w * (real(9.09088713343650656196e-02) + w * (real(6.66107313738753120669e-02)
+        + w * (real(4.97687799461593236017e-02) + w * real(1.62858201153657823623e-02))))));
+    let s2 = w * (real(-1.99999999998764832476e-01) + w * (real(-1.11111104054623557880e-01)
+        + w * (real(-7.69187620504482999495e-02) + w * (real(-5.83357013379057348645e-02)
+        + w * real(-3.65315727442169155270e-02)))));
+    return t - t * (s1 + s2);
+}
+
+// atan2(y, x) from + - * / abs min max only. Reduce to r = atan(min/max) in [0, pi/4];
+// above tan(pi/8) use atan(t) = pi/4 + atan((t-1)/(t+1)) computed as (mn-mx)/(mn+mx);
+// then reflect by octant. pi/4, pi/2 and pi are split hi + lo. Accuracy about 2 ulp
+// relative (checked against the CPU's atan2 in tests/gpu_consistency.rs). atan2(0, 0) = 0.
+fn atan2r(y: real, x: real) -> real {
+    let ax = abs(x);
+    let ay = abs(y);
+    let mx = max(ax, ay);
+    let mn = min(ax, ay);
+    var r = real(0.0);
+    if mx > real(0.0) {
+        if mn <= real(0.41421356237309503) * mx {
+            r = atan_kernel(mn / mx);
+        } else {
+            let t = (mn - mx) / (mn + mx);
+            r = real(7.85398163397448278999e-01) + (atan_kernel(t) + real(3.06161699786838301793e-17));
+        }
+    }
+    if ay > ax {
+        r = (real(1.57079632679489655800e+00) - r) + real(6.12323399573676603587e-17);
+    }
+    if x < real(0.0) {
+        r = (real(3.14159265358979311600e+00) - r) + real(1.2246467991473531772e-16);
+    }
+    return select(r, -r, y < real(0.0));
+}
+
+// Workgroup reductions: `red` holds up to 4 terms of WG values (term k at k*WG + lid).
+// A fixed pairing tree (s = 128, 64, ..., 1), so results are bitwise reproducible.
+// Bit k of maxmask selects max instead of sum for term k. Every invocation of the
+// workgroup must call it (it contains barriers).
+var<workgroup> red: array<acc, 1024>;
+var<workgroup> wg_flag: u32;
+
+fn tree_reduce(lid: u32, nt: u32, maxmask: u32) {
+    for (var s = WG / 2u; s > 0u; s = s / 2u) {
+        workgroupBarrier();
+        if lid < s {
+            for (var k = 0u; k < nt; k = k + 1u) {
+                let i = k * WG + lid;
+                let a = red[i];
+                let b = red[i + s];
+                if ((maxmask >> k) & 1u) == 1u {
+                    red[i] = max(a, b);
+                } else {
+                    red[i] = a + b;
+                }
+            }
+        }
+    }
+    workgroupBarrier();
+}

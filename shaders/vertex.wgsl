@@ -1,0 +1,82 @@
+// Pass 4, one invocation per point (mirrors pass 4 of src/backend/cpu_eval.rs): gather the
+// (edge, role) terms over the point's CSR incidence list in its fixed order (no atomics),
+// add the rim wall and the push, record the centre's z reaction before masking, zero held
+// points, and write per-workgroup partial sums of the wall energy. The last two entries
+// of `rpart` (after n_wg_pts partials) receive the push energy and the reaction.
+
+@group(0) @binding(0) var<uniform> dims: Dims;
+@group(0) @binding(1) var<storage, read> ctrl: Fire;
+@group(0) @binding(2) var<storage, read> prm: array<real>;
+@group(0) @binding(3) var<storage, read> x: array<real>;
+@group(0) @binding(4) var<storage, read> csr: array<u32>;   // offsets | held | incidence
+@group(0) @binding(5) var<storage, read> dth: array<real>;
+@group(0) @binding(6) var<storage, read_write> g: array<real>;
+@group(0) @binding(7) var<storage, read_write> rpart: array<acc>;
+
+@compute @workgroup_size(256)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
+        @builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    if lid == 0u {
+        wg_flag = ctrl.u[U_ACTIVE];
+    }
+    if workgroupUniformLoad(&wg_flag) == 0u {
+        return;
+    }
+    let v = linear_id(gid, nwg);
+    var rim = acc(0.0);
+    if v < dims.n_points {
+        var s = vec3<real>(real(0.0));
+        let j0 = csr[v];
+        let j1 = csr[v + 1u];
+        for (var j = j0; j < j1; j = j + 1u) {
+            let ent = csr[dims.inc_off + j];
+            let o = 12u * (ent >> 2u) + 3u * (ent & 3u);
+            s = s + vec3<real>(dth[o], dth[o + 1u], dth[o + 2u]);
+        }
+        let p = vec3<real>(x[3u * v], x[3u * v + 1u], x[3u * v + 2u]);
+        if dims.wall_on != 0u {
+            // Wall::point
+            let rho = sqrt(p.x * p.x + p.y * p.y);
+            let dr = rho - prm[P_WALL_R];
+            let s2 = dr * dr + p.z * p.z;
+            let s4 = s2 * s2;
+            let u = prm[P_WALL_CP] / (s4 * s4);
+            let f = real(-4.0) * u / s2;
+            var radial = real(0.0);
+            if rho > real(0.0) {
+                radial = real(2.0) * dr / rho;
+            }
+            rim = acc(u);
+            s = s + vec3<real>(f * radial * p.x, f * radial * p.y, f * real(2.0) * p.z);
+        }
+        if dims.push_on != 0u && v == dims.push_pt {
+            // Push::point
+            let xi = prm[P_PUSH_XI];
+            let force = prm[P_PUSH_F];
+            let tx = p.x / xi;
+            let ty = p.y / xi;
+            let gx = real(1.0) / (real(1.0) + tx * tx);
+            let gy = real(1.0) / (real(1.0) + ty * ty);
+            let gg = gx * gy;
+            let zc = p.z + prm[P_PUSH_OFF];
+            let dgx = real(-2.0) * p.x / (xi * xi) * gx * gx * gy;
+            let dgy = real(-2.0) * p.y / (xi * xi) * gy * gy * gx;
+            rpart[dims.n_wg_pts] = acc(-zc * gg * force);
+            s = s + vec3<real>(-zc * dgx * force, -zc * dgy * force, -gg * force);
+        }
+        if v == dims.center {
+            rpart[dims.n_wg_pts + 1u] = acc(s.z);
+        }
+        if csr[dims.held_off + v] != 0u {
+            s = vec3<real>(real(0.0));
+        }
+        g[3u * v] = s.x;
+        g[3u * v + 1u] = s.y;
+        g[3u * v + 2u] = s.z;
+    }
+    red[lid] = rim;
+    tree_reduce(lid, 1u, 0u);
+    if lid == 0u {
+        rpart[group_id(wid, nwg)] = red[0];
+    }
+}
