@@ -55,7 +55,7 @@ impl Scene {
         };
         let material = Material::new(m.young, m.poisson, m.thickness, kg);
         let mut model = Model::from_lattice(&lat, material, cfg.lattice.boundary_bending);
-        let spacing = lat.local_spacing();
+        let spacing = model.local_spacing();
         let spacing_center = spacing[lat.center];
         let sin0 = lat.half_angle.map(|t| t.sin()).unwrap_or(1.0);
 

@@ -272,3 +272,31 @@ fn paper_lattice_has_67951_points_and_the_reported_density_ratios() {
     assert!((s.resolved.density_ratio_center - 3.2).abs() < 0.4, "{}", s.resolved.density_ratio_center);
     assert!((s.resolved.density_ratio_rim.unwrap() - 4.4).abs() < 0.4, "{:?}", s.resolved.density_ratio_rim);
 }
+
+/// Gauss–Bonnet on the triangulated disk: interior angle deficits plus boundary turning
+/// angles sum to 2π for any positions — a check of the topology (the c-cone seam must be
+/// joined, or the cut would count as boundary).
+#[test]
+fn gauss_bonnet_holds_on_deformed_dcone_and_ccone_lattices() {
+    for text in [dcone_force(8, 0.02, 1e-4), ccone(8, 0.02, 1e-4)] {
+        let s = scene(&text);
+        let x = jiggle(&s.model, &s.initial, 0.1, 9);
+        let n = s.lattice.n_points();
+        let mut angle_sum = vec![0.0; n];
+        for t in &s.lattice.triangles {
+            for k in 0..3 {
+                let (a, b, c) = (t[k] as usize, t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
+                let u: Vec<f64> = (0..3).map(|i| x[3 * b + i] - x[3 * a + i]).collect();
+                let v: Vec<f64> = (0..3).map(|i| x[3 * c + i] - x[3 * a + i]).collect();
+                let dot: f64 = (0..3).map(|i| u[i] * v[i]).sum();
+                let nu = u.iter().map(|q| q * q).sum::<f64>().sqrt();
+                let nv = v.iter().map(|q| q * q).sum::<f64>().sqrt();
+                angle_sum[a] += (dot / (nu * nv)).clamp(-1.0, 1.0).acos();
+            }
+        }
+        let total: f64 = (0..n)
+            .map(|v| if s.lattice.topo.boundary[v] { std::f64::consts::PI - angle_sum[v] } else { std::f64::consts::TAU - angle_sum[v] })
+            .sum();
+        assert!((total - std::f64::consts::TAU).abs() < 1e-9, "Gauss–Bonnet total {total}");
+    }
+}

@@ -112,20 +112,6 @@ impl Lattice {
             .collect()
     }
 
-    /// Mean rest length of the edges at each point: the local lattice spacing.
-    pub fn local_spacing(&self) -> Vec<f64> {
-        let l0 = self.rest_lengths();
-        let mut sum = vec![0.0; self.n_points()];
-        let mut cnt = vec![0u32; self.n_points()];
-        for (e, &[p, q]) in self.topo.edges.iter().enumerate() {
-            for v in [p, q] {
-                sum[v as usize] += l0[e];
-                cnt[v as usize] += 1;
-            }
-        }
-        sum.iter().zip(&cnt).map(|(s, &c)| s / c.max(1) as f64).collect()
-    }
-
     /// Material radius of each point.
     pub fn rest_radius(&self, v: usize) -> f64 {
         let p = self.rest[v];
