@@ -37,24 +37,6 @@ fn fire_cg_and_lbfgs_reach_the_same_dcone_minimum() {
     }
 }
 
-fn distance_modulo_axial_rotation(a: &[f64], b: &[f64]) -> f64 {
-    let (mut c, mut s) = (0.0, 0.0);
-    for (p, q) in a.chunks(3).zip(b.chunks(3)) {
-        c += p[0] * q[0] + p[1] * q[1];
-        s += p[0] * q[1] - p[1] * q[0];
-    }
-    let phi = s.atan2(c);
-    let (sn, cs) = phi.sin_cos();
-    a.chunks(3)
-        .zip(b.chunks(3))
-        .map(|(p, q)| {
-            let x = cs * p[0] - sn * p[1];
-            let y = sn * p[0] + cs * p[1];
-            ((x - q[0]).powi(2) + (y - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
-        })
-        .fold(0.0, f64::max)
-}
-
 #[test]
 fn every_minimizer_solves_the_clamped_plate_to_the_uniform_strain() {
     let text = tight(&std::fs::read_to_string("configs/plate.toml").unwrap());

@@ -70,3 +70,23 @@ pub fn jiggle(model: &Model, x: &[f64], amp: f64, seed: u64) -> Vec<f64> {
     }
     y
 }
+
+/// Largest per-point distance between two states after the best rotation of `a` about the
+/// z axis (a symmetry of every scene with a circular rim and the centre on the axis).
+pub fn distance_modulo_axial_rotation(a: &[f64], b: &[f64]) -> f64 {
+    let (mut c, mut s) = (0.0, 0.0);
+    for (p, q) in a.chunks(3).zip(b.chunks(3)) {
+        c += p[0] * q[0] + p[1] * q[1];
+        s += p[0] * q[1] - p[1] * q[0];
+    }
+    let phi = s.atan2(c);
+    let (sn, cs) = phi.sin_cos();
+    a.chunks(3)
+        .zip(b.chunks(3))
+        .map(|(p, q)| {
+            let x = cs * p[0] - sn * p[1];
+            let y = sn * p[0] + cs * p[1];
+            ((x - q[0]).powi(2) + (y - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+        })
+        .fold(0.0, f64::max)
+}
