@@ -70,6 +70,10 @@ pub enum Command {
         /// Largest displacement of a point per step, in local spacings.
         #[arg(long, default_value_t = 0.1)]
         max_step: f64,
+        /// Start from the positions of a state file of the same lattice (e.g. a relaxed
+        /// thicker sheet: continuation in h) instead of the configured initial state.
+        #[arg(long)]
+        start: Option<PathBuf>,
     },
     /// Print the energy split and gradient norms of a scene's initial state or of a state file.
     Eval {
@@ -166,7 +170,7 @@ pub fn load(config: Option<&Path>) -> Result<(SceneConfig, String), Failure> {
 
 pub fn main_with(cli: Cli) -> Result<i32, Failure> {
     match cli.command {
-        Command::Run { config, out, method, backend, adapter, precision, max_iters, resume, quiet, perturb, seed, starts, dt0, max_step } => {
+        Command::Run { config, out, method, backend, adapter, precision, max_iters, resume, quiet, perturb, seed, starts, dt0, max_step, start } => {
             let (mut cfg, name) = load(config.as_deref())?;
             if let Some(n) = max_iters {
                 if n == 0 {
@@ -193,6 +197,9 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             opts.quiet = quiet;
             opts.dt0 = dt0;
             opts.max_step = max_step;
+            if let Some(p) = &start {
+                opts.start = Some(crate::io::state::read_positions(p, scene.resolved.n_points).map_err(|e| fail(EXIT_BAD_INPUT, e))?);
+            }
             if !quiet {
                 eprintln!(
                     "thinsheet run: {name}: {} points, {} triangles, method {}, backend {:?}",

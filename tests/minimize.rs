@@ -21,7 +21,9 @@ fn relax(text: &str, method: Method, out: Option<&std::path::Path>) -> thinsheet
 
 #[test]
 fn fire_cg_and_lbfgs_reach_the_same_dcone_minimum() {
-    let text = tight(&dcone(8, 0.03, ""));
+    // h = 0.05: at h = 0.03 this 217-point d-cone is bistable (FIRE and L-BFGS settle in
+    // minima 0.57% apart in energy), and the test is about the minimizers, not the physics.
+    let text = tight(&dcone(8, 0.05, ""));
     let runs: Vec<_> = [Method::Fire, Method::Cg, Method::Lbfgs].iter().map(|&m| relax(&text, m, None)).collect();
     for r in &runs {
         assert_eq!(r.summary.status, Status::Converged, "{} did not converge: {}", r.summary.method, r.summary.stop_reason);
