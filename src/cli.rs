@@ -91,7 +91,24 @@ pub enum Command {
         out: PathBuf,
     },
     /// Rim observables of a run directory (rim.json, profile.csv, plots).
-    Analyze { dir: PathBuf },
+    Analyze {
+        dir: PathBuf,
+        /// Angular width of the profile sector (rad).
+        #[arg(long, default_value_t = 0.05)]
+        sector_width: f64,
+        /// Angle between the sector's and the buckled region's centre lines (rad; default 5π/6).
+        #[arg(long, default_value_t = 5.0 * std::f64::consts::PI / 6.0)]
+        separation: f64,
+        /// Average the rim values over this many evenly spaced sectors.
+        #[arg(long, default_value_t = 1)]
+        sectors: usize,
+        /// Other analyzed run directories to chart normalized C_rr profiles with.
+        #[arg(long)]
+        compare: Vec<PathBuf>,
+        /// Field that colours the top view.
+        #[arg(long, value_enum, default_value = "height")]
+        color: crate::analysis::rim::ColorField,
+    },
     /// Analytic solutions.
     Theory {
         #[command(subcommand)]
@@ -236,7 +253,8 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if s.status == Status::Converged {
                 crate::stability::after_run(&scene, &name, &opts, &res, perturb, seed, starts)
                     .map_err(|e| fail(EXIT_ERROR, e))?;
-                if let Err(e) = crate::analysis::rim::analyze_dir(&out, quiet) {
+                let aopts = crate::analysis::rim::AnalyzeOptions { quiet, ..crate::analysis::rim::AnalyzeOptions::quiet() };
+                if let Err(e) = crate::analysis::rim::analyze_dir(&out, &aopts) {
                     eprintln!("analysis skipped: {e}");
                 }
             }
@@ -311,8 +329,16 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             );
             Ok(EXIT_OK)
         }
-        Command::Analyze { dir } => {
-            crate::analysis::rim::analyze_dir(&dir, false).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
+        Command::Analyze { dir, sector_width, separation, sectors, compare, color } => {
+            if !(sector_width.is_finite() && sector_width > 0.0 && sector_width < std::f64::consts::PI) {
+                return Err(fail(EXIT_BAD_INPUT, "--sector-width: must lie in (0, π) rad"));
+            }
+            if !separation.is_finite() || sectors == 0 {
+                return Err(fail(EXIT_BAD_INPUT, "--separation must be finite and --sectors ≥ 1"));
+            }
+            let settings = crate::analysis::rim::RimSettings { sector_width, separation, sectors, ..Default::default() };
+            let opts = crate::analysis::rim::AnalyzeOptions { settings, compare, color, quiet: false };
+            crate::analysis::rim::analyze_dir(&dir, &opts).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
             Ok(EXIT_OK)
         }
         Command::Theory { which } => crate::analysis::theory_cli::run(which).map_err(|e| fail(EXIT_BAD_INPUT, e)).map(|_| EXIT_OK),

@@ -100,3 +100,45 @@ fn a_thin_dcone_buckles_and_a_thick_one_stays_axisymmetric() {
     let (r, _) = report(&s, &x, RimSettings { sector_width: 0.3, ..Default::default() }, None, None).unwrap();
     assert!(r.buckled_region.is_none(), "R/h = 33 at ε = 0.1 should stay axisymmetric: {:?}", r.buckled_region);
 }
+
+/// Curvatures of a flat-rest disk lifted onto the graph z = f(x, y).
+fn graph(rings: usize, f: impl Fn(f64, f64) -> f64) -> (thinsheet::scene::Scene, Vec<thinsheet::analysis::curvature::TriangleCurvature>) {
+    let s = scene(&format!(
+        "[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 0.5\n[material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.01\n\
+         [loading]\nmode = \"none\"\n[initial]\nshape = \"flat\"\n"
+    ));
+    let x: Vec<f64> = s.lattice.rest.iter().flat_map(|p| [p[0], p[1], f(p[0], p[1])]).collect();
+    let curv: Vec<[f64; 3]> = triangle_tensors(&s.model, &x).into_iter().map(|(_, c)| c).collect();
+    let t = analyze(&s.lattice, &curv).into_iter().zip(&s.model.bend_area).filter(|(_, &a)| a > 0.0).map(|(t, _)| t).collect();
+    (s, t)
+}
+
+#[test]
+fn principal_curvatures_of_a_saddle() {
+    let rho = 4.0;
+    for rings in [8, 16] {
+        let (_, tri) = graph(rings, |x, y| (x * x - y * y) / (2.0 * rho));
+        for t in tri.iter().filter(|t| t.r < 0.2) {
+            assert!((t.k1 * rho - 1.0).abs() < 0.02 && (t.k2 * rho + 1.0).abs() < 0.02, "saddle k1 {} k2 {} at r {}", t.k1, t.k2, t.r);
+            assert!(t.k1_angle.abs() < 0.02, "k1 direction {} is not x", t.k1_angle);
+        }
+    }
+}
+
+#[test]
+fn principal_curvatures_of_a_cone() {
+    let eps = 0.1;
+    let mut worst = Vec::new();
+    for rings in [8, 16] {
+        let (_, tri) = graph(rings, |x, y| -eps * (x * x + y * y).sqrt());
+        let mut w = 0.0f64;
+        for t in tri.iter().filter(|t| t.r > 0.2) {
+            // Radially straight; azimuthally −ε/(ρ√(1+ε²)), ρ ≈ r.
+            let kt = -eps / (t.r * (1.0 + eps * eps).sqrt());
+            w = w.max(((t.c_tt - kt) / kt).abs()).max((t.c_rr / kt).abs());
+        }
+        worst.push(w);
+    }
+    // C_θθ varies like 1/r across a triangle, so the error is first order in a/r here.
+    assert!(worst[0] < 0.2 && worst[1] < 0.6 * worst[0], "cone curvature errors {worst:?} do not shrink");
+}

@@ -46,11 +46,11 @@ pub fn normalized_profiles(stem: &Path, runs: &[(String, Vec<[f64; 3]>)]) -> Res
     write_chart(&c, stem).map(|_| ()).map_err(|e| e.to_string())
 }
 
-/// Top view coloured by height, side view (ρ, z) coloured by material radius.
-pub fn shape(dir: &Path, x: &[f64], rest_radius: &[f64]) -> Result<(), String> {
+/// Top view coloured by a chosen per-point field, side view (ρ, z) coloured by material
+/// radius.
+pub fn shape(dir: &Path, x: &[f64], colour: &[f64], colour_label: &str, rest_radius: &[f64]) -> Result<(), String> {
     let top: Vec<(f64, f64)> = x.chunks(3).map(|p| (p[0], p[1])).collect();
-    let z: Vec<f64> = x.chunks(3).map(|p| p[2]).collect();
-    write_scatter_map("Sheet from above", "x (R)", "y (R)", &top, &z, "height z (R)", &dir.join("shape_top")).map_err(|e| e.to_string())?;
+    write_scatter_map("Sheet from above", "x (R)", "y (R)", &top, colour, colour_label, &dir.join("shape_top")).map_err(|e| e.to_string())?;
     let side: Vec<(f64, f64)> = x.chunks(3).map(|p| ((p[0] * p[0] + p[1] * p[1]).sqrt(), p[2])).collect();
     write_scatter_map("Sheet from the side", "distance from the axis ρ (R)", "height z (R)", &side, rest_radius, "material radius (R)", &dir.join("shape_side"))
         .map(|_| ()).map_err(|e| e.to_string())

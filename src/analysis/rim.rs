@@ -248,9 +248,85 @@ pub fn report(scene: &Scene, x: &[f64], settings: RimSettings, pushing: Option<f
     Ok((rep, profile))
 }
 
-/// `thinsheet analyze DIR`: read DIR/summary.json and DIR/state.vtu, write DIR/rim.json
-/// and DIR/profile.csv.
-pub fn analyze_dir(dir: &Path, quiet: bool) -> Result<(), String> {
+/// Which per-point quantity colours the shape views.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ColorField {
+    /// Height z.
+    Height,
+    /// Radial curvature C_rr (mean of the point's triangles).
+    CRr,
+    /// Azimuthal curvature C_θθ.
+    CTt,
+    /// Mean curvature (C_rr + C_θθ)/2.
+    Mean,
+    /// Gaussian curvature k1·k2.
+    Gaussian,
+}
+
+#[derive(Debug, Clone)]
+pub struct AnalyzeOptions {
+    pub settings: RimSettings,
+    /// Other analyzed run directories whose normalized profiles join this one's on a chart.
+    pub compare: Vec<std::path::PathBuf>,
+    pub color: ColorField,
+    pub quiet: bool,
+}
+
+impl AnalyzeOptions {
+    pub fn quiet() -> AnalyzeOptions {
+        AnalyzeOptions { settings: RimSettings::default(), compare: Vec::new(), color: ColorField::Height, quiet: true }
+    }
+}
+
+/// Per-point values of a field: triangle values averaged over each point's triangles.
+fn point_field(scene: &Scene, x: &[f64], field: ColorField) -> Vec<f64> {
+    if field == ColorField::Height {
+        return x.chunks(3).map(|p| p[2]).collect();
+    }
+    let curv: Vec<[f64; 3]> = triangle_tensors(&scene.model, x).into_iter().map(|(_, c)| c).collect();
+    let tri = analyze(&scene.lattice, &curv);
+    let n = scene.lattice.n_points();
+    let (mut sum, mut cnt) = (vec![0.0; n], vec![0usize; n]);
+    for (t, (tv, tc)) in scene.lattice.triangles.iter().zip(&tri).enumerate() {
+        if scene.model.bend_area[t] == 0.0 {
+            continue; // no curvature patch on the free edge
+        }
+        let v = match field {
+            ColorField::CRr => tc.c_rr,
+            ColorField::CTt => tc.c_tt,
+            ColorField::Mean => 0.5 * (tc.c_rr + tc.c_tt),
+            ColorField::Gaussian => tc.k1 * tc.k2,
+            ColorField::Height => unreachable!(),
+        };
+        for &p in tv {
+            sum[p as usize] += v;
+            cnt[p as usize] += 1;
+        }
+    }
+    sum.iter().zip(&cnt).map(|(s, &c)| if c > 0 { s / c as f64 } else { 0.0 }).collect()
+}
+
+/// Profile rows (r, C_rr, C_θθ) of an analyzed run directory.
+pub fn read_profile(dir: &Path) -> Result<Vec<[f64; 3]>, String> {
+    let p = dir.join("profile.csv");
+    let text = std::fs::read_to_string(&p).map_err(|e| format!("{}: cannot be read ({e}); run `thinsheet analyze` on it first", p.display()))?;
+    text.lines()
+        .skip(1)
+        .enumerate()
+        .map(|(i, l)| {
+            let f: Vec<f64> = l.split(',').map(|v| v.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|e| format!("{}: line {}: {e}", p.display(), i + 2))?;
+            if f.len() != 3 {
+                return Err(format!("{}: line {}: expected 3 columns", p.display(), i + 2));
+            }
+            Ok([f[0], f[1], f[2]])
+        })
+        .collect()
+}
+
+/// `thinsheet analyze DIR`: read DIR/summary.json and DIR/state.vtu, write DIR/rim.json,
+/// DIR/profile.csv and the figures.
+pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
+    let quiet = opts.quiet;
     let sp = dir.join("summary.json");
     let text = std::fs::read_to_string(&sp).map_err(|e| format!("{}: cannot be read: {e}", sp.display()))?;
     let js: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", sp.display()))?;
@@ -258,7 +334,7 @@ pub fn analyze_dir(dir: &Path, quiet: bool) -> Result<(), String> {
     cfg.validate(&sp.display().to_string()).map_err(|e| e.to_string())?;
     let scene = Scene::build(&cfg);
     let x = crate::io::state::read_positions(&dir.join("state.vtu"), scene.resolved.n_points)?;
-    let (rep, profile) = report(&scene, &x, RimSettings::default(), js["pushing_force"].as_f64(), js["reaction_force"].as_f64())?;
+    let (rep, profile) = report(&scene, &x, opts.settings, js["pushing_force"].as_f64(), js["reaction_force"].as_f64())?;
     let mut csv = String::from("r,c_rr,c_tt\n");
     for p in &profile {
         csv.push_str(&format!("{:e},{:e},{:e}\n", p[0], p[1], p[2]));
@@ -277,7 +353,17 @@ pub fn analyze_dir(dir: &Path, quiet: bool) -> Result<(), String> {
         });
     super::figures::profile(dir, &profile, analytic.as_deref(), &format!("C_rr profile ({})", cfg.name.clone().unwrap_or_default()))?;
     let rr: Vec<f64> = (0..scene.lattice.n_points()).map(|v| scene.lattice.rest_radius(v)).collect();
-    super::figures::shape(dir, &x, &rr)?;
+    let colour = point_field(&scene, &x, opts.color);
+    let label = format!("{:?}", opts.color).to_lowercase();
+    super::figures::shape(dir, &x, &colour, &label, &rr)?;
+    if !opts.compare.is_empty() {
+        let name = |d: &Path| d.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| d.display().to_string());
+        let mut runs = vec![(cfg.name.clone().unwrap_or_else(|| name(dir)), profile.clone())];
+        for other in &opts.compare {
+            runs.push((name(other), read_profile(other)?));
+        }
+        super::figures::normalized_profiles(&dir.join("profiles_normalized"), &runs)?;
+    }
     if let Ok(rows) = read_history(&dir.join("convergence.csv")) {
         super::figures::convergence(dir, &rows, js["force_scale"].as_f64().unwrap_or(1.0))?;
     }
