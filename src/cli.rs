@@ -366,9 +366,22 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if converge.is_empty() {
                 crate::bench::cpu_table(&rings, seconds);
                 if gpu {
-                    let rows = crate::backend::gpu::bench_gpu(&rings, &[Precision::F32, Precision::F64], bandwidth, seconds, adapter)
-                        .map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
+                    // One lattice and precision at a time, so a lattice the adapter refuses
+                    // is reported and the others still run.
+                    let mut rows = Vec::new();
+                    let mut refused = Vec::new();
+                    for &r in &rings {
+                        for p in [Precision::F32, Precision::F64] {
+                            match crate::backend::gpu::bench_gpu(&[r], &[p], bandwidth, seconds, adapter.clone()) {
+                                Ok(mut v) => rows.append(&mut v),
+                                Err(e) => refused.push(format!("{} rings, {p:?}: {e}", r)),
+                            }
+                        }
+                    }
                     println!("{}", crate::backend::gpu::bench_table(&rows, bandwidth));
+                    for r in &refused {
+                        println!("not run: {r}");
+                    }
                 }
             } else {
                 crate::bench::convergence_table(&converge);

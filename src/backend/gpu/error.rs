@@ -24,7 +24,7 @@ pub enum GpuError {
     #[error("adapter \"{adapter}\" does not support f64 in shaders (wgpu feature SHADER_F64; Vulkan and DX12 adapters usually do, Metal never): use precision f32, the CPU backend, or another adapter{}", if .others_with_f64.is_empty() { String::new() } else { format!(" (with f64: {})", .others_with_f64.join("; ")) })]
     NoF64 { adapter: String, others_with_f64: Vec<String> },
     /// A buffer of this lattice exceeds one of the adapter's limits.
-    #[error("lattice too large for adapter \"{adapter}\": buffer `{buffer}` needs {bytes} bytes, above the adapter's {limit_name} of {limit} bytes (use a smaller lattice, precision f32, or the CPU backend)")]
+    #[error("lattice too large for adapter \"{adapter}\": buffer `{buffer}` needs {bytes} bytes, above the adapter's {limit_name} of {limit} bytes (use a smaller lattice, the CPU backend, or, in f64, precision f32)")]
     TooLarge { adapter: String, buffer: String, bytes: u64, limit_name: &'static str, limit: u64 },
     /// The adapter refused the device (features or limits).
     #[error("adapter \"{adapter}\" refused a device: {message}")]
