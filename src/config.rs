@@ -30,20 +30,16 @@ impl fmt::Display for ConfigError {
 impl std::error::Error for ConfigError {}
 
 /// A number, or the word "auto" meaning "derive it as documented for this field".
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 #[serde(untagged)]
 pub enum AutoOr {
+    #[default]
     #[serde(serialize_with = "ser_auto")]
     Auto,
     Value(f64),
 }
 fn ser_auto<S: serde::Serializer>(s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str("auto")
-}
-impl Default for AutoOr {
-    fn default() -> Self {
-        AutoOr::Auto
-    }
 }
 impl<'de> Deserialize<'de> for AutoOr {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {

@@ -6,6 +6,7 @@
 //!  3. per edge: sum the (at most two) triangle contributions;
 //!  4. per vertex: gather over the fixed-order incidence list, add external terms, mask
 //!     held points.
+//!
 //! Partial sums are reduced in fixed-size chunks in a fixed order, so results are bitwise
 //! reproducible regardless of thread scheduling.
 

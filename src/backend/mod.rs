@@ -36,6 +36,7 @@ pub struct BackendInfo {
     pub precision: String,
 }
 
+#[allow(clippy::len_without_is_empty)] // a vector length, never empty
 pub trait Backend {
     fn info(&self) -> BackendInfo;
     fn model(&self) -> &Model;

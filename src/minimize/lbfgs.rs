@@ -89,6 +89,7 @@ impl LbfgsState {
             }
             self.direction(b);
             let mut slope0 = b.dot(self.g, self.d);
+            #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must count as "not descent"
             if !(slope0 < 0.0) {
                 // Not a descent direction: forget the memory, use the preconditioned gradient.
                 self.s.rho.clear();
@@ -97,6 +98,7 @@ impl LbfgsState {
                 slope0 = b.dot(self.g, self.d);
             }
             let (dmax, _) = b.point_norms(self.d);
+            #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must count as "not descent"
             if dmax == 0.0 || !(slope0 < 0.0) {
                 break;
             }
