@@ -38,6 +38,8 @@ pub struct Buckle {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct RimReport {
+    /// Whether the analyzed state is a converged minimum (from summary.json).
+    pub converged: Option<bool>,
     pub settings: RimSettings,
     pub buckled_region: Option<Buckle>,
     /// Centre lines of the sectors used (material angle, rad).
@@ -228,6 +230,7 @@ pub fn report(scene: &Scene, x: &[f64], settings: RimSettings, pushing: Option<f
         .and_then(|p| super::ccone_theory::CconeSolution::new(&p).ok())
         .and_then(|s| s.rim_peak());
     let rep = RimReport {
+        converged: None,
         analytic_c_rr_peak: analytic.map(|a| a.crr_peak),
         analytic_width_b: analytic.map(|a| a.fwhm),
         peak_ratio_to_analytic: analytic.map(|a| c_rr / a.crr_peak),
@@ -334,7 +337,11 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
     cfg.validate(&sp.display().to_string()).map_err(|e| e.to_string())?;
     let scene = Scene::build(&cfg);
     let x = crate::io::state::read_positions(&dir.join("state.vtu"), scene.resolved.n_points)?;
-    let (rep, profile) = report(&scene, &x, opts.settings, js["pushing_force"].as_f64(), js["reaction_force"].as_f64())?;
+    let (mut rep, profile) = report(&scene, &x, opts.settings, js["pushing_force"].as_f64(), js["reaction_force"].as_f64())?;
+    rep.converged = js["converged"].as_bool();
+    if rep.converged == Some(false) && !quiet {
+        eprintln!("warning: {} holds a state that is NOT converged; its rim values are provisional", dir.display());
+    }
     let mut csv = String::from("r,c_rr,c_tt\n");
     for p in &profile {
         csv.push_str(&format!("{:e},{:e},{:e}\n", p[0], p[1], p[2]));
