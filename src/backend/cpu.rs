@@ -25,19 +25,18 @@ impl CpuBackend {
     }
 }
 
-/// Take vector `i` mutably and vector `j` immutably (i ≠ j).
-fn split(vecs: &mut [Vec<f64>], i: usize, j: usize) -> (&mut Vec<f64>, &Vec<f64>) {
-    assert_ne!(i, j, "aliasing vector arguments");
-    if i < j {
-        let (a, b) = vecs.split_at_mut(j);
-        (&mut a[i], &b[0])
-    } else {
-        let (a, b) = vecs.split_at_mut(i);
-        (&mut b[0], &a[j])
+const CHUNK: usize = 8192;
+
+impl CpuBackend {
+    /// Run `f` on vector `out` (mutably) beside read-only vectors of this backend; `out` is
+    /// moved out for the call, so no copy is made and aliasing is impossible.
+    fn with_out<R>(&mut self, out: Vector, f: impl FnOnce(&mut [f64], &[Vec<f64>]) -> R) -> R {
+        let mut o = std::mem::take(&mut self.vecs[out.0]);
+        let r = f(&mut o, &self.vecs);
+        self.vecs[out.0] = o;
+        r
     }
 }
-
-const CHUNK: usize = 8192;
 
 impl Backend for CpuBackend {
     fn info(&self) -> BackendInfo {
@@ -61,8 +60,11 @@ impl Backend for CpuBackend {
         self.vecs[v.0].clone()
     }
     fn evaluate(&mut self, x: Vector, g: Vector) -> Eval {
-        let (gv, xv) = split(&mut self.vecs, g.0, x.0);
-        evaluate(&self.model, xv, gv, &mut self.scratch)
+        assert_ne!(x, g, "aliasing vector arguments");
+        let mut gv = std::mem::take(&mut self.vecs[g.0]);
+        let e = evaluate(&self.model, &self.vecs[x.0], &mut gv, &mut self.scratch);
+        self.vecs[g.0] = gv;
+        e
     }
     fn dot(&mut self, a: Vector, b: Vector) -> f64 {
         let (a, b) = (&self.vecs[a.0], &self.vecs[b.0]);
@@ -78,31 +80,30 @@ impl Backend for CpuBackend {
             self.vecs[y.0].par_iter_mut().for_each(|v| *v *= a + b);
             return;
         }
-        let (yv, xv) = split(&mut self.vecs, y.0, x.0);
-        yv.par_iter_mut().zip(xv.par_iter()).for_each(|(y, x)| *y = a * x + b * *y);
+        self.with_out(y, |yv, v| yv.par_iter_mut().zip(v[x.0].par_iter()).for_each(|(y, x)| *y = a * x + b * *y));
     }
     fn axpy_weighted(&mut self, a: f64, w: Vector, x: Vector, y: Vector) {
         assert!(w != y && x != y, "aliasing vector arguments");
-        let wv = self.vecs[w.0].clone();
-        let (yv, xv) = split(&mut self.vecs, y.0, x.0);
-        yv.par_iter_mut().zip(xv.par_iter()).zip(wv.par_iter()).for_each(|((y, x), w)| *y += a * w * x);
+        self.with_out(y, |yv, v| {
+            yv.par_iter_mut().zip(v[x.0].par_iter()).zip(v[w.0].par_iter()).for_each(|((y, x), w)| *y += a * w * x)
+        });
     }
     fn copy(&mut self, src: Vector, dst: Vector) {
         if src != dst {
-            let (d, s) = split(&mut self.vecs, dst.0, src.0);
-            d.copy_from_slice(s);
+            self.with_out(dst, |d, v| d.copy_from_slice(&v[src.0]));
         }
     }
     fn step_capped(&mut self, x: Vector, v: Vector, dt: f64, cap: Vector) {
-        let capv = self.vecs[cap.0].clone();
-        let (xv, vv) = split(&mut self.vecs, x.0, v.0);
-        xv.par_chunks_mut(3).zip(vv.par_chunks(3)).zip(capv.par_chunks(3)).for_each(|((x, v), c)| {
+        assert!(x != v && x != cap, "aliasing vector arguments");
+        self.with_out(x, |xv, vecs| {
+            xv.par_chunks_mut(3).zip(vecs[v.0].par_chunks(3)).zip(vecs[cap.0].par_chunks(3)).for_each(|((x, v), c)| {
             let d = [dt * v[0], dt * v[1], dt * v[2]];
             let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             let s = if n > c[0] { c[0] / n } else { 1.0 };
             for k in 0..3 {
                 x[k] += s * d[k];
             }
+            })
         });
     }
     fn point_norms(&mut self, v: Vector) -> (f64, f64) {
