@@ -57,7 +57,9 @@ pub fn run(args: Vec<String>) {
     let mut table = bench_table(&rows, bandwidth);
     table.push_str(&format!(
         "\nFloor: bytes one evaluation must move (every array read or written once per pass) ÷ bandwidth{}.\n",
-        bandwidth.map(|b| format!(" ({b} GB/s)")).unwrap_or_else(|| " (not given: --bandwidth or THINSHEET_BANDWIDTH_GBS)".into())
+        bandwidth
+            .map(|b| format!(" ({b} GB/s)"))
+            .unwrap_or_else(|| " (not given: --bandwidth or THINSHEET_BANDWIDTH_GBS)".into())
     ));
     print!("{table}");
     if let Some(dir) = std::path::Path::new(&out).parent() {

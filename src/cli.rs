@@ -16,7 +16,11 @@ pub const EXIT_NOT_CONVERGED: i32 = 3;
 pub const EXIT_DIVERGED: i32 = 4;
 
 #[derive(Parser)]
-#[command(name = "thinsheet", version, about = "Relax thin elastic sheets (d-cones, c-cones) to mechanical equilibrium on CPU or GPU")]
+#[command(
+    name = "thinsheet",
+    version,
+    about = "Relax thin elastic sheets (d-cones, c-cones) to mechanical equilibrium on CPU or GPU"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -187,7 +191,23 @@ pub fn load(config: Option<&Path>) -> Result<(SceneConfig, String), Failure> {
 
 pub fn main_with(cli: Cli) -> Result<i32, Failure> {
     match cli.command {
-        Command::Run { config, out, method, backend, adapter, precision, max_iters, resume, quiet, perturb, seed, starts, dt0, max_step, start } => {
+        Command::Run {
+            config,
+            out,
+            method,
+            backend,
+            adapter,
+            precision,
+            max_iters,
+            resume,
+            quiet,
+            perturb,
+            seed,
+            starts,
+            dt0,
+            max_step,
+            start,
+        } => {
             let (mut cfg, name) = load(config.as_deref())?;
             if let Some(n) = max_iters {
                 if n == 0 {
@@ -215,7 +235,10 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             opts.dt0 = dt0;
             opts.max_step = max_step;
             if let Some(p) = &start {
-                opts.start = Some(crate::io::state::read_positions(p, scene.resolved.n_points).map_err(|e| fail(EXIT_BAD_INPUT, e))?);
+                opts.start = Some(
+                    crate::io::state::read_positions(p, scene.resolved.n_points)
+                        .map_err(|e| fail(EXIT_BAD_INPUT, e))?,
+                );
             }
             if !quiet {
                 eprintln!(
@@ -253,7 +276,8 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if s.status == Status::Converged {
                 crate::stability::after_run(&scene, &name, &opts, &res, perturb, seed, starts)
                     .map_err(|e| fail(EXIT_ERROR, e))?;
-                let aopts = crate::analysis::rim::AnalyzeOptions { quiet, ..crate::analysis::rim::AnalyzeOptions::quiet() };
+                let aopts =
+                    crate::analysis::rim::AnalyzeOptions { quiet, ..crate::analysis::rim::AnalyzeOptions::quiet() };
                 if let Err(e) = crate::analysis::rim::analyze_dir(&out, &aopts) {
                     eprintln!("analysis skipped: {e}");
                 }
@@ -269,7 +293,9 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             let scene = Scene::build(&cfg);
             let x = match &state {
                 None => scene.initial.clone(),
-                Some(p) => crate::io::state::read_positions(p, scene.resolved.n_points).map_err(|e| fail(EXIT_BAD_INPUT, e))?,
+                Some(p) => {
+                    crate::io::state::read_positions(p, scene.resolved.n_points).map_err(|e| fail(EXIT_BAD_INPUT, e))?
+                }
             };
             let (e, mx, rms, _) = crate::run::evaluate_state(&scene, &x);
             let report = serde_json::json!({
@@ -336,16 +362,22 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if !separation.is_finite() || sectors == 0 {
                 return Err(fail(EXIT_BAD_INPUT, "--separation must be finite and --sectors ≥ 1"));
             }
-            let settings = crate::analysis::rim::RimSettings { sector_width, separation, sectors, ..Default::default() };
+            let settings =
+                crate::analysis::rim::RimSettings { sector_width, separation, sectors, ..Default::default() };
             let opts = crate::analysis::rim::AnalyzeOptions { settings, compare, color, quiet: false };
             crate::analysis::rim::analyze_dir(&dir, &opts).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
             Ok(EXIT_OK)
         }
-        Command::Theory { which } => crate::analysis::theory_cli::run(which).map_err(|e| fail(EXIT_BAD_INPUT, e)).map(|_| EXIT_OK),
+        Command::Theory { which } => {
+            crate::analysis::theory_cli::run(which).map_err(|e| fail(EXIT_BAD_INPUT, e)).map(|_| EXIT_OK)
+        }
         Command::Adapters => {
             let list = crate::backend::gpu::list_adapters();
             if list.is_empty() {
-                return Err(fail(EXIT_ERROR, format!("no GPU adapter found. {}", crate::backend::gpu::HOW_TO_GET_AN_ADAPTER)));
+                return Err(fail(
+                    EXIT_ERROR,
+                    format!("no GPU adapter found. {}", crate::backend::gpu::HOW_TO_GET_AN_ADAPTER),
+                ));
             }
             for a in &list {
                 println!("{}", a.describe());

@@ -339,11 +339,7 @@ impl SceneConfig {
     /// Every rule that does not need the built lattice. Density-map folding and the rim
     /// position are checked here too, since they only need the radial map.
     pub fn validate(&self, file: &str) -> Result<(), ConfigError> {
-        let err = |field: &str, rule: String| ConfigError {
-            file: file.to_string(),
-            field: field.to_string(),
-            rule,
-        };
+        let err = |field: &str, rule: String| ConfigError { file: file.to_string(), field: field.to_string(), rule };
         let pos = |field: &str, v: f64| -> Result<(), ConfigError> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -507,7 +503,10 @@ impl SceneConfig {
             _ => {}
         }
         if l.kind == LatticeKind::Cone && ini.shape != InitialShape::Cone {
-            return Err(err("initial.shape", "must be \"cone\" (the regular cone) when lattice.kind = \"cone\"".into()));
+            return Err(err(
+                "initial.shape",
+                "must be \"cone\" (the regular cone) when lattice.kind = \"cone\"".into(),
+            ));
         }
 
         let s = &self.solver;

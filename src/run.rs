@@ -130,8 +130,13 @@ pub fn run(scene: &Scene, scene_name: &str, opts: &RunOptions) -> Result<RunResu
             run_with(&mut b, scene, scene_name, opts)
         }
         BackendChoice::Gpu { adapter, precision } => {
-            let gopts = crate::backend::gpu::GpuOptions { adapter: adapter.clone(), precision: *precision, ..Default::default() };
-            let mut b = crate::backend::gpu::GpuBackend::new(scene.model.clone(), &gopts).map_err(|e| RunError(e.to_string()))?;
+            let gopts = crate::backend::gpu::GpuOptions {
+                adapter: adapter.clone(),
+                precision: *precision,
+                ..Default::default()
+            };
+            let mut b = crate::backend::gpu::GpuBackend::new(scene.model.clone(), &gopts)
+                .map_err(|e| RunError(e.to_string()))?;
             if !opts.quiet {
                 eprintln!("GPU adapter: {}", b.adapter_description());
             }
@@ -209,18 +214,27 @@ fn restore<B: Backend>(b: &mut B, m: &mut Minimizer, ck: &Checkpoint, path: &Pat
 pub fn write_history(path: &Path, rows: &[HistoryRow]) -> std::io::Result<()> {
     let mut s = String::from("iteration,evaluations,seconds,energy,max_force,rms_force\n");
     for r in rows {
-        s.push_str(&format!("{},{},{:.6},{:e},{:e},{:e}\n", r.iteration, r.evaluations, r.seconds, r.energy, r.max_force, r.rms_force));
+        s.push_str(&format!(
+            "{},{},{:.6},{:e},{:e},{:e}\n",
+            r.iteration, r.evaluations, r.seconds, r.energy, r.max_force, r.rms_force
+        ));
     }
     write_atomic(path, s.as_bytes())
 }
 
-pub fn run_with<B: Backend>(b: &mut B, scene: &Scene, scene_name: &str, opts: &RunOptions) -> Result<RunResult, RunError> {
+pub fn run_with<B: Backend>(
+    b: &mut B,
+    scene: &Scene,
+    scene_name: &str,
+    opts: &RunOptions,
+) -> Result<RunResult, RunError> {
     let cfg = &scene.config;
     let sol = &cfg.solver;
     let model = b.model().clone();
     let n = b.len();
     if opts.write {
-        std::fs::create_dir_all(&opts.out).map_err(|e| RunError(format!("{}: cannot create output directory: {e}", opts.out.display())))?;
+        std::fs::create_dir_all(&opts.out)
+            .map_err(|e| RunError(format!("{}: cannot create output directory: {e}", opts.out.display())))?;
     }
     let ck_path = opts.out.join(CHECKPOINT_FILE);
 
@@ -264,10 +278,15 @@ pub fn run_with<B: Backend>(b: &mut B, scene: &Scene, scene_name: &str, opts: &R
                 )));
             }
             if ck.header.n_values != n {
-                return Err(RunError(format!("checkpoint {}: holds {} values, the scene needs {n}", ck_path.display(), ck.header.n_values)));
+                return Err(RunError(format!(
+                    "checkpoint {}: holds {} values, the scene needs {n}",
+                    ck_path.display(),
+                    ck.header.n_values
+                )));
             }
             restore(b, &mut m, &ck, &ck_path)?;
-            book = serde_json::from_value(ck.header.run.clone()).map_err(|e| RunError(format!("checkpoint {}: {e}", ck_path.display())))?;
+            book = serde_json::from_value(ck.header.run.clone())
+                .map_err(|e| RunError(format!("checkpoint {}: {e}", ck_path.display())))?;
         } else if !opts.quiet {
             eprintln!("no checkpoint in {}: starting from the initial state", opts.out.display());
         }
@@ -303,7 +322,12 @@ pub fn run_with<B: Backend>(b: &mut B, scene: &Scene, scene_name: &str, opts: &R
         if let Some(bar) = &bar {
             bar.set_position(it);
             let rate = (it as f64 - 0.0) / t0.elapsed().as_secs_f64().max(1e-9);
-            bar.set_message(format!("E {:.9e}  max|F|/scale {:.2e}  {:.0} it/s", row.energy, p.max_force / scene.resolved.force_scale, rate));
+            bar.set_message(format!(
+                "E {:.9e}  max|F|/scale {:.2e}  {:.0} it/s",
+                row.energy,
+                p.max_force / scene.resolved.force_scale,
+                rate
+            ));
         }
         if let Err(e) = b.health() {
             return Err(RunError(format!(
@@ -320,7 +344,8 @@ pub fn run_with<B: Backend>(b: &mut B, scene: &Scene, scene_name: &str, opts: &R
             break;
         }
         if p.converged {
-            stop_reason = format!("converged: max force ≤ {:e} and RMS force ≤ {:e} (× force scale)", sol.force_tol, sol.rms_tol);
+            stop_reason =
+                format!("converged: max force ≤ {:e} and RMS force ≤ {:e} (× force scale)", sol.force_tol, sol.rms_tol);
             break;
         }
         if it as usize >= sol.max_iters {
@@ -403,7 +428,13 @@ pub fn run_with<B: Backend>(b: &mut B, scene: &Scene, scene_name: &str, opts: &R
     Ok(RunResult { summary, positions, gradient, history: book.history })
 }
 
-fn write_checkpoint<B: Backend>(b: &mut B, m: &Minimizer, hash: &str, book: &RunBook, path: &Path) -> Result<(), RunError> {
+fn write_checkpoint<B: Backend>(
+    b: &mut B,
+    m: &Minimizer,
+    hash: &str,
+    book: &RunBook,
+    path: &Path,
+) -> Result<(), RunError> {
     let vecs = stored_vectors(m);
     let data: Vec<Vec<f64>> = vecs.iter().map(|(_, v)| b.download(*v)).collect();
     if data.iter().any(|v| v.iter().any(|x| !x.is_finite())) {

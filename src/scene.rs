@@ -85,7 +85,10 @@ impl Scene {
         let ld = &cfg.loading;
         let force_ref = match ld.mode {
             LoadingMode::Force => ld.force.unwrap(),
-            LoadingMode::Deflection => FORCE_PER_KAPPA_EPSILON * material.kappa * ld.deflection.unwrap() / cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0),
+            LoadingMode::Deflection => {
+                FORCE_PER_KAPPA_EPSILON * material.kappa * ld.deflection.unwrap()
+                    / cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0)
+            }
             _ => material.kappa,
         };
         let mut wall_cp = None;

@@ -64,14 +64,22 @@ pub fn after_run(
         perturb(&mut x, &scene.model.held, &spacing, a, seed);
         sub.start = Some(x);
         let r = run(scene, name, &sub).map_err(|e| e.to_string())?;
-        results.push(compare(&format!("re-minimized after a random displacement of {a} local spacings (seed {seed})"), reference, &r));
+        results.push(compare(
+            &format!("re-minimized after a random displacement of {a} local spacings (seed {seed})"),
+            reference,
+            &r,
+        ));
     }
     for k in 0..starts {
         let mut x = scene.initial.clone();
         perturb(&mut x, &scene.model.held, &spacing, 0.05, seed + 1 + k as u64);
         sub.start = Some(x);
         let r = run(scene, name, &sub).map_err(|e| e.to_string())?;
-        results.push(compare(&format!("initial state perturbed by 0.05 local spacings (seed {})", seed + 1 + k as u64), reference, &r));
+        results.push(compare(
+            &format!("initial state perturbed by 0.05 local spacings (seed {})", seed + 1 + k as u64),
+            reference,
+            &r,
+        ));
     }
     for c in &results {
         println!(

@@ -70,7 +70,10 @@ fn free_boundary_rule_does_not_change_the_rim_region() {
     let (s1, x1) = relaxed(24, 0.03, "boundary_bending = \"none\"");
     let (s2, x2) = relaxed(24, 0.03, "boundary_bending = \"ghost\"");
     let mean_z = |s: &thinsheet::scene::Scene, x: &[f64]| {
-        let v: Vec<f64> = (0..s.lattice.n_points()).filter(|&v| (0.95..1.05).contains(&s.lattice.rest_radius(v))).map(|v| x[3 * v + 2]).collect();
+        let v: Vec<f64> = (0..s.lattice.n_points())
+            .filter(|&v| (0.95..1.05).contains(&s.lattice.rest_radius(v)))
+            .map(|v| x[3 * v + 2])
+            .collect();
         v.iter().sum::<f64>() / v.len() as f64
     };
     let worst = (mean_z(&s1, &x1) - mean_z(&s2, &x2)).abs();
@@ -82,7 +85,10 @@ fn free_boundary_rule_does_not_change_the_rim_region() {
         sel.iter().sum::<f64>() / sel.len() as f64
     };
     let (c1, c2) = (ring_crr(&s1, &x1), ring_crr(&s2, &x2));
-    println!("boundary rule: rim-ring mean height differs by {:.3e} η, ring-averaged rim C_rr {c1:.5} vs {c2:.5}", worst / eta);
+    println!(
+        "boundary rule: rim-ring mean height differs by {:.3e} η, ring-averaged rim C_rr {c1:.5} vs {c2:.5}",
+        worst / eta
+    );
     assert!(worst < 0.03 * eta, "the rim ring's mean height moved by {:.3e} η between boundary rules", worst / eta);
     assert!((c1 - c2).abs() < 0.05 * c1.abs(), "ring-averaged rim C_rr {c1} vs {c2}");
 }
@@ -102,14 +108,22 @@ fn a_thin_dcone_buckles_and_a_thick_one_stays_axisymmetric() {
 }
 
 /// Curvatures of a flat-rest disk lifted onto the graph z = f(x, y).
-fn graph(rings: usize, f: impl Fn(f64, f64) -> f64) -> (thinsheet::scene::Scene, Vec<thinsheet::analysis::curvature::TriangleCurvature>) {
+fn graph(
+    rings: usize,
+    f: impl Fn(f64, f64) -> f64,
+) -> (thinsheet::scene::Scene, Vec<thinsheet::analysis::curvature::TriangleCurvature>) {
     let s = scene(&format!(
         "[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 0.5\n[material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.01\n\
          [loading]\nmode = \"none\"\n[initial]\nshape = \"flat\"\n"
     ));
     let x: Vec<f64> = s.lattice.rest.iter().flat_map(|p| [p[0], p[1], f(p[0], p[1])]).collect();
     let curv: Vec<[f64; 3]> = triangle_tensors(&s.model, &x).into_iter().map(|(_, c)| c).collect();
-    let t = analyze(&s.lattice, &curv).into_iter().zip(&s.model.bend_area).filter(|(_, &a)| a > 0.0).map(|(t, _)| t).collect();
+    let t = analyze(&s.lattice, &curv)
+        .into_iter()
+        .zip(&s.model.bend_area)
+        .filter(|(_, &a)| a > 0.0)
+        .map(|(t, _)| t)
+        .collect();
     (s, t)
 }
 
@@ -119,7 +133,13 @@ fn principal_curvatures_of_a_saddle() {
     for rings in [8, 16] {
         let (_, tri) = graph(rings, |x, y| (x * x - y * y) / (2.0 * rho));
         for t in tri.iter().filter(|t| t.r < 0.2) {
-            assert!((t.k1 * rho - 1.0).abs() < 0.02 && (t.k2 * rho + 1.0).abs() < 0.02, "saddle k1 {} k2 {} at r {}", t.k1, t.k2, t.r);
+            assert!(
+                (t.k1 * rho - 1.0).abs() < 0.02 && (t.k2 * rho + 1.0).abs() < 0.02,
+                "saddle k1 {} k2 {} at r {}",
+                t.k1,
+                t.k2,
+                t.r
+            );
             assert!(t.k1_angle.abs() < 0.02, "k1 direction {} is not x", t.k1_angle);
         }
     }

@@ -11,14 +11,7 @@ use thinsheet::analysis::ccone_theory::{Branch, CconeError, CconeParams, CconeSo
 use thinsheet::analysis::kelvin::ber_bei;
 
 fn params(h: f64, theta0: f64) -> CconeParams {
-    CconeParams {
-        thickness: h,
-        rim_radius: 1.0,
-        young: 1.0,
-        poisson: 0.3,
-        theta0,
-        force: 1e-6,
-    }
+    CconeParams { thickness: h, rim_radius: 1.0, young: 1.0, poisson: 0.3, theta0, force: 1e-6 }
 }
 
 fn solve(p: &CconeParams) -> CconeSolution {
@@ -36,13 +29,7 @@ fn cases() -> Vec<CconeParams> {
             v.push(params(h, theta0));
         }
     }
-    v.push(CconeParams {
-        poisson: 0.5,
-        force: -3.0,
-        young: 2e9,
-        rim_radius: 0.07,
-        ..params(1e-5, 0.8)
-    });
+    v.push(CconeParams { poisson: 0.5, force: -3.0, young: 2e9, rim_radius: 0.07, ..params(1e-5, 0.8) });
     v
 }
 
@@ -62,37 +49,20 @@ fn matching_conditions_hold_at_rim() {
         let scale = l * inner[1].abs();
         assert!(scale > 0.0 && scale.is_finite());
         // 1, 2: φ = 0 on both sides of the rim.
-        assert!(
-            inner[0].abs() <= 1e-13 * scale,
-            "{p:?}: phi_in(rc) = {:e}",
-            inner[0]
-        );
-        assert!(
-            outer[0].abs() <= 1e-13 * scale,
-            "{p:?}: phi_out(rc) = {:e}",
-            outer[0]
-        );
+        assert!(inner[0].abs() <= 1e-13 * scale, "{p:?}: phi_in(rc) = {:e}", inner[0]);
+        assert!(outer[0].abs() <= 1e-13 * scale, "{p:?}: phi_out(rc) = {:e}", outer[0]);
         // 3: C_rr = φ' continuous.
-        assert!(
-            (outer[1] - inner[1]).abs() <= 1e-12 * inner[1].abs(),
-            "{p:?}: C_rr jump"
-        );
+        assert!((outer[1] - inner[1]).abs() <= 1e-12 * inner[1].abs(), "{p:?}: C_rr jump");
         // 4: φ''_out − φ''_in = J = −F/(2π sinθ0 κ R).
         let kappa = p.young * p.thickness.powi(3) / (12.0 * (1.0 - p.poisson * p.poisson));
         let j = -p.force / (2.0 * PI * p.theta0.sin() * kappa * p.rim_radius);
         assert!((s.curvature_derivative_jump() - j).abs() <= 1e-14 * j.abs());
         let jump = outer[2] - inner[2];
-        assert!(
-            (jump - j).abs() <= 1e-11 * j.abs(),
-            "{p:?}: jump {jump:e} vs {j:e}"
-        );
+        assert!((jump - j).abs() <= 1e-11 * j.abs(), "{p:?}: jump {jump:e} vs {j:e}");
         // The public accessors pick the physical branch.
         assert_eq!(s.crr(rc), outer[1]);
         assert_eq!(s.dcrr(rc), outer[2]);
-        assert_eq!(
-            s.phi(rc * (1.0 - 1e-3)),
-            s.branch_derivatives(rc * (1.0 - 1e-3), Branch::Inner)[0]
-        );
+        assert_eq!(s.phi(rc * (1.0 - 1e-3)), s.branch_derivatives(rc * (1.0 - 1e-3), Branch::Inner)[0]);
     }
 }
 
@@ -113,10 +83,7 @@ fn ode_residual_vanishes_analytic_derivatives() {
             let d = s.branch_derivatives(r, s.branch_at(r));
             let res = r * r * d[4] + 4.0 * r * d[3] + a1 * d[0];
             let rel = res.abs() / (a1 * envelope(&d, l));
-            assert!(
-                rel < 1e-10,
-                "{p:?} at rc{off:+}l: relative residual {rel:e}"
-            );
+            assert!(rel < 1e-10, "{p:?} at rc{off:+}l: relative residual {rel:e}");
             worst = worst.max(rel);
         }
     }
@@ -156,10 +123,7 @@ fn ode_residual_vanishes_finite_differences() {
             let d = s.branch_derivatives(r, branch);
             let res = r * r * d4 + 4.0 * r * d3 + a1 * d[0];
             let rel = res.abs() / (a1 * envelope(&d, l));
-            assert!(
-                rel < 1e-6,
-                "{p:?} at rc{off:+}l: FD relative residual {rel:e}"
-            );
+            assert!(rel < 1e-6, "{p:?} at rc{off:+}l: FD relative residual {rel:e}");
             worst = worst.max(rel);
         }
     }
@@ -187,19 +151,11 @@ fn paper_printed_zeta_with_tan_violates_the_ode() {
         let l = 2.0 * std::f64::consts::SQRT_2 * r / (c * r.sqrt());
         let (d3, d4) = fd34(&phi, r, 0.1 * l);
         let terms = [r * r * d4, 4.0 * r * d3, a1 * phi(r)];
-        rel[i] =
-            (terms[0] + terms[1] + terms[2]).abs() / terms.iter().map(|t| t.abs()).sum::<f64>();
+        rel[i] = (terms[0] + terms[1] + terms[2]).abs() / terms.iter().map(|t| t.abs()).sum::<f64>();
     }
-    println!(
-        "relative residual: cot form {:e}, paper's tan form {:e}",
-        rel[0], rel[1]
-    );
+    println!("relative residual: cot form {:e}, paper's tan form {:e}", rel[0], rel[1]);
     assert!(rel[0] < 1e-6, "cot form should solve the ODE: {:e}", rel[0]);
-    assert!(
-        rel[1] > 0.1,
-        "tan form unexpectedly solves the ODE: {:e}",
-        rel[1]
-    );
+    assert!(rel[1] > 0.1, "tan form unexpectedly solves the ODE: {:e}", rel[1]);
 }
 
 /// Least-squares slope of log y against log x.
@@ -224,14 +180,9 @@ fn peak_and_width_follow_section_iv_scaling() {
         for k in 0..=4 {
             let h = 1e-4 * 10f64.powf(k as f64 / 4.0); // h/R from 1e-4 to 1e-3
             let s = solve(&params(h, theta0));
-            let Some(pk) = s.rim_peak() else {
-                panic!("no peak at h = {h}")
-            };
+            let Some(pk) = s.rim_peak() else { panic!("no peak at h = {h}") };
             assert!(pk.crr_peak > 0.0, "F > 0 must give a positive C_rr peak");
-            assert!(
-                (pk.r_peak - s.rim_distance()).abs() < 1e-12,
-                "peak not at the rim"
-            );
+            assert!((pk.r_peak - s.rim_distance()).abs() < 1e-12, "peak not at the rim");
             peaks.push((h, pk.crr_peak));
             widths.push((h, pk.fwhm));
         }
@@ -244,25 +195,12 @@ fn peak_and_width_follow_section_iv_scaling() {
     // and F/(Y R²) leaves C_rr·R unchanged; likewise b/R.
     let base = params(1e-4, 1.0);
     let s1 = solve(&base);
-    let s2 = solve(&CconeParams {
-        force: 7.0 * base.force,
-        ..base
-    });
-    let s3 = solve(&CconeParams {
-        rim_radius: 10.0,
-        thickness: 1e-3,
-        force: 100.0 * base.force,
-        ..base
-    });
+    let s2 = solve(&CconeParams { force: 7.0 * base.force, ..base });
+    let s3 = solve(&CconeParams { rim_radius: 10.0, thickness: 1e-3, force: 100.0 * base.force, ..base });
     let (p1, p2, p3) = (s1.rim_peak(), s2.rim_peak(), s3.rim_peak());
-    let (Some(p1), Some(p2), Some(p3)) = (p1, p2, p3) else {
-        panic!("missing peak")
-    };
+    let (Some(p1), Some(p2), Some(p3)) = (p1, p2, p3) else { panic!("missing peak") };
     assert!((p2.crr_peak / p1.crr_peak - 7.0).abs() < 1e-10);
-    assert!(
-        (p2.fwhm / p1.fwhm - 1.0).abs() < 1e-10,
-        "b must not depend on F"
-    );
+    assert!((p2.fwhm / p1.fwhm - 1.0).abs() < 1e-10, "b must not depend on F");
     assert!((p3.crr_peak * 10.0 / p1.crr_peak - 1.0).abs() < 1e-10);
     assert!((p3.fwhm / 10.0 / p1.fwhm - 1.0).abs() < 1e-10);
 }
@@ -288,17 +226,12 @@ fn thin_limit_is_the_beam_on_elastic_foundation_cusp() {
     let u_star = 0.5 * (lo + hi);
     for h in [1e-5, 1e-6, 1e-7] {
         let s = solve(&params(h, 1.0));
-        let Some(pk) = s.rim_peak() else {
-            panic!("no peak")
-        };
+        let Some(pk) = s.rim_peak() else { panic!("no peak") };
         let l = s.decay_length();
         let peak0 = s.curvature_derivative_jump().abs() * l / 4.0;
         let b0 = 2.0 * u_star * l;
         let (e1, e2) = (pk.crr_peak / peak0 - 1.0, pk.fwhm / b0 - 1.0);
-        println!(
-            "h = {h:e}: zeta_c = {:.1}, peak/limit - 1 = {e1:e}, b/limit - 1 = {e2:e}",
-            s.zeta_rim()
-        );
+        println!("h = {h:e}: zeta_c = {:.1}, peak/limit - 1 = {e1:e}, b/limit - 1 = {e2:e}", s.zeta_rim());
         // Measured: peak/limit − 1 ≈ −1.86/ζ_c², b/limit − 1 ≈ −0.42/ζ_c².
         let zc2 = s.zeta_rim().powi(2);
         assert!(e1.abs() < 3.0 / zc2 && e2.abs() < 1.0 / zc2);
@@ -311,10 +244,7 @@ fn very_thin_sheets_do_not_overflow() {
         for theta0 in [0.3, 1.0, 1.5] {
             let s = solve(&params(h, theta0));
             assert!(s.zeta_rim() > 100.0);
-            assert!(s
-                .scaled_coefficients()
-                .iter()
-                .all(|b| b.is_finite() && *b != 0.0));
+            assert!(s.scaled_coefficients().iter().all(|b| b.is_finite() && *b != 0.0));
             let (rc, l) = (s.rim_distance(), s.decay_length());
             for (r, c) in s.profile(rc - 30.0 * l, rc + 30.0 * l, 601) {
                 assert!(c.is_finite(), "h = {h}, theta0 = {theta0}: C_rr({r}) = {c}");
@@ -323,15 +253,10 @@ fn very_thin_sheets_do_not_overflow() {
             assert!(s.crr(rc - 60.0 * l).abs() < 1e-20 * s.crr(rc).abs());
             assert!(s.crr(rc + 60.0 * l).abs() < 1e-20 * s.crr(rc).abs());
             assert!(s.crr(0.5 * rc).is_finite() && s.crr(3.0 * rc).is_finite());
-            let Some(pk) = s.rim_peak() else {
-                panic!("no peak at h = {h}")
-            };
+            let Some(pk) = s.rim_peak() else { panic!("no peak at h = {h}") };
             assert!(pk.crr_peak.is_finite() && pk.fwhm > 0.0 && pk.fwhm < 2.0 * l);
             // Matching still exact.
-            let (a, b) = (
-                s.branch_derivatives(rc, Branch::Inner),
-                s.branch_derivatives(rc, Branch::Outer),
-            );
+            let (a, b) = (s.branch_derivatives(rc, Branch::Inner), s.branch_derivatives(rc, Branch::Outer));
             assert!(((b[2] - a[2]) / s.curvature_derivative_jump() - 1.0).abs() < 1e-10);
         }
     }
@@ -360,55 +285,20 @@ fn profile_sampling_and_degenerate_inputs() {
     assert!(s.crr(-1.0).is_nan() && s.crr(0.0).is_nan());
 
     // F = 0: no deformation, no peak.
-    let z = solve(&CconeParams {
-        force: 0.0,
-        ..params(1e-3, 1.0)
-    });
+    let z = solve(&CconeParams { force: 0.0, ..params(1e-3, 1.0) });
     assert_eq!(z.crr(rc), 0.0);
     assert!(z.rim_peak().is_none());
     // F < 0: the extremum is a minimum, same width.
-    let n = solve(&CconeParams {
-        force: -1e-6,
-        ..params(1e-3, 1.0)
-    });
-    let (Some(pp), Some(pn)) = (s.rim_peak(), n.rim_peak()) else {
-        panic!()
-    };
+    let n = solve(&CconeParams { force: -1e-6, ..params(1e-3, 1.0) });
+    let (Some(pp), Some(pn)) = (s.rim_peak(), n.rim_peak()) else { panic!() };
     assert!((pn.crr_peak + pp.crr_peak).abs() < 1e-12 * pp.crr_peak);
     assert!((pn.fwhm - pp.fwhm).abs() < 1e-12 * pp.fwhm);
 
     let bad = |p: CconeParams| CconeSolution::new(&p).err();
     let ok = params(1e-3, 1.0);
-    assert_eq!(
-        bad(CconeParams {
-            thickness: -1.0,
-            ..ok
-        }),
-        Some(CconeError::NonPositive("thickness"))
-    );
-    assert_eq!(
-        bad(CconeParams {
-            force: f64::NAN,
-            ..ok
-        }),
-        Some(CconeError::NonFinite("force"))
-    );
-    assert_eq!(
-        bad(CconeParams {
-            theta0: 0.5 * PI,
-            ..ok
-        }),
-        Some(CconeError::Angle(0.5 * PI))
-    );
-    assert_eq!(
-        bad(CconeParams { poisson: 0.7, ..ok }),
-        Some(CconeError::Poisson(0.7))
-    );
-    assert!(matches!(
-        bad(CconeParams {
-            thickness: 100.0,
-            ..ok
-        }),
-        Some(CconeError::Degenerate(_))
-    ));
+    assert_eq!(bad(CconeParams { thickness: -1.0, ..ok }), Some(CconeError::NonPositive("thickness")));
+    assert_eq!(bad(CconeParams { force: f64::NAN, ..ok }), Some(CconeError::NonFinite("force")));
+    assert_eq!(bad(CconeParams { theta0: 0.5 * PI, ..ok }), Some(CconeError::Angle(0.5 * PI)));
+    assert_eq!(bad(CconeParams { poisson: 0.7, ..ok }), Some(CconeError::Poisson(0.7)));
+    assert!(matches!(bad(CconeParams { thickness: 100.0, ..ok }), Some(CconeError::Degenerate(_))));
 }

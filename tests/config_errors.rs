@@ -87,7 +87,10 @@ fn the_cli_exits_2_with_the_message() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("bad.toml");
     std::fs::write(&p, GOOD.replace("poisson = 0.3", "poisson = 0.7")).unwrap();
-    for cmd in [vec!["eval", p.to_str().unwrap()], vec!["run", p.to_str().unwrap(), "--quiet", "--out", dir.path().to_str().unwrap()]] {
+    for cmd in [
+        vec!["eval", p.to_str().unwrap()],
+        vec!["run", p.to_str().unwrap(), "--quiet", "--out", dir.path().to_str().unwrap()],
+    ] {
         let o = Command::new(env!("CARGO_BIN_EXE_thinsheet")).args(&cmd).output().unwrap();
         assert_eq!(o.status.code(), Some(2), "{cmd:?}");
         let err = String::from_utf8_lossy(&o.stderr);

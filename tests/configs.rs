@@ -19,7 +19,10 @@ fn every_shipped_config_is_valid_and_builds() {
     }
     assert!(n >= 6, "expected the shipped scenes, found {n}");
     // The embedded default is configs/dcone.toml.
-    assert_eq!(SceneConfig::default_scene(), SceneConfig::from_file(std::path::Path::new("configs/dcone.toml")).unwrap());
+    assert_eq!(
+        SceneConfig::default_scene(),
+        SceneConfig::from_file(std::path::Path::new("configs/dcone.toml")).unwrap()
+    );
 }
 
 fn converge(path: &str) -> thinsheet::run::RunResult {

@@ -33,11 +33,22 @@ fn run_on_the_gpu_in_f64_reaches_the_cpu_answer() {
     for backend in ["cpu", "gpu"] {
         let out = dir.path().join(backend);
         let o = bin()
-            .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--backend", backend, "--precision", "f64"])
+            .args([
+                "run",
+                cfg.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+                "--backend",
+                backend,
+                "--precision",
+                "f64",
+            ])
             .output()
             .unwrap();
         assert_eq!(o.status.code(), Some(0), "{backend}: {}", String::from_utf8_lossy(&o.stderr));
-        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
         assert_eq!(s["backend"]["kind"], backend);
         if backend == "gpu" {
             println!("adapter: {}", s["backend"]["device"]);

@@ -16,7 +16,12 @@ fn scene(text: &str) -> Scene {
 fn open(s: &Scene, opts: GpuOptions) -> GpuBackend {
     match GpuBackend::new(s.model.clone(), &opts) {
         Ok(b) => {
-            println!("adapter: {} (precision {}, reductions {})", b.adapter_description(), b.precision().name(), b.accumulation().name());
+            println!(
+                "adapter: {} (precision {}, reductions {})",
+                b.adapter_description(),
+                b.precision().name(),
+                b.accumulation().name()
+            );
             b
         }
         Err(e) => panic!("GPU backend unavailable: {e}"),
@@ -138,7 +143,8 @@ fn gpu_f32_energy_is_within_1e_minus_5_at_h_over_r_one_percent() {
         for text in [dcone(8, 0.01, 0.01, 3), ccone(8, 0.01, 0.01, 4), dcone_force(7, 0.01, 0.01, 5)] {
             let s = scene(&text);
             let x: Vec<f64> = s.initial.iter().map(|&v| v as f32 as f64).collect();
-            let mut b = open(&s, GpuOptions { precision: Precision::F32, f32_accumulation: acc_f32, ..Default::default() });
+            let mut b =
+                open(&s, GpuOptions { precision: Precision::F32, f32_accumulation: acc_f32, ..Default::default() });
             let (ec, gc) = cpu_eval(&s, &x);
             let (eg, gg) = gpu_eval(&mut b, &x);
             let tot = ec.energy.total();
@@ -173,7 +179,10 @@ fn two_gpu_runs_are_bitwise_identical() {
             }
         }
         for (a, b) in [(&g1, &g1b), (&g1, &g2)] {
-            assert!(a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "{p:?}: gradients differ between runs");
+            assert!(
+                a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "{p:?}: gradients differ between runs"
+            );
         }
         let (va, vb) = (b1.alloc(), b1.alloc());
         b1.upload(va, &s.initial);
@@ -265,10 +274,11 @@ fn every_shader_variant_compiles() {
 /// `(` that are neither declared functions, types, conversions nor keywords.
 fn builtin_calls(src: &str) -> Vec<String> {
     let text: String = src.lines().map(|l| l.split("//").next().unwrap()).collect::<Vec<_>>().join("\n");
-    let declared: Vec<String> = text.split("fn ").skip(1).map(|s| s.split('(').next().unwrap().trim().to_string()).collect();
+    let declared: Vec<String> =
+        text.split("fn ").skip(1).map(|s| s.split('(').next().unwrap().trim().to_string()).collect();
     let skip = [
-        "if", "for", "while", "return", "loop", "switch", "real", "acc", "f32", "f64", "u32", "i32", "bool", "vec2", "vec3", "vec4",
-        "array",
+        "if", "for", "while", "return", "loop", "switch", "real", "acc", "f32", "f64", "u32", "i32", "bool", "vec2",
+        "vec3", "vec4", "array",
     ];
     let b = text.as_bytes();
     let mut out = Vec::new();
@@ -468,7 +478,11 @@ fn f64_builtins_and_atan2_match_the_cpu() {
     let specials = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, f64::MAX, -f64::MAX, 0.0, 1e-310];
     let (_, acc) = g.check_builtins(&specials, &[1.0; 7]).unwrap();
     let finite: Vec<bool> = (0..7).map(|i| acc[4 * i + 2] == 1.0).collect();
-    assert_eq!(finite, vec![false, false, false, true, true, true, true], "finite_acc on NaN, ±inf, ±MAX, 0, subnormal");
+    assert_eq!(
+        finite,
+        vec![false, false, false, true, true, true, true],
+        "finite_acc on NaN, ±inf, ±MAX, 0, subnormal"
+    );
 }
 
 #[test]
@@ -498,7 +512,11 @@ fn f32_builtins_and_atan2_match_the_cpu() {
         }
         let at = (a[i]).atan2(b[i]);
         if a[i].abs().max(b[i].abs()) > 1e-30 && a[i].abs().max(b[i].abs()) < 1e30 {
-            assert!(ulps32(o[9], at) <= 4.0 || (o[9] - at).abs() < 1e-37, "f32 atan2({x:e}, {y:e}): {:e} vs {at:e}", o[9]);
+            assert!(
+                ulps32(o[9], at) <= 4.0 || (o[9] - at).abs() < 1e-37,
+                "f32 atan2({x:e}, {y:e}): {:e} vs {at:e}",
+                o[9]
+            );
         }
     }
 }
@@ -513,7 +531,10 @@ fn a_lattice_too_large_for_the_adapter_is_refused() {
         None => panic!("a 4 KiB binding limit accepted a lattice of {} points", s.model.n_points),
     };
     println!("{msg}");
-    assert!(msg.contains("max_storage_buffer_binding_size") && msg.contains("4096") && msg.contains("buffer `"), "{msg}");
+    assert!(
+        msg.contains("max_storage_buffer_binding_size") && msg.contains("4096") && msg.contains("buffer `"),
+        "{msg}"
+    );
     // The check alone, against a buffer-size limit.
     let e = gpu::check_model(&s.model, Precision::F64, Precision::F64, "test adapter", u64::MAX, 1000).unwrap_err();
     assert!(e.to_string().contains("max_buffer_size"), "{e}");
@@ -523,9 +544,12 @@ fn a_lattice_too_large_for_the_adapter_is_refused() {
 #[test]
 fn missing_adapters_fail_with_the_how_to_message() {
     let s = scene(&dcone(3, 0.02, 0.0, 1));
-    let e = GpuBackend::new(s.model.clone(), &GpuOptions { adapter: Some("no-such-adapter-xyz".into()), ..Default::default() })
-        .err()
-        .expect("no such adapter");
+    let e = GpuBackend::new(
+        s.model.clone(),
+        &GpuOptions { adapter: Some("no-such-adapter-xyz".into()), ..Default::default() },
+    )
+    .err()
+    .expect("no such adapter");
     let msg = e.to_string();
     println!("{msg}");
     assert!(matches!(e, GpuError::NoAdapter { .. }), "{msg}");

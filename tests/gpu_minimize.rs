@@ -19,7 +19,12 @@ fn scene(text: &str) -> Scene {
 fn open(s: &Scene, p: Precision) -> GpuBackend {
     match GpuBackend::new(s.model.clone(), &GpuOptions { precision: p, ..Default::default() }) {
         Ok(b) => {
-            println!("adapter: {} (precision {}, reductions {})", b.adapter_description(), b.precision().name(), b.accumulation().name());
+            println!(
+                "adapter: {} (precision {}, reductions {})",
+                b.adapter_description(),
+                b.precision().name(),
+                b.accumulation().name()
+            );
             b
         }
         Err(e) => panic!("GPU backend unavailable: {e}"),
@@ -67,7 +72,12 @@ fn compare(tag: &str, gb: &FireBatch, cb: &FireBatch, gs: &FireState, cs: &FireS
     assert_eq!(gb.steps, cb.steps, "{tag}: steps");
     assert_eq!((gb.converged, gb.failed), (cb.converged, cb.failed), "{tag}: flags");
     assert_eq!((gs.s.n_pos, gs.s.n_neg, gs.s.iteration), (cs.s.n_pos, cs.s.n_neg, cs.s.iteration), "{tag}: counters");
-    assert!(rel(gs.s.dt, cs.s.dt) <= 1e-12 && rel(gs.s.alpha, cs.s.alpha) <= 1e-12, "{tag}: dt/alpha {:?} vs {:?}", gs.s, cs.s);
+    assert!(
+        rel(gs.s.dt, cs.s.dt) <= 1e-12 && rel(gs.s.alpha, cs.s.alpha) <= 1e-12,
+        "{tag}: dt/alpha {:?} vs {:?}",
+        gs.s,
+        cs.s
+    );
     let e = rel(gb.eval.energy.total(), cb.eval.energy.total());
     assert!(e <= 1e-10, "{tag}: energy GPU {} vs CPU {} (rel {e:e})", gb.eval.energy.total(), cb.eval.energy.total());
     assert!(rel(gb.max_force, cb.max_force) <= 1e-8, "{tag}: max force {} vs {}", gb.max_force, cb.max_force);
@@ -117,7 +127,10 @@ fn gpu_fire_batches_follow_the_cpu_reference() {
     let b2 = gpu2.fire_steps(&mut gs2, 300);
     assert_eq!(b2.steps, 300);
     let x2 = gpu2.download(gs2.x);
-    assert!(x2.iter().zip(&xg).all(|(a, b)| a.to_bits() == b.to_bits()), "one batch of 300 differs from batches 1+49+150+100");
+    assert!(
+        x2.iter().zip(&xg).all(|(a, b)| a.to_bits() == b.to_bits()),
+        "one batch of 300 differs from batches 1+49+150+100"
+    );
     assert_eq!(gs2.s, gs.s);
     // Force control on a c-cone (push potential, seam).
     mirror(&scene(&ccone_force(6, 0.03)), &[120, 80]);

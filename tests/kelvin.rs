@@ -32,8 +32,7 @@
 #![allow(clippy::excessive_precision)]
 
 use thinsheet::analysis::kelvin::{
-    bei, bei_p, ber, ber_bei, ber_bei_scaled, ber_p, kei, kei_p, ker, ker_kei, ker_kei_scaled,
-    ker_p, KelvinPair,
+    bei, bei_p, ber, ber_bei, ber_bei_scaled, ber_p, kei, kei_p, ker, ker_kei, ker_kei_scaled, ker_p, KelvinPair,
 };
 
 /// mpmath values, unscaled: [x, ber, bei, ker, kei, ber', bei', ker', kei'].
@@ -85,16 +84,7 @@ const SECOND: [[f64; 5]; 4] = [
 /// Error of a computed pair against a reference row, each component relative to the envelope
 /// of its pair. `r` = [ber, bei, ker, kei, ber', bei', ker', kei'] (possibly scaled).
 fn envelope_errors(first: KelvinPair, second: KelvinPair, r: &[f64]) -> [f64; 8] {
-    let got = [
-        first.re,
-        first.im,
-        second.re,
-        second.im,
-        first.re_p,
-        first.im_p,
-        second.re_p,
-        second.im_p,
-    ];
+    let got = [first.re, first.im, second.re, second.im, first.re_p, first.im_p, second.re_p, second.im_p];
     let env = [
         r[0].hypot(r[1]),
         r[0].hypot(r[1]),
@@ -121,11 +111,7 @@ fn unscaled_values_match_mpmath_to_1e12() {
         let x = row[0];
         let e = envelope_errors(ber_bei(x), ker_kei(x), &row[1..]);
         for (i, err) in e.iter().enumerate() {
-            assert!(
-                *err <= 1e-12,
-                "{}({x}): error {err:e} relative to envelope",
-                NAMES[i]
-            );
+            assert!(*err <= 1e-12, "{}({x}): error {err:e} relative to envelope", NAMES[i]);
             worst = worst.max(*err);
         }
     }
@@ -161,14 +147,8 @@ fn scalar_functions_equal_pair_fields() {
     for x in [0.3, 2.0, 9.5, 18.0, 33.0] {
         let k = ber_bei(x);
         let g = ker_kei(x);
-        assert_eq!(
-            [ber(x), bei(x), ber_p(x), bei_p(x)],
-            [k.re, k.im, k.re_p, k.im_p]
-        );
-        assert_eq!(
-            [ker(x), kei(x), ker_p(x), kei_p(x)],
-            [g.re, g.im, g.re_p, g.im_p]
-        );
+        assert_eq!([ber(x), bei(x), ber_p(x), bei_p(x)], [k.re, k.im, k.re_p, k.im_p]);
+        assert_eq!([ker(x), kei(x), ker_p(x), kei_p(x)], [g.re, g.im, g.re_p, g.im_p]);
     }
 }
 
@@ -181,10 +161,7 @@ fn scaled_values_match_mpmath_up_to_1e4() {
             // The phase x/√2 is an f64, so ~1e-16·x absolute phase error is unavoidable.
             assert!(*err <= 1e-10, "scaled {}({x}): error {err:e}", NAMES[i]);
         }
-        println!(
-            "x = {x}: worst scaled error {:e}",
-            e.iter().cloned().fold(0.0, f64::max)
-        );
+        println!("x = {x}: worst scaled error {:e}", e.iter().cloned().fold(0.0, f64::max));
     }
     // Unscaled at 1e4 would overflow/underflow; the scaled forms are finite and O(x^{-1/2}).
     let k = ber_bei_scaled(1e4);
@@ -202,14 +179,10 @@ fn scaled_and_unscaled_agree_on_0_to_50() {
         let (g, gs) = (ker_kei(x), ker_kei_scaled(x));
         let env = k.re.hypot(k.im) * e1;
         let envp = k.re_p.hypot(k.im_p) * e1;
-        assert!(
-            (k.re * e1 - ks.re).abs() <= 1e-14 * env && (k.im * e1 - ks.im).abs() <= 1e-14 * env
-        );
+        assert!((k.re * e1 - ks.re).abs() <= 1e-14 * env && (k.im * e1 - ks.im).abs() <= 1e-14 * env);
         assert!((k.re_p * e1 - ks.re_p).abs() <= 1e-14 * envp);
         let genv = gs.re.hypot(gs.im);
-        assert!(
-            (g.re / e1 - gs.re).abs() <= 1e-14 * genv && (g.im / e1 - gs.im).abs() <= 1e-14 * genv
-        );
+        assert!((g.re / e1 - gs.re).abs() <= 1e-14 * genv && (g.im / e1 - gs.im).abs() <= 1e-14 * genv);
         x *= 1.07;
     }
 }
@@ -228,8 +201,7 @@ fn wronskian_identity_on_dense_grid() {
         // (a + ib)(c + id) with f = (f.re, f.im), g' = (g.re_p, g.im_p), etc.
         let w_re = (f.re * g.re_p - f.im * g.im_p) - (f.re_p * g.re - f.im_p * g.im);
         let w_im = (f.re * g.im_p + f.im * g.re_p) - (f.re_p * g.im + f.im_p * g.re);
-        let size =
-            f.re.hypot(f.im) * g.re_p.hypot(g.im_p) + f.re_p.hypot(f.im_p) * g.re.hypot(g.im);
+        let size = f.re.hypot(f.im) * g.re_p.hypot(g.im_p) + f.re_p.hypot(f.im_p) * g.re.hypot(g.im);
         let err = (w_re + 1.0 / x).hypot(w_im) / size;
         assert!(err < 1e-13, "Wronskian at x = {x}: {err:e}");
         worst = worst.max(err);

@@ -26,7 +26,13 @@ fn fire_cg_and_lbfgs_reach_the_same_dcone_minimum() {
     let text = tight(&dcone(8, 0.05, ""));
     let runs: Vec<_> = [Method::Fire, Method::Cg, Method::Lbfgs].iter().map(|&m| relax(&text, m, None)).collect();
     for r in &runs {
-        assert_eq!(r.summary.status, Status::Converged, "{} did not converge: {}", r.summary.method, r.summary.stop_reason);
+        assert_eq!(
+            r.summary.status,
+            Status::Converged,
+            "{} did not converge: {}",
+            r.summary.method,
+            r.summary.stop_reason
+        );
     }
     let e0 = runs[0].summary.energy_total;
     for r in &runs[1..] {
@@ -93,7 +99,10 @@ fn damaged_or_foreign_checkpoints_give_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
-    let st = bin().args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--max-iters", "50"]).status().unwrap();
+    let st = bin()
+        .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--max-iters", "50"])
+        .status()
+        .unwrap();
     assert_eq!(st.code(), Some(3), "a run stopped by its iteration limit exits 3 (not converged)");
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(summary.contains("\"converged\": false") && summary.contains("not-converged"));
@@ -101,7 +110,10 @@ fn damaged_or_foreign_checkpoints_give_clear_errors() {
     let mut bytes = std::fs::read(&ck).unwrap();
     // Another scene: a different thickness.
     let other = write_scene(dir.path(), &dcone(6, 0.02, ""));
-    let o = bin().args(["run", other.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"]).output().unwrap();
+    let o = bin()
+        .args(["run", other.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("different scene"), "{}", String::from_utf8_lossy(&o.stderr));
     // A flipped byte.
@@ -109,7 +121,10 @@ fn damaged_or_foreign_checkpoints_give_clear_errors() {
     bytes[k] ^= 0x5a;
     std::fs::write(&ck, &bytes).unwrap();
     let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
-    let o = bin().args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"]).output().unwrap();
+    let o = bin()
+        .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("damaged") && !err.contains("panicked"), "{err}");
@@ -136,7 +151,10 @@ fn sigkill_at_any_moment_leaves_a_valid_checkpoint() {
         }
     }
     // And the run can be finished from there.
-    let st = bin().args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"]).status().unwrap();
+    let st = bin()
+        .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"])
+        .status()
+        .unwrap();
     assert_eq!(st.code(), Some(0));
 }
 
@@ -146,7 +164,17 @@ fn an_absurd_time_step_is_reported_as_divergence_without_nan_outputs() {
     let out = dir.path().join("out");
     let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
     let o = bin()
-        .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--dt0", "1e12", "--max-step", "1e12"])
+        .args([
+            "run",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--dt0",
+            "1e12",
+            "--max-step",
+            "1e12",
+        ])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(4), "{}", String::from_utf8_lossy(&o.stdout));
@@ -155,7 +183,11 @@ fn an_absurd_time_step_is_reported_as_divergence_without_nan_outputs() {
         let p = f.unwrap().path();
         if p.extension().map(|e| e != "bin").unwrap_or(true) {
             let text = std::fs::read_to_string(&p).unwrap();
-            assert!(!text.to_lowercase().contains("nan") && !text.contains("inf"), "{} contains a non-finite number", p.display());
+            assert!(
+                !text.to_lowercase().contains("nan") && !text.contains("inf"),
+                "{} contains a non-finite number",
+                p.display()
+            );
         }
     }
     assert!(!out.join("state.vtu").exists(), "a diverged state must not be written");
@@ -167,11 +199,26 @@ fn stability_checks_report_the_distance_between_minima() {
     let out = dir.path().join("out");
     let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
     let st = bin()
-        .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--method", "lbfgs", "--perturb", "0.05", "--seed", "3", "--starts", "1"])
+        .args([
+            "run",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--method",
+            "lbfgs",
+            "--perturb",
+            "0.05",
+            "--seed",
+            "3",
+            "--starts",
+            "1",
+        ])
         .status()
         .unwrap();
     assert_eq!(st.code(), Some(0));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("stability.json")).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("stability.json")).unwrap()).unwrap();
     let rows = v.as_array().unwrap();
     assert_eq!(rows.len(), 2);
     for r in rows {

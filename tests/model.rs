@@ -230,13 +230,20 @@ fn ccone_seam_joined_at_its_initial_cone_has_zero_stretching() {
         let t0 = s.lattice.half_angle.unwrap();
         for (k, &[p, q]) in m.edges.iter().enumerate() {
             let (p, q) = (p as usize, q as usize);
-            let l3 = ((x[3 * q] - x[3 * p]).powi(2) + (x[3 * q + 1] - x[3 * p + 1]).powi(2) + (x[3 * q + 2] - x[3 * p + 2]).powi(2)).sqrt();
+            let l3 = ((x[3 * q] - x[3 * p]).powi(2)
+                + (x[3 * q + 1] - x[3 * p + 1]).powi(2)
+                + (x[3 * q + 2] - x[3 * p + 2]).powi(2))
+            .sqrt();
             let l0 = m.rest_length[k];
             let rmid = 0.5 * (s.lattice.rest_radius(p) + s.lattice.rest_radius(q));
             let dpsi = if rmid > 0.0 { l0 / (rmid * t0.sin()) } else { 0.0 };
             let bound = dpsi * dpsi / 24.0 * 1.5 + 1e-13;
             if rmid > 0.9 * l0 {
-                assert!((l3 / l0 - 1.0).abs() <= bound, "edge {k} ({p},{q}): strain {:e} > chord bound {bound:e}", l3 / l0 - 1.0);
+                assert!(
+                    (l3 / l0 - 1.0).abs() <= bound,
+                    "edge {k} ({p},{q}): strain {:e} > chord bound {bound:e}",
+                    l3 / l0 - 1.0
+                );
             }
         }
     }
@@ -295,7 +302,13 @@ fn gauss_bonnet_holds_on_deformed_dcone_and_ccone_lattices() {
             }
         }
         let total: f64 = (0..n)
-            .map(|v| if s.lattice.topo.boundary[v] { std::f64::consts::PI - angle_sum[v] } else { std::f64::consts::TAU - angle_sum[v] })
+            .map(|v| {
+                if s.lattice.topo.boundary[v] {
+                    std::f64::consts::PI - angle_sum[v]
+                } else {
+                    std::f64::consts::TAU - angle_sum[v]
+                }
+            })
             .sum();
         assert!((total - std::f64::consts::TAU).abs() < 1e-9, "Gauss–Bonnet total {total}");
     }

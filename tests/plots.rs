@@ -3,9 +3,7 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use thinsheet::analysis::plots::{
-    viridis, write_chart, write_scatter_map, Chart, PlotError, Series, Style, SIZE,
-};
+use thinsheet::analysis::plots::{viridis, write_chart, write_scatter_map, Chart, PlotError, Series, Style, SIZE};
 
 const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
 
@@ -16,11 +14,7 @@ fn check_outputs(paths: &[PathBuf], stem: &Path) -> (String, Vec<u8>) {
     assert_eq!(paths, [svg_path.clone(), png_path.clone()]);
 
     let svg = fs::read_to_string(&svg_path).unwrap();
-    assert!(
-        svg.starts_with("<svg"),
-        "not an SVG: {}",
-        &svg[..svg.len().min(80)]
-    );
+    assert!(svg.starts_with("<svg"), "not an SVG: {}", &svg[..svg.len().min(80)]);
     assert!(svg.trim_end().ends_with("</svg>"));
 
     let bytes = fs::read(&png_path).unwrap();
@@ -52,21 +46,9 @@ fn sample_chart() -> Chart {
         log_x: true,
         log_y: true,
         series: vec![
-            Series::new(
-                "bending",
-                h.iter().map(|&t| (t, t.powi(3))).collect(),
-                Style::Points,
-            ),
-            Series::new(
-                "fit ∝ h³",
-                h.iter().map(|&t| (t, 1.1 * t.powi(3))).collect(),
-                Style::Line,
-            ),
-            Series::new(
-                "stretching <s> & more",
-                h.iter().map(|&t| (t, 0.1 * t * t)).collect(),
-                Style::LinePoints,
-            ),
+            Series::new("bending", h.iter().map(|&t| (t, t.powi(3))).collect(), Style::Points),
+            Series::new("fit ∝ h³", h.iter().map(|&t| (t, 1.1 * t.powi(3))).collect(), Style::Line),
+            Series::new("stretching <s> & more", h.iter().map(|&t| (t, 0.1 * t * t)).collect(), Style::LinePoints),
         ],
     }
 }
@@ -121,21 +103,13 @@ fn empty_chart_says_no_data() {
     let dir = tempfile::tempdir().unwrap();
     for (i, chart) in [
         Chart::new("nothing yet", "x", "y"),
-        Chart {
-            series: vec![Series::new("empty", vec![], Style::Line)],
-            ..Chart::new("t", "x", "y")
-        },
+        Chart { series: vec![Series::new("empty", vec![], Style::Line)], ..Chart::new("t", "x", "y") },
         // Everything is skipped: non-finite, and non-positive on the log axis.
         Chart {
             log_y: true,
             series: vec![Series::new(
                 "bad",
-                vec![
-                    (1.0, 0.0),
-                    (2.0, -1.0),
-                    (f64::NAN, 1.0),
-                    (3.0, f64::INFINITY),
-                ],
+                vec![(1.0, 0.0), (2.0, -1.0), (f64::NAN, 1.0), (3.0, f64::INFINITY)],
                 Style::LinePoints,
             )],
             ..Chart::new("t", "x", "y")
@@ -163,12 +137,7 @@ fn bad_values_are_skipped_without_panic() {
         vec![(1.0, 1.0), (1.0 + f64::EPSILON, 1.0 + f64::EPSILON)],
         vec![(0.0, 1e-320), (1e-320, 0.0)],
         // Mixed garbage.
-        vec![
-            (f64::NAN, f64::NAN),
-            (f64::INFINITY, 1.0),
-            (2.0, f64::NEG_INFINITY),
-            (3.0, 4.0),
-        ],
+        vec![(f64::NAN, f64::NAN), (f64::INFINITY, 1.0), (2.0, f64::NEG_INFINITY), (3.0, 4.0)],
     ];
     for (i, pts) in cases.into_iter().enumerate() {
         for (log_x, log_y) in [(false, false), (true, false), (false, true), (true, true)] {
@@ -183,8 +152,7 @@ fn bad_values_are_skipped_without_panic() {
                 ..Chart::new(format!("case {i}"), "x", "y")
             };
             let stem = dir.path().join(format!("bad{i}-{log_x}-{log_y}"));
-            let paths = write_chart(&chart, &stem)
-                .unwrap_or_else(|e| panic!("case {i} log {log_x}/{log_y}: {e}"));
+            let paths = write_chart(&chart, &stem).unwrap_or_else(|e| panic!("case {i} log {log_x}/{log_y}: {e}"));
             check_outputs(&paths, &stem);
         }
     }
@@ -223,30 +191,15 @@ fn scatter_map_writes_both_files_with_colour_bar() {
     let dir = tempfile::tempdir().unwrap();
     let stem = dir.path().join("top");
     let (pts, z) = sheet();
-    let paths = write_scatter_map(
-        "d-cone top view",
-        "x/R",
-        "y/R",
-        &pts,
-        &z,
-        "height z/R",
-        &stem,
-    )
-    .unwrap();
+    let paths = write_scatter_map("d-cone top view", "x/R", "y/R", &pts, &z, "height z/R", &stem).unwrap();
     let (svg, pixels) = check_outputs(&paths, &stem);
     for text in ["d-cone top view", "x/R", "y/R", "height z/R"] {
         assert!(svg.contains(text), "SVG lacks {text:?}");
     }
     // The colour bar holds both ends of viridis.
     let has = |c: [u8; 3]| pixels.chunks(3).any(|p| p == c);
-    assert!(
-        has(viridis(0.0)) || has(viridis(0.002)),
-        "no dark end of the colour map"
-    );
-    assert!(
-        has(viridis(1.0)) || has(viridis(0.998)),
-        "no bright end of the colour map"
-    );
+    assert!(has(viridis(0.0)) || has(viridis(0.002)), "no dark end of the colour map");
+    assert!(has(viridis(1.0)) || has(viridis(0.998)), "no bright end of the colour map");
 
     // A side view with a NaN value and a constant field.
     let side: Vec<(f64, f64)> = pts.iter().zip(&z).map(|(p, z)| (p.0, *z)).collect();
@@ -266,16 +219,8 @@ fn scatter_map_bad_input() {
     assert!(!dir.path().join("bad.svg").exists());
 
     let stem = dir.path().join("none");
-    let paths = write_scatter_map(
-        "t",
-        "x",
-        "y",
-        &[(f64::NAN, 0.0), (0.0, f64::INFINITY)],
-        &[1.0, 2.0],
-        "v",
-        &stem,
-    )
-    .unwrap();
+    let paths =
+        write_scatter_map("t", "x", "y", &[(f64::NAN, 0.0), (0.0, f64::INFINITY)], &[1.0, 2.0], "v", &stem).unwrap();
     let (svg, _) = check_outputs(&paths, &stem);
     assert!(svg.contains("no data"));
     let paths = write_scatter_map("t", "x", "y", &[], &[], "v", &stem).unwrap();

@@ -12,17 +12,13 @@ fn fan(n: usize) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
         let t = std::f64::consts::TAU * i as f64 / n as f64;
         points.push([t.cos(), t.sin(), 0.01 * (3.0 * t).sin()]);
     }
-    let tris = (0..n as u32)
-        .map(|i| [0, 1 + i, 1 + (i + 1) % n as u32])
-        .collect();
+    let tris = (0..n as u32).map(|i| [0, 1 + i, 1 + (i + 1) % n as u32]).collect();
     (points, tris)
 }
 
 fn files_in(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
+    let mut v: Vec<String> =
+        fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     v.sort();
     v
 }
@@ -36,37 +32,22 @@ fn roundtrip_is_bit_exact() {
     points[3] = [5e-324, -0.0, 1.7976931348623157e308];
     points[4] = [0.1 + 0.2, -1e-300, 123456789.123456789];
     let height: Vec<f64> = points.iter().map(|p| p[2] / std::f64::consts::PI).collect();
-    let normals: Vec<f64> = points
-        .iter()
-        .flat_map(|p| [p[0] / 3.0, -p[1], 1.0 / 7.0])
-        .collect();
-    let curvature: Vec<f64> = (0..tris.len())
-        .map(|i| (i as f64).sqrt() * 1e-7 - 2.5)
-        .collect();
+    let normals: Vec<f64> = points.iter().flat_map(|p| [p[0] / 3.0, -p[1], 1.0 / 7.0]).collect();
+    let curvature: Vec<f64> = (0..tris.len()).map(|i| (i as f64).sqrt() * 1e-7 - 2.5).collect();
     let names = ["height <z> & \"co\"", "normal", "curvature"];
     write_vtu(
         &path,
         &points,
         &tris,
-        &[
-            Field::scalar(names[0], &height),
-            Field::vector(names[1], &normals),
-        ],
+        &[Field::scalar(names[0], &height), Field::vector(names[1], &normals)],
         &[Field::new(names[2], 1, &curvature)],
     )
     .unwrap();
-    assert_eq!(
-        files_in(dir.path()),
-        ["state.vtu"],
-        "temporary file left behind"
-    );
+    assert_eq!(files_in(dir.path()), ["state.vtu"], "temporary file left behind");
 
     let data = read_vtu(&path).unwrap();
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    assert_eq!(
-        bits(data.points.as_flattened()),
-        bits(points.as_flattened())
-    );
+    assert_eq!(bits(data.points.as_flattened()), bits(points.as_flattened()));
     assert_eq!(data.triangles, tris);
     assert_eq!(data.point_data.len(), 2);
     assert_eq!(data.point_data[0].0, names[0]);
@@ -104,19 +85,9 @@ fn nan_is_rejected_and_nothing_written() {
     let (points, tris) = fan(30);
     let mut curvature = vec![0.5; tris.len()];
     curvature[17] = f64::NAN;
-    let err = write_vtu(
-        &path,
-        &points,
-        &tris,
-        &[],
-        &[Field::scalar("curvature", &curvature)],
-    )
-    .unwrap_err();
+    let err = write_vtu(&path, &points, &tris, &[], &[Field::scalar("curvature", &curvature)]).unwrap_err();
     let msg = err.to_string();
-    assert!(
-        msg.contains("field `curvature` has a non-finite value at cell 17"),
-        "{msg}"
-    );
+    assert!(msg.contains("field `curvature` has a non-finite value at cell 17"), "{msg}");
     assert!(msg.contains("bad.vtu"), "{msg}");
     assert!(matches!(
         err,
@@ -133,11 +104,7 @@ fn nan_is_rejected_and_nothing_written() {
     let mut v = vec![0.0; 3 * points.len()];
     v[3 * 8 + 2] = f64::NEG_INFINITY;
     let err = write_vtu(&path, &points, &tris, &[Field::vector("velocity", &v)], &[]).unwrap_err();
-    assert!(
-        err.to_string()
-            .contains("field `velocity` has a non-finite value at point 8"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("field `velocity` has a non-finite value at point 8"), "{err}");
     assert!(files_in(dir.path()).is_empty(), "something was written");
 
     // An existing good file is left untouched by a refused write.
@@ -158,11 +125,7 @@ fn inconsistent_input_is_rejected() {
         (&tris, vec![Field::scalar("h", &short)], "values"),
         (&tris, vec![Field::new("h", 0, &[])], "0 components"),
         (&tris, vec![Field::scalar("", &ok)], "empty name"),
-        (
-            &tris,
-            vec![Field::scalar("h", &ok), Field::scalar("h", &ok)],
-            "twice",
-        ),
+        (&tris, vec![Field::scalar("h", &ok), Field::scalar("h", &ok)], "twice"),
         (&[[0, 1, 99]], vec![], "point 99"),
     ];
     for (t, fields, expect) in cases {
@@ -238,31 +201,14 @@ fn reads_paraview_style_ascii() {
     let path = dir.path().join("paraview.vtu");
     fs::write(&path, PARAVIEW_STYLE).unwrap();
     let data = read_vtu(&path).unwrap();
-    assert_eq!(
-        data.points,
-        [
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [1.0, 1.0, 0.0],
-            [0.0, 1.0, 0.0]
-        ]
-    );
+    assert_eq!(data.points, [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]]);
     assert_eq!(data.triangles, [[0, 1, 2], [0, 2, 3]]);
     // The String array is skipped.
     let names: Vec<&str> = data.point_data.iter().map(|f| f.0.as_str()).collect();
     assert_eq!(names, ["height", "region"]);
-    assert_eq!(
-        data.point_field("height"),
-        Some((1, &[0.0, 0.5, 0.25, 0.125][..]))
-    );
-    assert_eq!(
-        data.point_field("region"),
-        Some((1, &[1.0, 1.0, 2.0, 2.0][..]))
-    );
-    assert_eq!(
-        data.cell_field("normal"),
-        Some((3, &[0.0, 0.0, 1.0, 0.0, 0.0, -1.0][..]))
-    );
+    assert_eq!(data.point_field("height"), Some((1, &[0.0, 0.5, 0.25, 0.125][..])));
+    assert_eq!(data.point_field("region"), Some((1, &[1.0, 1.0, 2.0, 2.0][..])));
+    assert_eq!(data.cell_field("normal"), Some((3, &[0.0, 0.0, 1.0, 0.0, 0.0, -1.0][..])));
 
     // CRLF line endings and a byte order mark change nothing.
     let crlf = format!("\u{feff}{}", PARAVIEW_STYLE.replace('\n', "\r\n"));
@@ -329,51 +275,19 @@ fn broken_files_give_errors_not_panics() {
     let cases: Vec<(Vec<u8>, &str)> = vec![
         (garbage, "UTF-8"),
         (b"hello world".to_vec(), "malformed"),
-        (
-            b"<VTKFile><UnstructuredGrid></VTKFile>".to_vec(),
-            "malformed",
-        ),
-        (
-            b"<VTKFile type=\"PolyData\"><PolyData/></VTKFile>".to_vec(),
-            "only UnstructuredGrid",
-        ),
-        (
-            text.replace("NumberOfPoints=\"13\"", "NumberOfPoints=\"14\"")
-                .into_bytes(),
-            "NumberOfPoints",
-        ),
-        (
-            text.replace("<Points>", "<Pts>")
-                .replace("</Points>", "</Pts>")
-                .into_bytes(),
-            "Points",
-        ),
-        (
-            text.replacen("format=\"ascii\"", "format=\"binary\"", 1)
-                .into_bytes(),
-            "only ascii .vtu is supported",
-        ),
-        (
-            text.replace(">\n          5 5 5", ">\n          9 5 5")
-                .into_bytes(),
-            "only triangles",
-        ),
-        (
-            text.replace("0 1 2 0 2 3", "0 1 2 0 2 99").into_bytes(),
-            "point 99",
-        ),
-        (
-            text.replacen("1 0", "1 zero", 1).into_bytes(),
-            "not a number",
-        ),
+        (b"<VTKFile><UnstructuredGrid></VTKFile>".to_vec(), "malformed"),
+        (b"<VTKFile type=\"PolyData\"><PolyData/></VTKFile>".to_vec(), "only UnstructuredGrid"),
+        (text.replace("NumberOfPoints=\"13\"", "NumberOfPoints=\"14\"").into_bytes(), "NumberOfPoints"),
+        (text.replace("<Points>", "<Pts>").replace("</Points>", "</Pts>").into_bytes(), "Points"),
+        (text.replacen("format=\"ascii\"", "format=\"binary\"", 1).into_bytes(), "only ascii .vtu is supported"),
+        (text.replace(">\n          5 5 5", ">\n          9 5 5").into_bytes(), "only triangles"),
+        (text.replace("0 1 2 0 2 3", "0 1 2 0 2 99").into_bytes(), "point 99"),
+        (text.replacen("1 0", "1 zero", 1).into_bytes(), "not a number"),
     ];
     for (bytes, expect) in cases {
         fs::write(&path, &bytes).unwrap();
         let err = read_vtu(&path).expect_err(expect);
-        assert!(
-            err.to_string().contains(expect),
-            "expected {expect:?} in: {err}"
-        );
+        assert!(err.to_string().contains(expect), "expected {expect:?} in: {err}");
     }
 
     // Appended raw binary data, as VTK writes by default.
@@ -382,17 +296,11 @@ fn broken_files_give_errors_not_panics() {
     appended.extend_from_slice(b"</AppendedData></VTKFile>");
     fs::write(&path, &appended).unwrap();
     let err = read_vtu(&path).unwrap_err();
-    assert!(
-        err.to_string().contains("only ascii .vtu is supported"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("only ascii .vtu is supported"), "{err}");
 
     // A missing file names the path.
     let err = read_vtu(&dir.path().join("nope.vtu")).unwrap_err();
-    assert!(
-        matches!(err, VtuError::Io { .. }) && err.to_string().contains("nope.vtu"),
-        "{err}"
-    );
+    assert!(matches!(err, VtuError::Io { .. }) && err.to_string().contains("nope.vtu"), "{err}");
 }
 
 #[test]

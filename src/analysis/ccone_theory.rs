@@ -224,17 +224,7 @@ impl CconeSolution {
             return Err(CconeError::Degenerate(zeta_c));
         }
 
-        let mut sol = CconeSolution {
-            params: p,
-            kappa,
-            a1,
-            a2,
-            r_c,
-            zeta_coef,
-            zeta_c,
-            jump,
-            b: [0.0; 4],
-        };
+        let mut sol = CconeSolution { params: p, kappa, a1, a2, r_c, zeta_coef, zeta_c, jump, b: [0.0; 4] };
         let pin = sol.basis_zeta_derivatives(zeta_c, Branch::Inner);
         let qout = sol.basis_zeta_derivatives(zeta_c, Branch::Outer);
         let s_p = im_conj_mul(pin[0], pin[1]);
@@ -248,12 +238,7 @@ impl CconeSolution {
         }
         let alpha = s_q * rhs / det;
         let beta = s_p * rhs / det;
-        sol.b = [
-            beta * qout[0].re,
-            -beta * qout[0].im,
-            alpha * pin[0].re,
-            -alpha * pin[0].im,
-        ];
+        sol.b = [beta * qout[0].re, -beta * qout[0].im, alpha * pin[0].re, -alpha * pin[0].im];
         Ok(sol)
     }
 
@@ -391,11 +376,7 @@ impl CconeSolution {
                 let step = (r_max - r_min) / (n - 1) as f64;
                 (0..n)
                     .map(|i| {
-                        let r = if i + 1 == n {
-                            r_max
-                        } else {
-                            r_min + step * i as f64
-                        };
+                        let r = if i + 1 == n { r_max } else { r_min + step * i as f64 };
                         (r, self.crr(r))
                     })
                     .collect()
@@ -431,27 +412,15 @@ impl CconeSolution {
         let half = 0.5 * crr_peak;
         let r_half_inner = self.find_half(r_peak, -1.0, half, l)?;
         let r_half_outer = self.find_half(r_peak, 1.0, half, l)?;
-        Some(RimPeak {
-            r_peak,
-            crr_peak,
-            r_half_inner,
-            r_half_outer,
-            fwhm: r_half_outer - r_half_inner,
-        })
+        Some(RimPeak { r_peak, crr_peak, r_half_inner, r_half_outer, fwhm: r_half_outer - r_half_inner })
     }
 
     /// Complex ζ-derivatives `[X, X', X'', X''', X'''']` of the rim-normalised basis
     /// `X = P̂` (inner) or `Q̂` (outer), `X = F + (2i/ζ) F'` with F the (scaled) Kelvin pair.
     fn basis_zeta_derivatives(&self, zeta: f64, branch: Branch) -> [Cx; 5] {
         let (pair, factor): (KelvinPair, f64) = match branch {
-            Branch::Inner => (
-                ber_bei_scaled(zeta),
-                ((zeta - self.zeta_c) * FRAC_1_SQRT_2).exp(),
-            ),
-            Branch::Outer => (
-                ker_kei_scaled(zeta),
-                (-(zeta - self.zeta_c) * FRAC_1_SQRT_2).exp(),
-            ),
+            Branch::Inner => (ber_bei_scaled(zeta), ((zeta - self.zeta_c) * FRAC_1_SQRT_2).exp()),
+            Branch::Outer => (ker_kei_scaled(zeta), (-(zeta - self.zeta_c) * FRAC_1_SQRT_2).exp()),
         };
         // F^{(k)}, k = 0..=5, from F'' = iF − F'/ζ differentiated n times:
         // F^{(n+2)} = i F^{(n)} − Σ_j C(n,j) (1/ζ)^{(j)} F^{(n+1−j)}, (1/ζ)^{(j)} = (−1)^j j!/ζ^{j+1}.
@@ -487,11 +456,7 @@ impl CconeSolution {
 
     /// Bisection for the zero of `σ C_rr'` on the given side of `r_c` (dir = ±1).
     fn find_slope_zero(&self, dir: f64, sigma: f64, l: f64) -> Option<f64> {
-        let branch = if dir < 0.0 {
-            Branch::Inner
-        } else {
-            Branch::Outer
-        };
+        let branch = if dir < 0.0 { Branch::Inner } else { Branch::Outer };
         let g = |r: f64| sigma * self.branch_derivatives(r, branch)[2];
         let a = self.r_c;
         let ga = g(a);

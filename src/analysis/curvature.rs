@@ -55,7 +55,16 @@ pub fn analyze(lat: &Lattice, curvature: &[[f64; 3]]) -> Vec<TriangleCurvature> 
             let phi = if r > 0.0 { p[1].atan2(p[0]) } else { 0.0 };
             let (c_rr, c_tt, c_rt) = polar_components(c, phi);
             let (k1, k2, k1_angle) = principal(c);
-            TriangleCurvature { r, theta: if r > 0.0 { cone::angle(*p) } else { 0.0 }, c_rr, c_tt, c_rt, k1, k2, k1_angle }
+            TriangleCurvature {
+                r,
+                theta: if r > 0.0 { cone::angle(*p) } else { 0.0 },
+                c_rr,
+                c_tt,
+                c_rt,
+                k1,
+                k2,
+                k1_angle,
+            }
         })
         .collect()
 }

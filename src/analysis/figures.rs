@@ -9,17 +9,33 @@ use std::path::Path;
 pub fn convergence(dir: &Path, rows: &[HistoryRow], force_scale: f64) -> Result<(), String> {
     let mut c = Chart::new("Convergence", "iteration", "max force / force scale");
     c.log_y = true;
-    c.series.push(Series::new("max force", rows.iter().map(|r| (r.iteration as f64, r.max_force / force_scale)).collect(), Style::Line));
-    c.series.push(Series::new("RMS force", rows.iter().map(|r| (r.iteration as f64, r.rms_force / force_scale)).collect(), Style::Line));
+    c.series.push(Series::new(
+        "max force",
+        rows.iter().map(|r| (r.iteration as f64, r.max_force / force_scale)).collect(),
+        Style::Line,
+    ));
+    c.series.push(Series::new(
+        "RMS force",
+        rows.iter().map(|r| (r.iteration as f64, r.rms_force / force_scale)).collect(),
+        Style::Line,
+    ));
     write_chart(&c, &dir.join("convergence_iterations")).map_err(|e| e.to_string())?;
     let mut c = Chart::new("Convergence", "wall time (s)", "max force / force scale");
     c.log_y = true;
-    c.series.push(Series::new("max force", rows.iter().map(|r| (r.seconds, r.max_force / force_scale)).collect(), Style::Line));
+    c.series.push(Series::new(
+        "max force",
+        rows.iter().map(|r| (r.seconds, r.max_force / force_scale)).collect(),
+        Style::Line,
+    ));
     write_chart(&c, &dir.join("convergence_seconds")).map_err(|e| e.to_string())?;
     let e_min = rows.iter().map(|r| r.energy).fold(f64::INFINITY, f64::min);
     let mut c = Chart::new("Energy above its final minimum", "iteration", "E − E_min (Y R³)");
     c.log_y = true;
-    c.series.push(Series::new("E − E_min", rows.iter().map(|r| (r.iteration as f64, r.energy - e_min)).collect(), Style::Line));
+    c.series.push(Series::new(
+        "E − E_min",
+        rows.iter().map(|r| (r.iteration as f64, r.energy - e_min)).collect(),
+        Style::Line,
+    ));
     write_chart(&c, &dir.join("convergence_energy")).map_err(|e| e.to_string())?;
     Ok(())
 }
@@ -38,9 +54,19 @@ pub fn profile(dir: &Path, profile: &[[f64; 3]], analytic: Option<&[(f64, f64)]>
 pub fn normalized_profiles(stem: &Path, runs: &[(String, Vec<[f64; 3]>)]) -> Result<(), String> {
     let mut c = Chart::new("Normalized radial curvature", "material radius r (R)", "C_rr / peak C_rr");
     for (label, p) in runs {
-        let peak = p.iter().filter(|q| (q[0] - 1.0).abs() < 0.25).map(|q| q[1]).fold(0.0f64, |a, v| if v.abs() > a.abs() { v } else { a });
+        let peak = p.iter().filter(|q| (q[0] - 1.0).abs() < 0.25).map(|q| q[1]).fold(0.0f64, |a, v| {
+            if v.abs() > a.abs() {
+                v
+            } else {
+                a
+            }
+        });
         if peak != 0.0 {
-            c.series.push(Series::new(label.clone(), p.iter().map(|q| (q[0], q[1] / peak)).collect(), Style::LinePoints));
+            c.series.push(Series::new(
+                label.clone(),
+                p.iter().map(|q| (q[0], q[1] / peak)).collect(),
+                Style::LinePoints,
+            ));
         }
     }
     write_chart(&c, stem).map(|_| ()).map_err(|e| e.to_string())
@@ -50,8 +76,18 @@ pub fn normalized_profiles(stem: &Path, runs: &[(String, Vec<[f64; 3]>)]) -> Res
 /// radius.
 pub fn shape(dir: &Path, x: &[f64], colour: &[f64], colour_label: &str, rest_radius: &[f64]) -> Result<(), String> {
     let top: Vec<(f64, f64)> = x.chunks(3).map(|p| (p[0], p[1])).collect();
-    write_scatter_map("Sheet from above", "x (R)", "y (R)", &top, colour, colour_label, &dir.join("shape_top")).map_err(|e| e.to_string())?;
+    write_scatter_map("Sheet from above", "x (R)", "y (R)", &top, colour, colour_label, &dir.join("shape_top"))
+        .map_err(|e| e.to_string())?;
     let side: Vec<(f64, f64)> = x.chunks(3).map(|p| ((p[0] * p[0] + p[1] * p[1]).sqrt(), p[2])).collect();
-    write_scatter_map("Sheet from the side", "distance from the axis ρ (R)", "height z (R)", &side, rest_radius, "material radius (R)", &dir.join("shape_side"))
-        .map(|_| ()).map_err(|e| e.to_string())
+    write_scatter_map(
+        "Sheet from the side",
+        "distance from the axis ρ (R)",
+        "height z (R)",
+        &side,
+        rest_radius,
+        "material radius (R)",
+        &dir.join("shape_side"),
+    )
+    .map(|_| ())
+    .map_err(|e| e.to_string())
 }

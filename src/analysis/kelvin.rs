@@ -113,10 +113,7 @@ impl Sub for C64 {
 impl Mul for C64 {
     type Output = C64;
     fn mul(self, o: C64) -> C64 {
-        C64::new(
-            self.re * o.re - self.im * o.im,
-            self.re * o.im + self.im * o.re,
-        )
+        C64::new(self.re * o.re - self.im * o.im, self.re * o.im + self.im * o.re)
     }
 }
 impl Neg for C64 {
@@ -150,20 +147,10 @@ pub struct KelvinPair {
 
 impl KelvinPair {
     fn from_complex(value: C64, deriv: C64) -> KelvinPair {
-        KelvinPair {
-            re: value.re,
-            im: value.im,
-            re_p: deriv.re,
-            im_p: deriv.im,
-        }
+        KelvinPair { re: value.re, im: value.im, re_p: deriv.re, im_p: deriv.im }
     }
 
-    const NAN: KelvinPair = KelvinPair {
-        re: f64::NAN,
-        im: f64::NAN,
-        re_p: f64::NAN,
-        im_p: f64::NAN,
-    };
+    const NAN: KelvinPair = KelvinPair { re: f64::NAN, im: f64::NAN, re_p: f64::NAN, im_p: f64::NAN };
 
     /// Second derivatives `(re'', im'')` at the same `x`, from the Kelvin equation
     /// `f'' = i f − f'/x` (f = ber + i bei or ker + i kei), i.e.
@@ -222,12 +209,7 @@ fn second_kind(x: f64, scaled: bool) -> KelvinPair {
     }
     if x == 0.0 {
         // ker x ~ −ln(x/2) − γ, kei x → −π/4, ker' ~ −1/x, kei' ~ −(x/4)·ln x → 0.
-        return KelvinPair {
-            re: f64::INFINITY,
-            im: -FRAC_PI_4,
-            re_p: f64::NEG_INFINITY,
-            im_p: 0.0,
-        };
+        return KelvinPair { re: f64::INFINITY, im: -FRAC_PI_4, re_p: f64::NEG_INFINITY, im_p: 0.0 };
     }
     let ((g, gp), exponent) = if x <= K0_SERIES_MAX {
         (k0_by_series(x), if scaled { 1.0 } else { 0.0 })
@@ -450,10 +432,7 @@ fn i0_by_asymptotic_scaled(x: f64) -> (C64, C64) {
         let kpref = C64::cis(-PI / 8.0).scale((0.5 * PI / x).sqrt()); // √(π/(2w))
         let kphase = C64::cis(-x * FRAC_1_SQRT_2).scale(small); // e^{−w}·e^{−x/√2}
         let i_over_pi = C64::I.scale(1.0 / PI);
-        (
-            i_over_pi * kphase * kpref * p0,
-            -(i_over_pi * kphase * kpref * p1),
-        )
+        (i_over_pi * kphase * kpref * p0, -(i_over_pi * kphase * kpref * p1))
     } else {
         (C64::ZERO, C64::ZERO)
     };
@@ -486,39 +465,22 @@ mod tests {
         for x in [0.5, K0_SERIES_MAX, 3.0] {
             let e = (x * FRAC_1_SQRT_2).exp();
             let (g, gp) = k0_by_series(x);
-            assert!(
-                close((g.scale(e), gp.scale(e)), k0_by_integral_scaled(x), 1e-14),
-                "{x}"
-            );
+            assert!(close((g.scale(e), gp.scale(e)), k0_by_integral_scaled(x), 1e-14), "{x}");
         }
         for x in [16.0, K0_ASYMPTOTIC_MIN, 20.0] {
-            assert!(
-                close(k0_by_integral_scaled(x), k0_by_asymptotic_scaled(x), 1e-14),
-                "{x}"
-            );
+            assert!(close(k0_by_integral_scaled(x), k0_by_asymptotic_scaled(x), 1e-14), "{x}");
         }
         for x in [16.0, I0_SERIES_MAX] {
             let e = (-x * FRAC_1_SQRT_2).exp();
             let (f, fp) = i0_by_series(x);
-            assert!(
-                close((f.scale(e), fp.scale(e)), i0_by_asymptotic_scaled(x), 2e-14),
-                "{x}"
-            );
+            assert!(close((f.scale(e), fp.scale(e)), i0_by_asymptotic_scaled(x), 2e-14), "{x}");
         }
     }
 
     #[test]
     fn domain_edges() {
         assert!(ber(-1.0).is_nan() && ker(f64::NAN).is_nan());
-        assert_eq!(
-            ber_bei(0.0),
-            KelvinPair {
-                re: 1.0,
-                im: 0.0,
-                re_p: 0.0,
-                im_p: 0.0
-            }
-        );
+        assert_eq!(ber_bei(0.0), KelvinPair { re: 1.0, im: 0.0, re_p: 0.0, im_p: 0.0 });
         assert_eq!(kei(0.0), -FRAC_PI_4);
         assert!(ker(1e-300).is_finite() && (kei(1e-300) + FRAC_PI_4).abs() < 1e-15);
     }

@@ -65,11 +65,7 @@ pub struct Series {
 impl Series {
     /// A series from a label, its points and a style.
     pub fn new(label: impl Into<String>, points: Vec<(f64, f64)>, style: Style) -> Self {
-        Self {
-            label: label.into(),
-            points,
-            style,
-        }
+        Self { label: label.into(), points, style }
     }
 }
 
@@ -95,17 +91,8 @@ pub struct Chart {
 
 impl Chart {
     /// A chart with linear axes and no series yet.
-    pub fn new(
-        title: impl Into<String>,
-        x_label: impl Into<String>,
-        y_label: impl Into<String>,
-    ) -> Self {
-        Self {
-            title: title.into(),
-            x_label: x_label.into(),
-            y_label: y_label.into(),
-            ..Self::default()
-        }
+    pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
+        Self { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), ..Self::default() }
     }
 }
 
@@ -141,13 +128,7 @@ pub enum PlotError {
 /// line); a chart with no drawable point says "no data". Errors come only from the file
 /// system or the drawing library, never from the data.
 pub fn write_chart(chart: &Chart, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
-    render_both(
-        stem,
-        &ChartDrawing {
-            chart,
-            prepared: prepare(chart),
-        },
-    )
+    render_both(stem, &ChartDrawing { chart, prepared: prepare(chart) })
 }
 
 /// Writes a scatter map of a sheet to `stem.svg` and `stem.png` and returns the two paths:
@@ -171,11 +152,7 @@ pub fn write_scatter_map(
     if points.len() != values.len() {
         return Err(PlotError::InvalidInput {
             path: with_ext(stem, "svg"),
-            message: format!(
-                "scatter map: {} points but {} values",
-                points.len(),
-                values.len()
-            ),
+            message: format!("scatter map: {} points but {} values", points.len(), values.len()),
         });
     }
     let valid = points
@@ -184,16 +161,7 @@ pub fn write_scatter_map(
         .filter(|((x, y), v)| x.is_finite() && y.is_finite() && v.is_finite())
         .map(|(&p, &v)| (p, v))
         .collect();
-    render_both(
-        stem,
-        &ScatterMap {
-            title,
-            x_label,
-            y_label,
-            colorbar_label,
-            valid,
-        },
-    )
+    render_both(stem, &ScatterMap { title, x_label, y_label, colorbar_label, valid })
 }
 
 /// The viridis colour map (matplotlib's default: perceptually uniform, readable in grey scale
@@ -298,11 +266,7 @@ pub fn format_tick(v: f64) -> String {
         // Six significant digits hide the rounding noise of computed tick positions.
         let decimals = (5 - a.log10().floor() as i32).clamp(0, 8) as usize;
         let s = format!("{a:.decimals$}");
-        let s = if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.')
-        } else {
-            &s
-        };
+        let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.') } else { &s };
         format!("{sign}{s}")
     } else {
         let (m, e) = mantissa_exponent(a);
@@ -363,13 +327,11 @@ fn ensure_fonts() -> Result<(), String> {
     FONTS
         .get_or_init(|| {
             for family in [FAMILY, "sans-serif"] {
-                for (style, bytes) in [
-                    (FontStyle::Normal, dejavu::sans::regular()),
-                    (FontStyle::Bold, dejavu::sans::bold()),
-                ] {
-                    plotters::style::register_font(family, style, bytes).map_err(|_| {
-                        "the bundled DejaVu Sans font could not be loaded".to_string()
-                    })?;
+                for (style, bytes) in
+                    [(FontStyle::Normal, dejavu::sans::regular()), (FontStyle::Bold, dejavu::sans::bold())]
+                {
+                    plotters::style::register_font(family, style, bytes)
+                        .map_err(|_| "the bundled DejaVu Sans font could not be loaded".to_string())?;
                 }
             }
             Ok(())
@@ -389,10 +351,7 @@ trait Drawing {
 fn render_both(stem: &Path, drawing: &impl Drawing) -> Result<Vec<PathBuf>, PlotError> {
     let svg = with_ext(stem, "svg");
     let png = with_ext(stem, "png");
-    let fail = |path: &Path, message: String| PlotError::Draw {
-        path: path.to_path_buf(),
-        message,
-    };
+    let fail = |path: &Path, message: String| PlotError::Draw { path: path.to_path_buf(), message };
     ensure_fonts().map_err(|m| fail(&svg, m))?;
     let guarded = |path: &Path, f: &dyn Fn() -> Result<(), String>| {
         catch_unwind(AssertUnwindSafe(f))
@@ -421,17 +380,12 @@ fn draw_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> S
 }
 
 /// Fills the area white and draws `title` at its top; returns the area below the title.
-fn titled<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-) -> Result<DrawingArea<DB, Shift>, String> {
+fn titled<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str) -> Result<DrawingArea<DB, Shift>, String> {
     root.fill(&WHITE).map_err(draw_err)?;
     if title.is_empty() {
         return Ok(root.margin(12, 0, 0, 0));
     }
-    root.margin(10, 0, 0, 0)
-        .titled(title, font(TITLE_SIZE))
-        .map_err(draw_err)
+    root.margin(10, 0, 0, 0).titled(title, font(TITLE_SIZE)).map_err(draw_err)
 }
 
 /// Pixel width of the widest of `labels`.
@@ -441,11 +395,7 @@ fn max_text_width<DB: DrawingBackend>(
     size: f64,
 ) -> u32 {
     let style = font(size);
-    labels
-        .filter_map(|l| area.estimate_text_size(&l, &style).ok())
-        .map(|(w, _)| w)
-        .max()
-        .unwrap_or(0)
+    labels.filter_map(|l| area.estimate_text_size(&l, &style).ok()).map(|(w, _)| w).max().unwrap_or(0)
 }
 
 /// Draws a frame around a chart's plotting area.
@@ -454,11 +404,8 @@ fn frame<DB: DrawingBackend>(
     plot: (std::ops::Range<i32>, std::ops::Range<i32>),
 ) -> Result<(), String> {
     let (xs, ys) = plot;
-    root.draw(&Rectangle::new(
-        [(xs.start, ys.start), (xs.end - 1, ys.end - 1)],
-        BLACK.stroke_width(1),
-    ))
-    .map_err(draw_err)
+    root.draw(&Rectangle::new([(xs.start, ys.start), (xs.end - 1, ys.end - 1)], BLACK.stroke_width(1)))
+        .map_err(draw_err)
 }
 
 /// Grey "no data" in the middle of `plot` (pixel ranges of the root area).
@@ -467,12 +414,9 @@ fn no_data<DB: DrawingBackend>(
     plot: (std::ops::Range<i32>, std::ops::Range<i32>),
 ) -> Result<(), String> {
     let (xs, ys) = plot;
-    let style = font(DESC_SIZE + 4.0)
-        .color(&RGBColor(110, 110, 110))
-        .pos(Pos::new(HPos::Center, VPos::Center));
+    let style = font(DESC_SIZE + 4.0).color(&RGBColor(110, 110, 110)).pos(Pos::new(HPos::Center, VPos::Center));
     let centre = ((xs.start + xs.end) / 2, (ys.start + ys.end) / 2);
-    root.draw(&Text::new("no data", centre, style))
-        .map_err(draw_err)
+    root.draw(&Text::new("no data", centre, style)).map_err(draw_err)
 }
 
 /// Axis range with a margin around the data: 5 % on linear axes, 5 % of the decades on
@@ -516,9 +460,7 @@ fn axis_range(data: Option<(f64, f64)>, log: bool) -> (f64, f64) {
 }
 
 fn bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
-    values.fold(None, |r, v| {
-        Some(r.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))))
-    })
+    values.fold(None, |r, v| Some(r.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v)))))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -609,10 +551,7 @@ fn marker_shape(shape: usize) -> Vec<(i32, i32)> {
         0 => (0..16)
             .map(|k| {
                 let a = std::f64::consts::TAU * f64::from(k) / 16.0;
-                (
-                    (4.5 * a.cos()).round() as i32,
-                    (4.5 * a.sin()).round() as i32,
-                )
+                ((4.5 * a.cos()).round() as i32, (4.5 * a.sin()).round() as i32)
             })
             .collect(),
         1 => vec![(0, -6), (5, 3), (-5, 3)],
@@ -653,12 +592,7 @@ impl ChartDrawing<'_> {
             .collect()
     }
 
-    fn draw_in<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        x: Axis,
-        y: Axis,
-    ) -> Result<(), String> {
+    fn draw_in<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, x: Axis, y: Axis) -> Result<(), String> {
         let chart = self.chart;
         let body = titled(root, &chart.title)?;
         let x_fmt = x.formatter();
@@ -667,30 +601,17 @@ impl ChartDrawing<'_> {
         // Legend box size.
         let entries = self.legend_entries();
         let row = (LEGEND_SIZE * 1.35).round() as i32;
-        let text_w = max_text_width(
-            root,
-            entries.iter().map(|(_, l)| l.to_string()),
-            LEGEND_SIZE,
-        );
-        let legend = (!entries.is_empty()).then(|| {
-            (
-                3 * LEGEND_PAD + LEGEND_SAMPLE + text_w as i32,
-                2 * LEGEND_PAD + row * entries.len() as i32,
-            )
-        });
+        let text_w = max_text_width(root, entries.iter().map(|(_, l)| l.to_string()), LEGEND_SIZE);
+        let legend = (!entries.is_empty())
+            .then(|| (3 * LEGEND_PAD + LEGEND_SAMPLE + text_w as i32, 2 * LEGEND_PAD + row * entries.len() as i32));
 
         // The y label area fits the widest tick label; a probe chart gives the plot size.
         let y_ticks = y.key_points(N_TICKS);
         let tick_w = max_text_width(root, y_ticks.iter().map(&y_fmt), TICK_SIZE);
         let y_area = tick_w + 24 + (DESC_SIZE * 1.6) as u32;
-        let (pw, ph) = build(&body, x.clone(), y.clone(), y_area, 0)?
-            .plotting_area()
-            .dim_in_pixel();
+        let (pw, ph) = build(&body, x.clone(), y.clone(), y_area, 0)?.plotting_area().dim_in_pixel();
         let place = legend.map(|(w, h)| {
-            let frac = (
-                f64::from(w + 12) / f64::from(pw.max(1)),
-                f64::from(h + 12) / f64::from(ph.max(1)),
-            );
+            let frac = (f64::from(w + 12) / f64::from(pw.max(1)), f64::from(h + 12) / f64::from(ph.max(1)));
             self.legend_place(frac)
         });
         let right_extra = match (place.as_ref(), legend) {
@@ -719,16 +640,12 @@ impl ChartDrawing<'_> {
             let (line, fill) = (s.color.stroke_width(2), s.color.filled());
             if s.line {
                 for run in &s.runs {
-                    ctx.draw_series(LineSeries::new(run.iter().copied(), line))
-                        .map_err(draw_err)?;
+                    ctx.draw_series(LineSeries::new(run.iter().copied(), line)).map_err(draw_err)?;
                 }
             }
             if let Some(marker) = &s.marker {
                 ctx.draw_series(
-                    s.runs
-                        .iter()
-                        .flatten()
-                        .map(|&c| EmptyElement::at(c) + Polygon::new(marker.clone(), fill)),
+                    s.runs.iter().flatten().map(|&c| EmptyElement::at(c) + Polygon::new(marker.clone(), fill)),
                 )
                 .map_err(draw_err)?;
             }
@@ -745,12 +662,8 @@ impl ChartDrawing<'_> {
             let top_left = match place {
                 LegendPlace::Right => (xs.end + 14, ys.start),
                 LegendPlace::Inside(SeriesLabelPosition::UpperLeft) => (xs.start + m, ys.start + m),
-                LegendPlace::Inside(SeriesLabelPosition::LowerLeft) => {
-                    (xs.start + m, ys.end - m - size.1)
-                }
-                LegendPlace::Inside(SeriesLabelPosition::LowerRight) => {
-                    (xs.end - m - size.0, ys.end - m - size.1)
-                }
+                LegendPlace::Inside(SeriesLabelPosition::LowerLeft) => (xs.start + m, ys.end - m - size.1),
+                LegendPlace::Inside(SeriesLabelPosition::LowerRight) => (xs.end - m - size.0, ys.end - m - size.1),
                 LegendPlace::Inside(_) => (xs.end - m - size.0, ys.start + m),
             };
             self.draw_legend(root, &entries, top_left, size, row)?;
@@ -815,41 +728,26 @@ impl ChartDrawing<'_> {
         (w, h): (i32, i32),
         row: i32,
     ) -> Result<(), String> {
-        root.draw(&Rectangle::new(
-            [(x, y), (x + w, y + h)],
-            WHITE.mix(0.9).filled(),
-        ))
-        .map_err(draw_err)?;
-        root.draw(&Rectangle::new(
-            [(x, y), (x + w, y + h)],
-            RGBColor(160, 160, 160).stroke_width(1),
-        ))
-        .map_err(draw_err)?;
+        root.draw(&Rectangle::new([(x, y), (x + w, y + h)], WHITE.mix(0.9).filled())).map_err(draw_err)?;
+        root.draw(&Rectangle::new([(x, y), (x + w, y + h)], RGBColor(160, 160, 160).stroke_width(1)))
+            .map_err(draw_err)?;
         let text = font(LEGEND_SIZE).pos(Pos::new(HPos::Left, VPos::Center));
         for (k, &(i, label)) in entries.iter().enumerate() {
             let s = &self.prepared.series[i];
             let cy = y + LEGEND_PAD + row * k as i32 + row / 2;
             let x0 = x + LEGEND_PAD;
             if s.line {
-                root.draw(&PathElement::new(
-                    vec![(x0, cy), (x0 + LEGEND_SAMPLE, cy)],
-                    s.color.stroke_width(2),
-                ))
-                .map_err(draw_err)?;
+                root.draw(&PathElement::new(vec![(x0, cy), (x0 + LEGEND_SAMPLE, cy)], s.color.stroke_width(2)))
+                    .map_err(draw_err)?;
             }
             if let Some(marker) = &s.marker {
                 root.draw(
-                    &(EmptyElement::at((x0 + LEGEND_SAMPLE / 2, cy))
-                        + Polygon::new(marker.clone(), s.color.filled())),
+                    &(EmptyElement::at((x0 + LEGEND_SAMPLE / 2, cy)) + Polygon::new(marker.clone(), s.color.filled())),
                 )
                 .map_err(draw_err)?;
             }
-            root.draw(&Text::new(
-                label.to_string(),
-                (x0 + LEGEND_SAMPLE + LEGEND_PAD, cy),
-                text.clone(),
-            ))
-            .map_err(draw_err)?;
+            root.draw(&Text::new(label.to_string(), (x0 + LEGEND_SAMPLE + LEGEND_PAD, cy), text.clone()))
+                .map_err(draw_err)?;
         }
         Ok(())
     }
@@ -925,9 +823,7 @@ impl Axis {
         if !(k0.is_finite() && k1.is_finite()) || k1 - k0 > 1000.0 {
             return Vec::new();
         }
-        (0..=(k1 - k0) as i64)
-            .map(|i| (k0 + i as f64) * step)
-            .collect()
+        (0..=(k1 - k0) as i64).map(|i| (k0 + i as f64) * step).collect()
     }
 
     /// Linear bold ticks for at most about `max` labels, or the minor ticks between them.
@@ -948,9 +844,7 @@ impl Axis {
 
     /// `m × 10^d` as the nearest double to the decimal number (nicer labels than `powi`).
     fn decimal(m: u32, d: i32) -> f64 {
-        format!("{m}e{d}")
-            .parse()
-            .unwrap_or_else(|_| f64::from(m) * 10f64.powi(d))
+        format!("{m}e{d}").parse().unwrap_or_else(|_| f64::from(m) * 10f64.powi(d))
     }
 
     /// Logarithmic ticks: powers of ten (every 1st, 2nd, 5th, 10th, … so that about `max`
@@ -980,10 +874,7 @@ impl Axis {
             if decades > 60 {
                 return Vec::new();
             }
-            return (d0..=d1)
-                .filter(|d| d.rem_euclid(every) != 0)
-                .map(|d| Self::decimal(1, d))
-                .collect();
+            return (d0..=d1).filter(|d| d.rem_euclid(every) != 0).map(|d| Self::decimal(1, d)).collect();
         }
         (d0 - 1..=d1)
             .filter(|d| d.rem_euclid(every) == 0)
@@ -1009,8 +900,7 @@ impl Ranged for Axis {
     }
 
     fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
-        let minor =
-            hint.weight().allow_light_points() && hint.max_num_points() > hint.bold_points();
+        let minor = hint.weight().allow_light_points() && hint.max_num_points() > hint.bold_points();
         let max = hint.bold_points();
         if max == 0 {
             return Vec::new();
@@ -1064,16 +954,11 @@ impl Drawing for ScatterMap<'_> {
                 .map_err(draw_err)
         };
         // Equal scales: widen the range of the axis with fewer units per pixel.
-        let (pw, ph) = build_map((0.0, 1.0), (0.0, 1.0))?
-            .plotting_area()
-            .dim_in_pixel();
+        let (pw, ph) = build_map((0.0, 1.0), (0.0, 1.0))?.plotting_area().dim_in_pixel();
         let (pw, ph) = (f64::from(pw.max(1)), f64::from(ph.max(1)));
         let s = ((x1 - x0) / pw).max((y1 - y0) / ph);
         let (cx, cy) = (x0 / 2.0 + x1 / 2.0, y0 / 2.0 + y1 / 2.0);
-        let mut ctx = build_map(
-            (cx - s * pw / 2.0, cx + s * pw / 2.0),
-            (cy - s * ph / 2.0, cy + s * ph / 2.0),
-        )?;
+        let mut ctx = build_map((cx - s * pw / 2.0, cx + s * pw / 2.0), (cy - s * ph / 2.0, cy + s * ph / 2.0))?;
         ctx.configure_mesh()
             .x_desc(self.x_label)
             .y_desc(self.y_label)
@@ -1103,9 +988,7 @@ impl Drawing for ScatterMap<'_> {
             let spacing = (covered / self.valid.len() as f64).sqrt();
             let r = (0.75 * spacing).clamp(1.5, 7.0).round() as u32;
             ctx.draw_series(
-                self.valid
-                    .iter()
-                    .map(|&(p, v)| Circle::new(p, r, viridis_color((v - c0) / (c1 - c0)).filled())),
+                self.valid.iter().map(|&(p, v)| Circle::new(p, r, viridis_color((v - c0) / (c1 - c0)).filled())),
             )
             .map_err(draw_err)?;
         }
@@ -1115,11 +998,7 @@ impl Drawing for ScatterMap<'_> {
         // Colour bar, as tall as the plot, with ticks on its right and the label beyond.
         const BAR_WIDTH: u32 = 26;
         let c_axis = Axis::new((c0, c1), false);
-        let tick_w = max_text_width(
-            root,
-            c_axis.key_points(7).iter().map(|v| format_tick(*v)),
-            TICK_SIZE,
-        );
+        let tick_w = max_text_width(root, c_axis.key_points(7).iter().map(|v| format_tick(*v)), TICK_SIZE);
         let label_area = tick_w + 16;
         let (bar_xs, bar_ys) = bar_area.get_pixel_range();
         let mut bar = ChartBuilder::on(&bar_area)
@@ -1150,17 +1029,10 @@ impl Drawing for ScatterMap<'_> {
         .map_err(draw_err)?;
         frame(root, bar.plotting_area().get_pixel_range())?;
         // The label reads bottom to top, like a y axis label.
-        let label = font(DESC_SIZE)
-            .transform(FontTransform::Rotate270)
-            .pos(Pos::new(HPos::Center, VPos::Center));
-        let label_x =
-            bar_xs.start + (10 + BAR_WIDTH + label_area) as i32 + (DESC_SIZE * 0.7) as i32;
-        let centre = (
-            label_x.min(bar_xs.end - (DESC_SIZE * 0.6) as i32),
-            (plot.1.start + plot.1.end) / 2,
-        );
-        root.draw(&Text::new(self.colorbar_label.to_string(), centre, label))
-            .map_err(draw_err)?;
+        let label = font(DESC_SIZE).transform(FontTransform::Rotate270).pos(Pos::new(HPos::Center, VPos::Center));
+        let label_x = bar_xs.start + (10 + BAR_WIDTH + label_area) as i32 + (DESC_SIZE * 0.7) as i32;
+        let centre = (label_x.min(bar_xs.end - (DESC_SIZE * 0.6) as i32), (plot.1.start + plot.1.end) / 2);
+        root.draw(&Text::new(self.colorbar_label.to_string(), centre, label)).map_err(draw_err)?;
         Ok(())
     }
 }
@@ -1185,47 +1057,23 @@ mod tests {
     #[test]
     fn viridis_matches_matplotlib() {
         // matplotlib's viridis at 0, 0.25, 0.5, 0.75, 1.
-        let reference = [
-            (68, 1, 84),
-            (59, 82, 139),
-            (33, 145, 140),
-            (94, 201, 98),
-            (253, 231, 37),
-        ];
+        let reference = [(68, 1, 84), (59, 82, 139), (33, 145, 140), (94, 201, 98), (253, 231, 37)];
         assert_eq!(viridis(f64::NAN), viridis(-1.0));
         for (k, &(r, g, b)) in reference.iter().enumerate() {
             let c = viridis(k as f64 / 4.0);
             for (got, want) in [(c[0], r), (c[1], g), (c[2], b)] {
-                assert!(
-                    (i32::from(got) - want).abs() <= 2,
-                    "{k}: {c:?} vs {:?}",
-                    (r, g, b)
-                );
+                assert!((i32::from(got) - want).abs() <= 2, "{k}: {c:?} vs {:?}", (r, g, b));
             }
         }
     }
 
     #[test]
     fn ranges_are_never_degenerate() {
-        for data in [
-            Some((1.0, 1.0)),
-            Some((0.0, 0.0)),
-            Some((-f64::MAX, f64::MAX)),
-            Some((5e-324, 5e-324)),
-            None,
-        ] {
+        for data in [Some((1.0, 1.0)), Some((0.0, 0.0)), Some((-f64::MAX, f64::MAX)), Some((5e-324, 5e-324)), None] {
             let (a, b) = axis_range(data, false);
-            assert!(
-                a.is_finite() && b.is_finite() && a < b && (b - a).is_finite(),
-                "{data:?}"
-            );
+            assert!(a.is_finite() && b.is_finite() && a < b && (b - a).is_finite(), "{data:?}");
         }
-        for data in [
-            Some((1.0, 1.0)),
-            Some((1e-300, 1e300)),
-            Some((2.0, 5.0)),
-            None,
-        ] {
+        for data in [Some((1.0, 1.0)), Some((1e-300, 1e300)), Some((2.0, 5.0)), None] {
             let (a, b) = axis_range(data, true);
             assert!(a > 0.0 && b.is_finite() && a < b, "{data:?}");
         }

@@ -73,10 +73,7 @@ pub struct RimReport {
 /// that each holds several points near the ring, and a run narrower than 0.1 rad or than
 /// two bins is lattice noise: an axisymmetric sheet has no buckled region.
 pub fn buckled_region(x: &[f64], rim: f64, max_bins: usize) -> Option<Buckle> {
-    let close = x
-        .chunks(3)
-        .filter(|p| ((p[0] * p[0] + p[1] * p[1]).sqrt() - rim).abs() < 0.1 * rim)
-        .count();
+    let close = x.chunks(3).filter(|p| ((p[0] * p[0] + p[1] * p[1]).sqrt() - rim).abs() < 0.1 * rim).count();
     let bins = (close / 4).clamp(8, max_bins.max(8));
     let mut near = vec![f64::INFINITY; bins];
     for p in x.chunks(3) {
@@ -126,7 +123,13 @@ fn angle_diff(a: f64, b: f64) -> f64 {
     (a - b + PI).rem_euclid(TAU) - PI
 }
 
-pub fn report(scene: &Scene, x: &[f64], settings: RimSettings, pushing: Option<f64>, reaction: Option<f64>) -> Result<(RimReport, Vec<[f64; 3]>), String> {
+pub fn report(
+    scene: &Scene,
+    x: &[f64],
+    settings: RimSettings,
+    pushing: Option<f64>,
+    reaction: Option<f64>,
+) -> Result<(RimReport, Vec<[f64; 3]>), String> {
     let cfg = &scene.config;
     let rim = cfg.container.as_ref().ok_or("the scene has no container: no rim to analyze")?.radius;
     let sin0 = scene.lattice.half_angle.map(|t| t.sin()).unwrap_or(1.0);
@@ -158,12 +161,19 @@ pub fn report(scene: &Scene, x: &[f64], settings: RimSettings, pushing: Option<f
     let mut prof: Vec<&TriangleCurvature> = tri
         .iter()
         .enumerate()
-        .filter(|(t, tc)| scene.model.bend_area[*t] > 0.0 && centers.iter().any(|&c| angle_diff(tc.theta, c).abs() <= 0.5 * settings.sector_width))
+        .filter(|(t, tc)| {
+            scene.model.bend_area[*t] > 0.0
+                && centers.iter().any(|&c| angle_diff(tc.theta, c).abs() <= 0.5 * settings.sector_width)
+        })
         .map(|(_, tc)| tc)
         .collect();
     prof.sort_by(|a, b| a.r.partial_cmp(&b.r).unwrap());
     if prof.len() < 8 {
-        return Err(format!("only {} triangles in the profile sector: the lattice is too coarse for a sector of {} rad", prof.len(), settings.sector_width));
+        return Err(format!(
+            "only {} triangles in the profile sector: the lattice is too coarse for a sector of {} rad",
+            prof.len(),
+            settings.sector_width
+        ));
     }
     let profile: Vec<[f64; 3]> = prof.iter().map(|t| [t.r, t.c_rr, t.c_tt]).collect();
     // Rim peak: the extremum of C_rr within 0.25 R of the rim.
@@ -208,18 +218,20 @@ pub fn report(scene: &Scene, x: &[f64], settings: RimSettings, pushing: Option<f
         }
     }
     let rp = profile[ipk][0];
-    let flank: Vec<&(f64, f64, f64)> = mer.iter().filter(|m| ((m.0 - rp).abs() >= 3.0 * b) && ((m.0 - rp).abs() <= 6.0 * b)).collect();
+    let flank: Vec<&(f64, f64, f64)> =
+        mer.iter().filter(|m| ((m.0 - rp).abs() >= 3.0 * b) && ((m.0 - rp).abs() <= 6.0 * b)).collect();
     let depth = if flank.len() >= 2 {
         Some({
-        let n = flank.len() as f64;
-        let (sx, sy) = flank.iter().fold((0.0, 0.0), |a, m| (a.0 + m.1, a.1 + m.2));
-        let (mx, my) = (sx / n, sy / n);
-        let (sxx, sxy) = flank.iter().fold((0.0, 0.0), |a, m| (a.0 + (m.1 - mx).powi(2), a.1 + (m.1 - mx) * (m.2 - my)));
-        let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
-        mer.iter()
-            .filter(|m| (m.0 - rp).abs() < 3.0 * b)
-            .map(|m| (m.2 - (my + slope * (m.1 - mx))).abs() / (1.0 + slope * slope).sqrt())
-            .fold(0.0, f64::max)
+            let n = flank.len() as f64;
+            let (sx, sy) = flank.iter().fold((0.0, 0.0), |a, m| (a.0 + m.1, a.1 + m.2));
+            let (mx, my) = (sx / n, sy / n);
+            let (sxx, sxy) =
+                flank.iter().fold((0.0, 0.0), |a, m| (a.0 + (m.1 - mx).powi(2), a.1 + (m.1 - mx) * (m.2 - my)));
+            let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+            mer.iter()
+                .filter(|m| (m.0 - rp).abs() < 3.0 * b)
+                .map(|m| (m.2 - (my + slope * (m.1 - mx))).abs() / (1.0 + slope * slope).sqrt())
+                .fold(0.0, f64::max)
         })
     } else {
         None
@@ -312,12 +324,17 @@ fn point_field(scene: &Scene, x: &[f64], field: ColorField) -> Vec<f64> {
 /// Profile rows (r, C_rr, C_θθ) of an analyzed run directory.
 pub fn read_profile(dir: &Path) -> Result<Vec<[f64; 3]>, String> {
     let p = dir.join("profile.csv");
-    let text = std::fs::read_to_string(&p).map_err(|e| format!("{}: cannot be read ({e}); run `thinsheet analyze` on it first", p.display()))?;
+    let text = std::fs::read_to_string(&p)
+        .map_err(|e| format!("{}: cannot be read ({e}); run `thinsheet analyze` on it first", p.display()))?;
     text.lines()
         .skip(1)
         .enumerate()
         .map(|(i, l)| {
-            let f: Vec<f64> = l.split(',').map(|v| v.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|e| format!("{}: line {}: {e}", p.display(), i + 2))?;
+            let f: Vec<f64> = l
+                .split(',')
+                .map(|v| v.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|e| format!("{}: line {}: {e}", p.display(), i + 2))?;
             if f.len() != 3 {
                 return Err(format!("{}: line {}: expected 3 columns", p.display(), i + 2));
             }
@@ -333,11 +350,13 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
     let sp = dir.join("summary.json");
     let text = std::fs::read_to_string(&sp).map_err(|e| format!("{}: cannot be read: {e}", sp.display()))?;
     let js: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", sp.display()))?;
-    let cfg: SceneConfig = serde_json::from_value(js["config"].clone()).map_err(|e| format!("{}: field `config`: {e}", sp.display()))?;
+    let cfg: SceneConfig =
+        serde_json::from_value(js["config"].clone()).map_err(|e| format!("{}: field `config`: {e}", sp.display()))?;
     cfg.validate(&sp.display().to_string()).map_err(|e| e.to_string())?;
     let scene = Scene::build(&cfg);
     let x = crate::io::state::read_positions(&dir.join("state.vtu"), scene.resolved.n_points)?;
-    let (mut rep, profile) = report(&scene, &x, opts.settings, js["pushing_force"].as_f64(), js["reaction_force"].as_f64())?;
+    let (mut rep, profile) =
+        report(&scene, &x, opts.settings, js["pushing_force"].as_f64(), js["reaction_force"].as_f64())?;
     rep.converged = js["converged"].as_bool();
     if rep.converged == Some(false) && !quiet {
         eprintln!("warning: {} holds a state that is NOT converged; its rim values are provisional", dir.display());
@@ -358,13 +377,20 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
             let (lo, hi) = (profile.first().unwrap()[0], profile.last().unwrap()[0]);
             s.profile(lo.max(1e-6), hi, 600)
         });
-    super::figures::profile(dir, &profile, analytic.as_deref(), &format!("C_rr profile ({})", cfg.name.clone().unwrap_or_default()))?;
+    super::figures::profile(
+        dir,
+        &profile,
+        analytic.as_deref(),
+        &format!("C_rr profile ({})", cfg.name.clone().unwrap_or_default()),
+    )?;
     let rr: Vec<f64> = (0..scene.lattice.n_points()).map(|v| scene.lattice.rest_radius(v)).collect();
     let colour = point_field(&scene, &x, opts.color);
     let label = format!("{:?}", opts.color).to_lowercase();
     super::figures::shape(dir, &x, &colour, &label, &rr)?;
     if !opts.compare.is_empty() {
-        let name = |d: &Path| d.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| d.display().to_string());
+        let name = |d: &Path| {
+            d.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| d.display().to_string())
+        };
         let mut runs = vec![(cfg.name.clone().unwrap_or_else(|| name(dir)), profile.clone())];
         for other in &opts.compare {
             runs.push((name(other), read_profile(other)?));
@@ -383,7 +409,10 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
             rep.width_b,
             rep.depth_d.map(|d| format!("{d:.4e}")).unwrap_or("n/a (flanks outside the sheet)".into()),
             rep.deflection,
-            rep.buckled_region.as_ref().map(|b| format!(", buckled region at {:.3} rad, width {:.3} rad", b.center, b.width)).unwrap_or_default()
+            rep.buckled_region
+                .as_ref()
+                .map(|b| format!(", buckled region at {:.3} rad, width {:.3} rad", b.center, b.width))
+                .unwrap_or_default()
         );
     }
     Ok(())
@@ -394,11 +423,22 @@ pub fn read_history(path: &Path) -> Result<Vec<crate::run::HistoryRow>, String> 
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut rows = Vec::new();
     for (i, line) in text.lines().enumerate().skip(1) {
-        let f: Vec<f64> = line.split(',').map(|v| v.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|e| format!("{}: line {}: {e}", path.display(), i + 1))?;
+        let f: Vec<f64> = line
+            .split(',')
+            .map(|v| v.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("{}: line {}: {e}", path.display(), i + 1))?;
         if f.len() != 6 {
             return Err(format!("{}: line {}: expected 6 columns", path.display(), i + 1));
         }
-        rows.push(crate::run::HistoryRow { iteration: f[0] as u64, evaluations: f[1] as u64, seconds: f[2], energy: f[3], max_force: f[4], rms_force: f[5] });
+        rows.push(crate::run::HistoryRow {
+            iteration: f[0] as u64,
+            evaluations: f[1] as u64,
+            seconds: f[2],
+            energy: f[3],
+            max_force: f[4],
+            rms_force: f[5],
+        });
     }
     Ok(rows)
 }

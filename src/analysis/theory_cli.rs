@@ -26,7 +26,9 @@ pub fn run(t: Theory) -> Result<(), String> {
     let p = match &config {
         Some(path) => {
             let cfg = SceneConfig::from_file(path).map_err(|e| e.to_string())?;
-            params_for(&cfg, force).ok_or_else(|| format!("{}: field `lattice.kind`: must be \"cone\" for the c-cone solution", path.display()))?
+            params_for(&cfg, force).ok_or_else(|| {
+                format!("{}: field `lattice.kind`: must be \"cone\" for the c-cone solution", path.display())
+            })?
         }
         None => CconeParams {
             thickness: h.ok_or("--h: required without --config (thickness in units of R)")?,
@@ -46,7 +48,9 @@ pub fn run(t: Theory) -> Result<(), String> {
         csv.push_str(&format!("{r:e},{c:e}\n"));
     }
     match &out {
-        Some(path) => crate::io::checkpoint::write_atomic(path, csv.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?,
+        Some(path) => {
+            crate::io::checkpoint::write_atomic(path, csv.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?
+        }
         None => print!("{csv}"),
     }
     if let Some(pk) = sol.rim_peak() {

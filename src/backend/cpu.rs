@@ -97,12 +97,12 @@ impl Backend for CpuBackend {
         assert!(x != v && x != cap, "aliasing vector arguments");
         self.with_out(x, |xv, vecs| {
             xv.par_chunks_mut(3).zip(vecs[v.0].par_chunks(3)).zip(vecs[cap.0].par_chunks(3)).for_each(|((x, v), c)| {
-            let d = [dt * v[0], dt * v[1], dt * v[2]];
-            let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            let s = if n > c[0] { c[0] / n } else { 1.0 };
-            for k in 0..3 {
-                x[k] += s * d[k];
-            }
+                let d = [dt * v[0], dt * v[1], dt * v[2]];
+                let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                let s = if n > c[0] { c[0] / n } else { 1.0 };
+                for k in 0..3 {
+                    x[k] += s * d[k];
+                }
             })
         });
     }

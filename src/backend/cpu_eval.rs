@@ -81,12 +81,8 @@ pub fn triangle_tensors(m: &Model, x: &[f64]) -> Vec<([f64; 3], [f64; 3])> {
 /// Energy at x and its gradient into g (len 3N; held points get zero).
 pub fn evaluate(m: &Model, x: &[f64], g: &mut [f64], s: &mut Scratch) -> Eval {
     // Pass 1: edges.
-    s.strain
-        .par_iter_mut()
-        .zip(s.theta.par_iter_mut())
-        .zip(s.dtheta.par_iter_mut())
-        .enumerate()
-        .for_each(|(e, ((d, th), dth))| {
+    s.strain.par_iter_mut().zip(s.theta.par_iter_mut()).zip(s.dtheta.par_iter_mut()).enumerate().for_each(
+        |(e, ((d, th), dth))| {
             let [p, q] = m.edges[e];
             let (v, _) = edge_strain(pt(x, p), pt(x, q), m.rest_length[e]);
             *d = v;
@@ -98,7 +94,8 @@ pub fn evaluate(m: &Model, x: &[f64], g: &mut [f64], s: &mut Scratch) -> Eval {
             } else {
                 *th = 0.0;
             }
-        });
+        },
+    );
     // Pass 2: triangles, with chunked energy sums.
     let (strain, theta) = (&s.strain, &s.theta);
     let mat = m.material;

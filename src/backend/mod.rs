@@ -72,7 +72,11 @@ pub trait Backend {
     /// Advance FIRE by up to `steps` iterations. The default is the host-driven reference
     /// written once against the operations above; a GPU backend overrides it with a
     /// device-resident batch that reads back one status record per call.
-    fn fire_steps(&mut self, state: &mut crate::minimize::fire::FireState, steps: usize) -> crate::minimize::fire::FireBatch
+    fn fire_steps(
+        &mut self,
+        state: &mut crate::minimize::fire::FireState,
+        steps: usize,
+    ) -> crate::minimize::fire::FireBatch
     where
         Self: Sized,
     {

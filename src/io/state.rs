@@ -5,8 +5,8 @@
 
 use super::vtu::{read_vtu, write_vtu, Field, VtuError};
 use crate::backend::cpu_eval::triangle_tensors;
-use crate::model::Model;
 use crate::lattice::Lattice;
+use crate::model::Model;
 use std::path::Path;
 
 /// Extra per-triangle fields (name, components, data).
@@ -34,7 +34,14 @@ pub fn triangle_fields(model: &Model, x: &[f64]) -> CellFields {
     ]
 }
 
-pub fn write_state(path: &Path, lat: &Lattice, model: &Model, x: &[f64], g: Option<&[f64]>, extra: &CellFields) -> Result<(), VtuError> {
+pub fn write_state(
+    path: &Path,
+    lat: &Lattice,
+    model: &Model,
+    x: &[f64],
+    g: Option<&[f64]>,
+    extra: &CellFields,
+) -> Result<(), VtuError> {
     let points: Vec<[f64; 3]> = x.chunks(3).map(|p| [p[0], p[1], p[2]]).collect();
     let rest: Vec<f64> = lat.rest.iter().flat_map(|p| [p[0], p[1], 0.0]).collect();
     let force: Vec<f64> = g.map(|g| g.iter().map(|v| -v).collect()).unwrap_or_default();

@@ -49,11 +49,7 @@ pub struct Field<'a> {
 impl<'a> Field<'a> {
     /// A field of `components` values per point or cell.
     pub fn new(name: &'a str, components: usize, data: &'a [f64]) -> Self {
-        Self {
-            name,
-            components,
-            data,
-        }
+        Self { name, components, data }
     }
 
     /// A scalar field: one value per point or cell.
@@ -97,10 +93,7 @@ impl VtuData {
 }
 
 fn find_field<'a>(fields: &'a [FieldData], name: &str) -> Option<(usize, &'a [f64])> {
-    fields
-        .iter()
-        .find(|(n, _, _)| n == name)
-        .map(|(_, c, v)| (*c, v.as_slice()))
+    fields.iter().find(|(n, _, _)| n == name).map(|(_, c, v)| (*c, v.as_slice()))
 }
 
 /// Whether a bad value sits on a point or on a cell.
@@ -204,11 +197,7 @@ fn non_finite_message(
         Some(f) => format!("field `{f}` has"),
         None => "the point coordinates have".to_string(),
     };
-    let which = if components > 1 {
-        format!("component {component}: ")
-    } else {
-        String::new()
-    };
+    let which = if components > 1 { format!("component {component}: ") } else { String::new() };
     format!("{what} a non-finite value at {location} {index} ({which}{value})")
 }
 
@@ -249,10 +238,7 @@ fn validate(
     point_data: &[Field],
     cell_data: &[Field],
 ) -> Result<(), VtuError> {
-    let invalid = |message: String| VtuError::InvalidInput {
-        path: path.to_path_buf(),
-        message,
-    };
+    let invalid = |message: String| VtuError::InvalidInput { path: path.to_path_buf(), message };
     for (index, p) in points.iter().enumerate() {
         if let Some(component) = p.iter().position(|v| !v.is_finite()) {
             return Err(VtuError::NonFinite {
@@ -269,15 +255,11 @@ fn validate(
     let n_points = points.len();
     for (t, tri) in triangles.iter().enumerate() {
         if let Some(&v) = tri.iter().find(|&&v| v as usize >= n_points) {
-            return Err(invalid(format!(
-                "triangle {t} refers to point {v} but there are only {n_points} points"
-            )));
+            return Err(invalid(format!("triangle {t} refers to point {v} but there are only {n_points} points")));
         }
     }
-    for (fields, location, n) in [
-        (point_data, Location::Point, n_points),
-        (cell_data, Location::Cell, triangles.len()),
-    ] {
+    for (fields, location, n) in [(point_data, Location::Point, n_points), (cell_data, Location::Cell, triangles.len())]
+    {
         for (i, field) in fields.iter().enumerate() {
             let section = match location {
                 Location::Point => "point data",
@@ -287,16 +269,10 @@ fn validate(
                 return Err(invalid(format!("{section} field #{i} has an empty name")));
             }
             if field.name.chars().any(char::is_control) {
-                return Err(invalid(format!(
-                    "{section} field {:?} has a control character in its name",
-                    field.name
-                )));
+                return Err(invalid(format!("{section} field {:?} has a control character in its name", field.name)));
             }
             if fields[..i].iter().any(|f| f.name == field.name) {
-                return Err(invalid(format!(
-                    "{section} field `{}` appears twice",
-                    field.name
-                )));
+                return Err(invalid(format!("{section} field `{}` appears twice", field.name)));
             }
             if field.components == 0 {
                 return Err(invalid(format!("field `{}` has 0 components", field.name)));
@@ -379,10 +355,7 @@ fn push_float_array(out: &mut String, name: &str, components: usize, data: &[f64
 }
 
 fn push_int_array(out: &mut String, ty: &str, name: &str, values: impl Iterator<Item = u64>) {
-    let _ = writeln!(
-        out,
-        "        <DataArray type=\"{ty}\" Name=\"{name}\" format=\"ascii\">"
-    );
+    let _ = writeln!(out, "        <DataArray type=\"{ty}\" Name=\"{name}\" format=\"ascii\">");
     let mut in_line = 0;
     for v in values {
         if in_line == 0 {
@@ -403,24 +376,14 @@ fn push_int_array(out: &mut String, ty: &str, name: &str, values: impl Iterator<
     out.push_str("        </DataArray>\n");
 }
 
-fn render(
-    points: &[[f64; 3]],
-    triangles: &[[u32; 3]],
-    point_data: &[Field],
-    cell_data: &[Field],
-) -> String {
+fn render(points: &[[f64; 3]], triangles: &[[u32; 3]], point_data: &[Field], cell_data: &[Field]) -> String {
     let mut out = String::with_capacity(64 * (points.len() + triangles.len()) + 1024);
     out.push_str("<?xml version=\"1.0\"?>\n");
     out.push_str(
         "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n",
     );
     out.push_str("  <UnstructuredGrid>\n");
-    let _ = writeln!(
-        out,
-        "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
-        points.len(),
-        triangles.len()
-    );
+    let _ = writeln!(out, "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">", points.len(), triangles.len());
     for (tag, fields) in [("PointData", point_data), ("CellData", cell_data)] {
         if fields.is_empty() {
             continue;
@@ -435,24 +398,9 @@ fn render(
     push_float_array(&mut out, "Points", 3, points.as_flattened());
     out.push_str("      </Points>\n");
     out.push_str("      <Cells>\n");
-    push_int_array(
-        &mut out,
-        "Int64",
-        "connectivity",
-        triangles.as_flattened().iter().map(|&v| u64::from(v)),
-    );
-    push_int_array(
-        &mut out,
-        "Int64",
-        "offsets",
-        (1..=triangles.len() as u64).map(|i| 3 * i),
-    );
-    push_int_array(
-        &mut out,
-        "UInt8",
-        "types",
-        std::iter::repeat_n(u64::from(VTK_TRIANGLE), triangles.len()),
-    );
+    push_int_array(&mut out, "Int64", "connectivity", triangles.as_flattened().iter().map(|&v| u64::from(v)));
+    push_int_array(&mut out, "Int64", "offsets", (1..=triangles.len() as u64).map(|i| 3 * i));
+    push_int_array(&mut out, "UInt8", "types", std::iter::repeat_n(u64::from(VTK_TRIANGLE), triangles.len()));
     out.push_str("      </Cells>\n");
     out.push_str("    </Piece>\n");
     out.push_str("  </UnstructuredGrid>\n");
@@ -464,11 +412,8 @@ fn render(
 /// and (on Unix) fsyncs the directory. The temporary file is removed on failure.
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), VtuError> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let io_err = |action: &str, source: io::Error| VtuError::Io {
-        path: path.to_path_buf(),
-        action: action.to_string(),
-        source,
-    };
+    let io_err =
+        |action: &str, source: io::Error| VtuError::Io { path: path.to_path_buf(), action: action.to_string(), source };
     let file_name = path
         .file_name()
         .ok_or_else(|| VtuError::InvalidInput {
@@ -492,13 +437,9 @@ fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), VtuError> {
     };
     let result = (|| -> Result<(), VtuError> {
         let mut w = BufWriter::new(file);
-        w.write_all(bytes)
-            .map_err(|e| io_err("cannot write temporary file", e))?;
-        let file = w
-            .into_inner()
-            .map_err(|e| io_err("cannot write temporary file", e.into_error()))?;
-        file.sync_all()
-            .map_err(|e| io_err("cannot sync temporary file", e))?;
+        w.write_all(bytes).map_err(|e| io_err("cannot write temporary file", e))?;
+        let file = w.into_inner().map_err(|e| io_err("cannot write temporary file", e.into_error()))?;
+        file.sync_all().map_err(|e| io_err("cannot sync temporary file", e))?;
         drop(file);
         fs::rename(&tmp, path).map_err(|e| io_err("cannot rename temporary file over it", e))
     })();
@@ -557,10 +498,7 @@ fn parse_vtu(path: &Path, bytes: &[u8]) -> Result<VtuData, VtuError> {
     }
     let text = std::str::from_utf8(bytes).map_err(|e| VtuError::Malformed {
         path: path.to_path_buf(),
-        line: 1 + bytes[..e.valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count(),
+        line: 1 + bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count(),
         message: "the file is not UTF-8 text".to_string(),
     })?;
     let root = xml::parse(text).map_err(|e| VtuError::Malformed {
@@ -571,8 +509,7 @@ fn parse_vtu(path: &Path, bytes: &[u8]) -> Result<VtuData, VtuError> {
     Reader { path, text }.grid(&root)
 }
 
-const UNSUPPORTED_MODE: &str =
-    "only ascii .vtu is supported; save with data mode ASCII in ParaView";
+const UNSUPPORTED_MODE: &str = "only ascii .vtu is supported; save with data mode ASCII in ParaView";
 
 /// Offset of the first occurrence of `needle` in `haystack`.
 fn find(haystack: &[u8], needle: &[u8]) -> Option<usize> {
@@ -581,10 +518,7 @@ fn find(haystack: &[u8], needle: &[u8]) -> Option<usize> {
 
 /// 1-based line number of byte offset `pos`.
 fn line_of(text: &str, pos: usize) -> usize {
-    1 + text.as_bytes()[..pos.min(text.len())]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
+    1 + text.as_bytes()[..pos.min(text.len())].iter().filter(|&&b| b == b'\n').count()
 }
 
 /// A parsed `<DataArray>`: numbers as `f64` (integers up to 2^53 are exact).
@@ -619,19 +553,16 @@ impl Reader<'_> {
 
     fn grid(&self, root: &xml::Element) -> Result<VtuData, VtuError> {
         if root.name != "VTKFile" {
-            return Err(self.invalid(
-                Some(root.pos),
-                format!("the root element is <{}>, expected <VTKFile>", root.name),
-            ));
+            return Err(
+                self.invalid(Some(root.pos), format!("the root element is <{}>, expected <VTKFile>", root.name))
+            );
         }
         match root.attr("type") {
             Some("UnstructuredGrid") | None => {}
             Some(other) => {
                 return Err(self.unsupported(
                     Some(root.pos),
-                    format!(
-                        "VTKFile type is \"{other}\"; only UnstructuredGrid (.vtu) is supported"
-                    ),
+                    format!("VTKFile type is \"{other}\"; only UnstructuredGrid (.vtu) is supported"),
                 ))
             }
         }
@@ -667,40 +598,28 @@ impl Reader<'_> {
                 if arr.components != 3 {
                     return Err(self.invalid(
                         Some(arr.pos),
-                        format!(
-                            "the Points array has {} components, expected 3",
-                            arr.components
-                        ),
+                        format!("the Points array has {} components, expected 3", arr.components),
                     ));
                 }
                 self.check_len(&arr, n_points, "NumberOfPoints")?;
-                data.points
-                    .extend(arr.values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+                data.points.extend(arr.values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
             }
             None if n_points == 0 => {}
             None => {
-                return Err(self.invalid(
-                    Some(points.map_or(piece.pos, |p| p.pos)),
-                    "the <Piece> has no <Points> DataArray",
-                ))
+                return Err(
+                    self.invalid(Some(points.map_or(piece.pos, |p| p.pos)), "the <Piece> has no <Points> DataArray")
+                )
             }
         }
 
         // Cells.
         let cells = piece.child("Cells");
-        let find = |name: &str| {
-            cells.and_then(|c| {
-                c.children_named("DataArray")
-                    .find(|a| a.attr("Name") == Some(name))
-            })
-        };
+        let find =
+            |name: &str| cells.and_then(|c| c.children_named("DataArray").find(|a| a.attr("Name") == Some(name)));
         let (conn, offsets, types) = (find("connectivity"), find("offsets"), find("types"));
         if n_cells > 0 || conn.is_some() {
             let missing = |what: &str| {
-                self.invalid(
-                    Some(cells.map_or(piece.pos, |c| c.pos)),
-                    format!("<Cells> has no \"{what}\" DataArray"),
-                )
+                self.invalid(Some(cells.map_or(piece.pos, |c| c.pos)), format!("<Cells> has no \"{what}\" DataArray"))
             };
             let conn = self.array(conn.ok_or_else(|| missing("connectivity"))?)?;
             let offsets = self.array(offsets.ok_or_else(|| missing("offsets"))?)?;
@@ -737,9 +656,8 @@ impl Reader<'_> {
                             format!("triangle {c} refers to point {local} but there are {n_points} points"),
                         ));
                     }
-                    *t = u32::try_from(base + local).map_err(|_| {
-                        self.unsupported(Some(conn.pos), "more than 2^32 points are not supported")
-                    })?;
+                    *t = u32::try_from(base + local)
+                        .map_err(|_| self.unsupported(Some(conn.pos), "more than 2^32 points are not supported"))?;
                 }
                 data.triangles.push(tri);
                 start = end;
@@ -747,19 +665,14 @@ impl Reader<'_> {
             if start != conn.values.len() {
                 return Err(self.invalid(
                     Some(conn.pos),
-                    format!(
-                        "connectivity has {} entries but the offsets end at {start}",
-                        conn.values.len()
-                    ),
+                    format!("connectivity has {} entries but the offsets end at {start}", conn.values.len()),
                 ));
             }
         }
 
         // Point and cell data.
-        for (tag, n, out) in [
-            ("PointData", n_points, &mut data.point_data),
-            ("CellData", n_cells, &mut data.cell_data),
-        ] {
+        for (tag, n, out) in [("PointData", n_points, &mut data.point_data), ("CellData", n_cells, &mut data.cell_data)]
+        {
             let mut arrays = Vec::new();
             if let Some(section) = piece.child(tag) {
                 for (i, el) in section.children_named("DataArray").enumerate() {
@@ -770,15 +683,7 @@ impl Reader<'_> {
                     if arr.name.is_empty() {
                         arr.name = format!("array{i}");
                     }
-                    self.check_len(
-                        &arr,
-                        n,
-                        if tag == "PointData" {
-                            "NumberOfPoints"
-                        } else {
-                            "NumberOfCells"
-                        },
-                    )?;
+                    self.check_len(&arr, n, if tag == "PointData" { "NumberOfPoints" } else { "NumberOfCells" })?;
                     arrays.push(arr);
                 }
             }
@@ -786,10 +691,7 @@ impl Reader<'_> {
                 out.extend(arrays.into_iter().map(|a| (a.name, a.components, a.values)));
             } else {
                 if arrays.len() != out.len()
-                    || arrays
-                        .iter()
-                        .zip(out.iter())
-                        .any(|(a, o)| a.name != o.0 || a.components != o.1)
+                    || arrays.iter().zip(out.iter()).any(|(a, o)| a.name != o.0 || a.components != o.1)
                 {
                     return Err(self.unsupported(
                         Some(piece.pos),
@@ -814,10 +716,7 @@ impl Reader<'_> {
             } else {
                 format!("an integer in 0..={max}")
             };
-            Err(self.invalid(
-                Some(arr.pos),
-                format!("\"{}\" holds {v}, expected {expected}", arr.name),
-            ))
+            Err(self.invalid(Some(arr.pos), format!("\"{}\" holds {v}, expected {expected}", arr.name)))
         }
     }
 
@@ -839,18 +738,12 @@ impl Reader<'_> {
     }
 
     fn count_attr(&self, el: &xml::Element, name: &str) -> Result<usize, VtuError> {
-        let v = el.attr(name).ok_or_else(|| {
-            self.invalid(
-                Some(el.pos),
-                format!("<{}> has no {name} attribute", el.name),
-            )
-        })?;
-        v.trim().parse().map_err(|_| {
-            self.invalid(
-                Some(el.pos),
-                format!("{name}=\"{v}\" is not a non-negative integer"),
-            )
-        })
+        let v = el
+            .attr(name)
+            .ok_or_else(|| self.invalid(Some(el.pos), format!("<{}> has no {name} attribute", el.name)))?;
+        v.trim()
+            .parse()
+            .map_err(|_| self.invalid(Some(el.pos), format!("{name}=\"{v}\" is not a non-negative integer")))
     }
 
     /// Parses the numbers of a `<DataArray>` (its own text, not that of child elements).
@@ -868,10 +761,9 @@ impl Reader<'_> {
             Some(s) => match s.trim().parse::<usize>() {
                 Ok(c) if c > 0 => c,
                 _ => {
-                    return Err(self.invalid(
-                        Some(el.pos),
-                        format!("DataArray \"{name}\" has NumberOfComponents=\"{s}\""),
-                    ))
+                    return Err(
+                        self.invalid(Some(el.pos), format!("DataArray \"{name}\" has NumberOfComponents=\"{s}\""))
+                    )
                 }
             },
         };
@@ -909,10 +801,7 @@ impl Reader<'_> {
                 let v = if is_float {
                     tok.parse::<f64>().ok()
                 } else {
-                    tok.parse::<i64>()
-                        .map(|i| i as f64)
-                        .or_else(|_| tok.parse::<u64>().map(|u| u as f64))
-                        .ok()
+                    tok.parse::<i64>().map(|i| i as f64).or_else(|_| tok.parse::<u64>().map(|u| u as f64)).ok()
                 };
                 match v {
                     Some(v) => values.push(v),
@@ -929,12 +818,7 @@ impl Reader<'_> {
                 }
             }
         }
-        Ok(Array {
-            name,
-            components,
-            values,
-            pos: el.pos,
-        })
+        Ok(Array { name, components, values, pos: el.pos })
     }
 }
 
@@ -975,20 +859,14 @@ mod xml {
 
     impl<'a> Element<'a> {
         pub fn attr(&self, name: &str) -> Option<&str> {
-            self.attrs
-                .iter()
-                .find(|(k, _)| *k == name)
-                .map(|(_, v)| v.as_ref())
+            self.attrs.iter().find(|(k, _)| *k == name).map(|(_, v)| v.as_ref())
         }
 
         pub fn child(&self, name: &str) -> Option<&Element<'a>> {
             self.children.iter().find(|c| c.name == name)
         }
 
-        pub fn children_named<'s>(
-            &'s self,
-            name: &'s str,
-        ) -> impl Iterator<Item = &'s Element<'a>> + 's {
+        pub fn children_named<'s>(&'s self, name: &'s str) -> impl Iterator<Item = &'s Element<'a>> + 's {
             self.children.iter().filter(move |c| c.name == name)
         }
     }
@@ -1001,10 +879,7 @@ mod xml {
     }
 
     fn err<T>(pos: usize, message: impl Into<String>) -> Result<T, Error> {
-        Err(Error {
-            pos,
-            message: message.into(),
-        })
+        Err(Error { pos, message: message.into() })
     }
 
     /// Parses a whole document and returns its root element.
@@ -1023,10 +898,10 @@ mod xml {
                 p.pos = p.skip_past(after, "?>", "unterminated processing instruction")?;
             } else if let Some(after) = rest.strip_prefix("<![CDATA[") {
                 let start = p.pos + 9;
-                let end = after.find("]]>").map(|i| start + i).ok_or_else(|| Error {
-                    pos: p.pos,
-                    message: "unterminated CDATA section".into(),
-                })?;
+                let end = after
+                    .find("]]>")
+                    .map(|i| start + i)
+                    .ok_or_else(|| Error { pos: p.pos, message: "unterminated CDATA section".into() })?;
                 match stack.last_mut() {
                     Some(el) => el.text.push(&src[start..end]),
                     None => return err(p.pos, "CDATA outside the root element"),
@@ -1045,18 +920,10 @@ mod xml {
                 p.pos += 1;
                 let el = match stack.pop() {
                     Some(el) => el,
-                    None => {
-                        return err(
-                            start,
-                            format!("closing tag </{name}> without an open element"),
-                        )
-                    }
+                    None => return err(start, format!("closing tag </{name}> without an open element")),
                 };
                 if el.name != name {
-                    return err(
-                        start,
-                        format!("closing tag </{name}> does not match <{}>", el.name),
-                    );
+                    return err(start, format!("closing tag </{name}> does not match <{}>", el.name));
                 }
                 match stack.last_mut() {
                     Some(parent) => parent.children.push(el),
@@ -1086,29 +953,15 @@ mod xml {
                 match stack.last_mut() {
                     Some(el) => el.text.push(text),
                     None if text.trim().is_empty() => {}
-                    None => {
-                        return err(
-                            p.pos,
-                            "text outside the root element (is this an XML file?)",
-                        )
-                    }
+                    None => return err(p.pos, "text outside the root element (is this an XML file?)"),
                 }
                 p.pos = end;
             }
         }
         if let Some(open) = stack.last() {
-            return err(
-                src.len(),
-                format!(
-                    "unexpected end of file inside <{}> (truncated file?)",
-                    open.name
-                ),
-            );
+            return err(src.len(), format!("unexpected end of file inside <{}> (truncated file?)", open.name));
         }
-        root.ok_or(Error {
-            pos: src.len(),
-            message: "no root element (empty file?)".into(),
-        })
+        root.ok_or(Error { pos: src.len(), message: "no root element (empty file?)".into() })
     }
 
     struct Parser<'a> {
@@ -1151,9 +1004,7 @@ mod xml {
         fn name(&mut self) -> Result<&'a str, Error> {
             let rest = &self.src[self.pos..];
             let len = rest
-                .find(|c: char| {
-                    c.is_ascii_whitespace() || matches!(c, '/' | '>' | '=' | '<' | '"' | '\'')
-                })
+                .find(|c: char| c.is_ascii_whitespace() || matches!(c, '/' | '>' | '=' | '<' | '"' | '\''))
                 .unwrap_or(rest.len());
             if len == 0 {
                 return err(self.pos, "expected a name");
@@ -1165,11 +1016,7 @@ mod xml {
         /// Parses a start tag after its `<`; returns the element and whether it ended in `/>`.
         fn start_tag(&mut self, start: usize) -> Result<(Element<'a>, bool), Error> {
             let name = self.name()?;
-            let mut el = Element {
-                name,
-                pos: start,
-                ..Element::default()
-            };
+            let mut el = Element { name, pos: start, ..Element::default() };
             loop {
                 let before = self.pos;
                 self.skip_ws();
@@ -1186,29 +1033,18 @@ mod xml {
                     return err(start, format!("unexpected end of file in the <{name}> tag"));
                 }
                 if self.pos == before {
-                    return err(
-                        self.pos,
-                        format!("expected white space between attributes of <{name}>"),
-                    );
+                    return err(self.pos, format!("expected white space between attributes of <{name}>"));
                 }
                 let key = self.name()?;
                 self.skip_ws();
                 if !self.src[self.pos..].starts_with('=') {
-                    return err(
-                        self.pos,
-                        format!("expected '=' after attribute {key} of <{name}>"),
-                    );
+                    return err(self.pos, format!("expected '=' after attribute {key} of <{name}>"));
                 }
                 self.pos += 1;
                 self.skip_ws();
                 let quote = match self.src[self.pos..].chars().next() {
                     Some(q @ ('"' | '\'')) => q,
-                    _ => {
-                        return err(
-                            self.pos,
-                            format!("expected a quoted value for attribute {key}"),
-                        )
-                    }
+                    _ => return err(self.pos, format!("expected a quoted value for attribute {key}")),
                 };
                 let vstart = self.pos + 1;
                 let vlen = self.src[vstart..].find(quote).ok_or_else(|| Error {
@@ -1250,10 +1086,7 @@ mod xml {
                 "quot" => '"',
                 "apos" => '\'',
                 _ => {
-                    let code = if let Some(hex) = entity
-                        .strip_prefix("#x")
-                        .or_else(|| entity.strip_prefix("#X"))
-                    {
+                    let code = if let Some(hex) = entity.strip_prefix("#x").or_else(|| entity.strip_prefix("#X")) {
                         u32::from_str_radix(hex, 16).ok()?
                     } else {
                         entity.strip_prefix('#')?.parse().ok()?
@@ -1286,16 +1119,7 @@ mod tests {
 
     #[test]
     fn scanner_rejects_bad_nesting_and_truncation() {
-        for bad in [
-            "<a><b></a></b>",
-            "<a><b>",
-            "<a",
-            "<a k=1/>",
-            "x",
-            "",
-            "<a></a><b/>",
-            "<a k='1' k='2'/>",
-        ] {
+        for bad in ["<a><b></a></b>", "<a><b>", "<a", "<a k=1/>", "x", "", "<a></a><b/>", "<a k='1' k='2'/>"] {
             assert!(xml::parse(bad).is_err(), "{bad:?} was accepted");
         }
         let deep = "<a>".repeat(1000);
@@ -1304,18 +1128,7 @@ mod tests {
 
     #[test]
     fn float_format_round_trips() {
-        for v in [
-            0.0,
-            -0.0,
-            1.0,
-            0.1,
-            1e-300,
-            5e-324,
-            -1.7976931348623157e308,
-            123456.789,
-            1e15,
-            1e-4,
-        ] {
+        for v in [0.0, -0.0, 1.0, 0.1, 1e-300, 5e-324, -1.7976931348623157e308, 123456.789, 1e15, 1e-4] {
             let mut s = String::new();
             push_f64(&mut s, v);
             assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{s}");

@@ -24,11 +24,7 @@ impl RadialMap {
 
     /// r̃(r).
     pub fn map(&self, r: f64) -> f64 {
-        r + self
-            .regions
-            .iter()
-            .map(|g| (g.s / g.w) * (((r - g.r) / g.w).atan() - (-g.r / g.w).atan()))
-            .sum::<f64>()
+        r + self.regions.iter().map(|g| (g.s / g.w) * (((r - g.r) / g.w).atan() - (-g.r / g.w).atan())).sum::<f64>()
     }
 
     /// ∂r̃/∂r.
@@ -126,10 +122,8 @@ mod tests {
     }
     #[test]
     fn fold_is_detected_with_region() {
-        let m = RadialMap::new(&[
-            DensityRegion { r: 0.2, w: 0.1, s: -0.001 },
-            DensityRegion { r: 1.0, w: 0.1, s: -0.02 },
-        ]);
+        let m =
+            RadialMap::new(&[DensityRegion { r: 0.2, w: 0.1, s: -0.001 }, DensityRegion { r: 1.0, w: 0.1, s: -0.02 }]);
         let f = m.uniform_radius_for(1.77).unwrap_err();
         assert_eq!(f.region, 1);
     }

@@ -58,7 +58,8 @@ pub fn hexagon(n: usize) -> Hexagon {
             let down = [(i + 1, j), (i + 1, j + 1), (i, j + 1)];
             for tri in [up, down] {
                 if tri.iter().all(|&(a, b)| inside(a, b)) {
-                    let t = [index[at(tri[0].0, tri[0].1)], index[at(tri[1].0, tri[1].1)], index[at(tri[2].0, tri[2].1)]];
+                    let t =
+                        [index[at(tri[0].0, tri[0].1)], index[at(tri[1].0, tri[1].1)], index[at(tri[2].0, tri[2].1)]];
                     by_first.push((*t.iter().min().unwrap(), t));
                 }
             }

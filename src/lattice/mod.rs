@@ -90,11 +90,7 @@ impl Lattice {
         match self.period {
             None => pts,
             Some(period) => {
-                let reference = pts
-                    .iter()
-                    .find(|p| p[0] != 0.0 || p[1] != 0.0)
-                    .map(|&p| cone::angle(p))
-                    .unwrap_or(0.0);
+                let reference = pts.iter().find(|p| p[0] != 0.0 || p[1] != 0.0).map(|&p| cone::angle(p)).unwrap_or(0.0);
                 pts.iter().map(|&p| cone::unwrap_near(p, reference, period)).collect()
             }
         }

@@ -80,7 +80,8 @@ impl CgState {
                 break;
             }
             let alpha_max = self.max_move / dmax;
-            let alpha0 = if self.s.alpha_prev > 0.0 { self.s.alpha_prev * self.s.slope_prev / slope0 } else { alpha_max };
+            let alpha0 =
+                if self.s.alpha_prev > 0.0 { self.s.alpha_prev * self.s.slope_prev / slope0 } else { alpha_max };
             let Some(acc) = ls.search(b, self.x, self.d, self.xt, self.gt, slope0, alpha0, alpha_max) else {
                 p.failed = true;
                 break;

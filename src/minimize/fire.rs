@@ -125,7 +125,8 @@ pub fn reference_steps<B: Backend>(b: &mut B, st: &mut FireState, steps: usize) 
         st.last = b.evaluate(st.x, st.g);
         st.fresh = true;
     }
-    let mut out = FireBatch { steps: 0, eval: st.last, max_force: 0.0, rms_force: 0.0, converged: false, failed: false };
+    let mut out =
+        FireBatch { steps: 0, eval: st.last, max_force: 0.0, rms_force: 0.0, converged: false, failed: false };
     let (mut fmax, mut frms) = b.point_norms(st.g);
     for _ in 0..steps {
         if fmax <= st.tol_max && frms <= st.tol_rms {

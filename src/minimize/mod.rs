@@ -57,7 +57,15 @@ pub const LBFGS_MEMORY: usize = 8;
 impl Minimizer {
     /// `x` holds the start, `w` the per-component inverse masses (diagonal preconditioner),
     /// `cap` each point's largest move per step; `tol` the absolute (max, rms) force targets.
-    pub fn new<B: Backend>(b: &mut B, method: Method, x: Vector, w: Vector, cap: Vector, max_move: f64, tol: (f64, f64)) -> Minimizer {
+    pub fn new<B: Backend>(
+        b: &mut B,
+        method: Method,
+        x: Vector,
+        w: Vector,
+        cap: Vector,
+        max_move: f64,
+        tol: (f64, f64),
+    ) -> Minimizer {
         match method {
             Method::Fire => {
                 let (v, g) = (b.alloc(), b.alloc());

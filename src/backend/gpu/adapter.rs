@@ -77,11 +77,18 @@ pub fn list_adapters() -> Vec<AdapterReport> {
 pub(crate) fn backend_names(b: wgpu::Backends) -> String {
     let built = wgpu::Instance::enabled_backend_features();
     let mut v = Vec::new();
-    for (flag, name) in
-        [(wgpu::Backends::VULKAN, "vulkan"), (wgpu::Backends::METAL, "metal"), (wgpu::Backends::DX12, "dx12"), (wgpu::Backends::GL, "gl")]
-    {
+    for (flag, name) in [
+        (wgpu::Backends::VULKAN, "vulkan"),
+        (wgpu::Backends::METAL, "metal"),
+        (wgpu::Backends::DX12, "dx12"),
+        (wgpu::Backends::GL, "gl"),
+    ] {
         if b.contains(flag) {
-            v.push(if built.contains(flag) { name.to_string() } else { format!("{name} (not built for this platform)") });
+            v.push(if built.contains(flag) {
+                name.to_string()
+            } else {
+                format!("{name} (not built for this platform)")
+            });
         }
     }
     if v.is_empty() {
@@ -107,7 +114,11 @@ pub(crate) fn wanted_name(opt: &Option<String>) -> Option<String> {
 }
 
 /// Choose an adapter for `precision` (see the module notes).
-pub(crate) fn choose(inst: &wgpu::Instance, wanted: Option<String>, precision: Precision) -> Result<wgpu::Adapter, GpuError> {
+pub(crate) fn choose(
+    inst: &wgpu::Instance,
+    wanted: Option<String>,
+    precision: Precision,
+) -> Result<wgpu::Adapter, GpuError> {
     let all = pollster::block_on(inst.enumerate_adapters(backends()));
     let matches = |a: &wgpu::Adapter| match &wanted {
         Some(w) => a.get_info().name.to_lowercase().contains(&w.to_lowercase()),

@@ -141,7 +141,8 @@ pub(super) fn fire_steps(b: &mut GpuBackend, st: &mut FireState, steps: usize) -
         let last = done + n == steps;
         let mut enc = b.encoder();
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("fire"), timestamp_writes: None });
+            let mut pass =
+                enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("fire"), timestamp_writes: None });
             if !fresh {
                 // The reference's first evaluation (not counted as an iteration).
                 b.record_eval(&mut pass, x, g, Fire);

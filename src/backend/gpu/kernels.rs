@@ -61,7 +61,8 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
 
 /// The only built-in functions the kernels may call (exact on lavapipe in f64; see
 /// DESIGN "Precision"). Barriers and workgroupUniformLoad are synchronisation, not math.
-pub const ALLOWED_BUILTINS: &[&str] = &["sqrt", "abs", "min", "max", "select", "workgroupBarrier", "workgroupUniformLoad"];
+pub const ALLOWED_BUILTINS: &[&str] =
+    &["sqrt", "abs", "min", "max", "select", "workgroupBarrier", "workgroupUniformLoad"];
 
 impl Kernel {
     pub const ALL: [Kernel; 17] = [
@@ -168,8 +169,10 @@ pub fn build(
     let (_, entry) = kernel.file_and_entry();
     let name = kernel.name();
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let module =
-        device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(&name), source: wgpu::ShaderSource::Wgsl(src.into()) });
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(&name),
+        source: wgpu::ShaderSource::Wgsl(src.into()),
+    });
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(&name),
         layout: None,

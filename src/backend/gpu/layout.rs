@@ -153,7 +153,13 @@ pub fn check_fits(plan: &[(String, u64)], adapter: &str, max_binding: u64, max_b
     for (name, bytes) in plan {
         for (limit, limit_name) in [(max_binding, "max_storage_buffer_binding_size"), (max_buffer, "max_buffer_size")] {
             if *bytes > limit {
-                return Err(GpuError::TooLarge { adapter: adapter.to_string(), buffer: name.clone(), bytes: *bytes, limit_name, limit });
+                return Err(GpuError::TooLarge {
+                    adapter: adapter.to_string(),
+                    buffer: name.clone(),
+                    bytes: *bytes,
+                    limit_name,
+                    limit,
+                });
             }
         }
     }

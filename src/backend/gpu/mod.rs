@@ -200,13 +200,18 @@ impl GpuBackend {
         let has_f64 = rep.f64;
         let acc = if has_f64 && !opts.f32_accumulation { Precision::F64 } else { Precision::F32 };
         let limits = ad.limits();
-        let max_binding =
-            opts.max_binding_size.map(|m| m.min(limits.max_storage_buffer_binding_size)).unwrap_or(limits.max_storage_buffer_binding_size);
+        let max_binding = opts
+            .max_binding_size
+            .map(|m| m.min(limits.max_storage_buffer_binding_size))
+            .unwrap_or(limits.max_storage_buffer_binding_size);
         check_model(&model, opts.precision, acc, &rep.name, max_binding, limits.max_buffer_size)?;
         check_limits(&limits, &rep.name)?;
 
-        let features =
-            if acc == Precision::F64 || opts.precision == Precision::F64 { wgpu::Features::SHADER_F64 } else { wgpu::Features::empty() };
+        let features = if acc == Precision::F64 || opts.precision == Precision::F64 {
+            wgpu::Features::SHADER_F64
+        } else {
+            wgpu::Features::empty()
+        };
         let (device, queue) = pollster::block_on(ad.request_device(&wgpu::DeviceDescriptor {
             label: Some("thinsheet"),
             required_features: features,
@@ -266,10 +271,18 @@ impl GpuBackend {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
         };
         let zeroed = |label: &str, size: u64| {
-            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: size.max(16), usage: st, mapped_at_creation: false })
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage: st,
+                mapped_at_creation: false,
+            })
         };
         let mut bufs = HashMap::new();
-        bufs.insert(Buf::Dims, init("dims", bytemuck::bytes_of(&dims), wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST));
+        bufs.insert(
+            Buf::Dims,
+            init("dims", bytemuck::bytes_of(&dims), wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST),
+        );
         bufs.insert(Buf::Prm, init("prm", &real_bytes(&packed.prm, p), st));
         bufs.insert(Buf::EdgePts, init("edge_pts", bytemuck::cast_slice(&packed.edge_pts), st));
         bufs.insert(Buf::Rest, init("rest", &real_bytes(&packed.rest, p), st));
@@ -378,7 +391,11 @@ impl GpuBackend {
             .enumerate()
             .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: self.buffer(*b).as_entire_binding() })
             .collect();
-        let bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("thinsheet"), layout: &layout, entries: &entries });
+        let bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("thinsheet"),
+            layout: &layout,
+            entries: &entries,
+        });
         self.bind_cache.insert(key, bg.clone());
         bg
     }
@@ -480,7 +497,11 @@ impl GpuBackend {
         let p = self.precision;
         let st = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC;
         let mk = |label: &str, contents: &[u8]| {
-            self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage: st })
+            self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage: st,
+            })
         };
         let ba = mk("check a", &real_bytes(a, p));
         let bb = mk("check b", &real_bytes(b, p));
@@ -652,14 +673,27 @@ impl Backend for GpuBackend {
             self.run(|s, pass| s.dispatch(pass, Kernel::Scale, &[Buf::Dims, Buf::Opp, Buf::V(y.0)], gc), None);
         } else {
             self.write_opp(&[a, b]);
-            self.run(|s, pass| s.dispatch(pass, Kernel::Axpby, &[Buf::Dims, Buf::Opp, Buf::V(x.0), Buf::V(y.0)], gc), None);
+            self.run(
+                |s, pass| s.dispatch(pass, Kernel::Axpby, &[Buf::Dims, Buf::Opp, Buf::V(x.0), Buf::V(y.0)], gc),
+                None,
+            );
         }
     }
     fn axpy_weighted(&mut self, a: f64, w: Vector, x: Vector, y: Vector) {
         assert!(w != y && x != y, "aliasing vector arguments");
         let gc = self.grid_c;
         self.write_opp(&[a]);
-        self.run(|s, pass| s.dispatch(pass, Kernel::AxpyWeighted, &[Buf::Dims, Buf::Opp, Buf::V(w.0), Buf::V(x.0), Buf::V(y.0)], gc), None);
+        self.run(
+            |s, pass| {
+                s.dispatch(
+                    pass,
+                    Kernel::AxpyWeighted,
+                    &[Buf::Dims, Buf::Opp, Buf::V(w.0), Buf::V(x.0), Buf::V(y.0)],
+                    gc,
+                )
+            },
+            None,
+        );
     }
     fn copy(&mut self, src: Vector, dst: Vector) {
         if src == dst {
@@ -674,7 +708,17 @@ impl Backend for GpuBackend {
         assert!(x != v && x != cap, "aliasing vector arguments");
         let gp = self.grid_p;
         self.write_opp(&[dt]);
-        self.run(|s, pass| s.dispatch(pass, Kernel::StepCapped, &[Buf::Dims, Buf::Opp, Buf::V(x.0), Buf::V(v.0), Buf::V(cap.0)], gp), None);
+        self.run(
+            |s, pass| {
+                s.dispatch(
+                    pass,
+                    Kernel::StepCapped,
+                    &[Buf::Dims, Buf::Opp, Buf::V(x.0), Buf::V(v.0), Buf::V(cap.0)],
+                    gp,
+                )
+            },
+            None,
+        );
     }
     fn point_norms(&mut self, v: Vector) -> (f64, f64) {
         match self.reduce(v, v) {
@@ -688,7 +732,11 @@ impl Backend for GpuBackend {
     fn syncs(&self) -> u64 {
         self.syncs
     }
-    fn fire_steps(&mut self, state: &mut crate::minimize::fire::FireState, steps: usize) -> crate::minimize::fire::FireBatch {
+    fn fire_steps(
+        &mut self,
+        state: &mut crate::minimize::fire::FireState,
+        steps: usize,
+    ) -> crate::minimize::fire::FireBatch {
         fire::fire_steps(self, state, steps)
     }
 }
@@ -703,7 +751,12 @@ impl GpuBackend {
         let size = 4 * self.acc.bytes();
         let bytes = self.run(
             |s, pass| {
-                s.dispatch(pass, Kernel::Norms, &[Buf::Dims, Buf::ECtrl, Buf::V(a.0), Buf::V(b.0), Buf::Csr, Buf::FPart], gp);
+                s.dispatch(
+                    pass,
+                    Kernel::Norms,
+                    &[Buf::Dims, Buf::ECtrl, Buf::V(a.0), Buf::V(b.0), Buf::Csr, Buf::FPart],
+                    gp,
+                );
                 s.dispatch(pass, Kernel::Reduce4, &[Buf::Dims, Buf::FPart, Buf::RedOut], (1, 1));
             },
             Some((Buf::RedOut, size)),
