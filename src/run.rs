@@ -300,7 +300,8 @@ pub fn run_with<B: Backend>(
     let elapsed0 = book.elapsed;
     let secs = |t0: &Instant| elapsed0 + t0.elapsed().as_secs_f64();
     let bar = progress_bar(opts.quiet, sol.max_iters as u64);
-    let mut last_ck_iter = m.iterations();
+    let it0 = m.iterations();
+    let mut last_ck_iter = it0;
     let mut last_ck_time = Instant::now();
     let mut p: Progress;
     let stop_reason;
@@ -321,7 +322,7 @@ pub fn run_with<B: Backend>(
         }
         if let Some(bar) = &bar {
             bar.set_position(it);
-            let rate = (it as f64 - 0.0) / t0.elapsed().as_secs_f64().max(1e-9);
+            let rate = (it - it0) as f64 / t0.elapsed().as_secs_f64().max(1e-9);
             bar.set_message(format!(
                 "E {:.9e}  max|F|/scale {:.2e}  {:.0} it/s",
                 row.energy,
