@@ -276,6 +276,10 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if s.status == Status::Converged {
                 crate::stability::after_run(&scene, &name, &opts, &res, perturb, seed, starts)
                     .map_err(|e| fail(EXIT_ERROR, e))?;
+            }
+            // The analysis of a run stopped on a limit is written too, marked provisional
+            // (rim.json: "converged": false); a diverged run wrote no state to analyze.
+            if s.status != Status::Diverged && scene.config.container.is_some() {
                 let aopts =
                     crate::analysis::rim::AnalyzeOptions { quiet, ..crate::analysis::rim::AnalyzeOptions::quiet() };
                 if let Err(e) = crate::analysis::rim::analyze_dir(&out, &aopts) {
