@@ -180,3 +180,13 @@ fn tree_reduce(lid: u32, nt: u32, maxmask: u32) {
     }
     workgroupBarrier();
 }
+
+// The per-point displacement d shortened to length at most c (Backend::step_capped and
+// FIRE's move share it).
+fn capped(d: vec3<real>, c: real) -> vec3<real> {
+    let n = sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+    if n > c {
+        return (c / n) * d;
+    }
+    return d;
+}

@@ -26,13 +26,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     }
     let dt = real(fire.r[R_DT]);
     let d = dt * vp;
-    let n = sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
-    let c = cap[i];
-    var s = real(1.0);
-    if n > c {
-        s = c / n;
-    }
-    x[i] = x[i] + s * d.x;
-    x[i + 1u] = x[i + 1u] + s * d.y;
-    x[i + 2u] = x[i + 2u] + s * d.z;
+    let m = capped(d, cap[i]);
+    x[i] = x[i] + m.x;
+    x[i + 1u] = x[i + 1u] + m.y;
+    x[i + 2u] = x[i + 2u] + m.z;
 }

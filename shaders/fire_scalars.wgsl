@@ -46,25 +46,31 @@ fn store_norms_and_check() -> bool {
     return true;
 }
 
-fn converged() -> bool {
-    return fire.r[R_FMAX] <= fire.r[R_TOLMAX] && fire.r[R_FRMS] <= fire.r[R_TOLRMS];
-}
-
-@compute @workgroup_size(256)
-fn fire_step(@builtin(local_invocation_index) lid: u32) {
+// Shared start of both entry points: clear the per-step flags, stop if the batch is over,
+// reduce the norm partials; true (on thread 0 only) when the step goes on.
+fn begin_step(lid: u32) -> bool {
     if lid == 0u {
         fire.u[U_UPHILL] = 0u;
         fire.u[U_MIX] = 0u;
         wg_flag = fire.u[U_ACTIVE];
     }
     if workgroupUniformLoad(&wg_flag) == 0u {
-        return;
+        return false;
     }
     reduce_norms(lid);
     if lid != 0u {
-        return;
+        return false;
     }
-    if !store_norms_and_check() {
+    return store_norms_and_check();
+}
+
+fn converged() -> bool {
+    return fire.r[R_FMAX] <= fire.r[R_TOLMAX] && fire.r[R_FRMS] <= fire.r[R_TOLRMS];
+}
+
+@compute @workgroup_size(256)
+fn fire_step(@builtin(local_invocation_index) lid: u32) {
+    if !begin_step(lid) {
         return;
     }
     if converged() {
@@ -106,19 +112,7 @@ fn fire_step(@builtin(local_invocation_index) lid: u32) {
 
 @compute @workgroup_size(256)
 fn fire_finish(@builtin(local_invocation_index) lid: u32) {
-    if lid == 0u {
-        fire.u[U_UPHILL] = 0u;
-        fire.u[U_MIX] = 0u;
-        wg_flag = fire.u[U_ACTIVE];
-    }
-    if workgroupUniformLoad(&wg_flag) == 0u {
-        return;
-    }
-    reduce_norms(lid);
-    if lid != 0u {
-        return;
-    }
-    if !store_norms_and_check() {
+    if !begin_step(lid) {
         return;
     }
     if converged() {

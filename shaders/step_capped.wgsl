@@ -16,13 +16,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     let i = 3u * p;
     let dt = opp[0];
     let d = vec3<real>(dt * v[i], dt * v[i + 1u], dt * v[i + 2u]);
-    let n = sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
-    let c = cap[i];
-    var s = real(1.0);
-    if n > c {
-        s = c / n;
-    }
-    x[i] = x[i] + s * d.x;
-    x[i + 1u] = x[i + 1u] + s * d.y;
-    x[i + 2u] = x[i + 2u] + s * d.z;
+    let m = capped(d, cap[i]);
+    x[i] = x[i] + m.x;
+    x[i + 1u] = x[i + 1u] + m.y;
+    x[i + 2u] = x[i + 2u] + m.z;
 }

@@ -230,7 +230,8 @@ pub fn run_with<B: Backend>(
 ) -> Result<RunResult, RunError> {
     let cfg = &scene.config;
     let sol = &cfg.solver;
-    let model = b.model().clone();
+    // The backend was built from this scene's model; read the host copy, not the backend's.
+    let model = &scene.model;
     let n = b.len();
     if opts.write {
         std::fs::create_dir_all(&opts.out)
@@ -419,7 +420,7 @@ pub fn run_with<B: Backend>(
         if !diverged {
             write_checkpoint(b, &m, &hash, &book, &ck_path)?;
             let extra = crate::analysis::cell_fields(scene, &positions);
-            write_state(&opts.out.join("state.vtu"), &scene.lattice, &model, &positions, Some(&gradient), &extra)
+            write_state(&opts.out.join("state.vtu"), &scene.lattice, model, &positions, Some(&gradient), &extra)
                 .map_err(|e| RunError(e.to_string()))?;
         }
         write_history(&opts.out.join("convergence.csv"), &book.history).map_err(|e| RunError(e.to_string()))?;
