@@ -2,7 +2,7 @@
 
 use crate::backend::Precision;
 use crate::config::{ConfigError, SceneConfig, DEFAULT_SCENE_NAME};
-use crate::minimize::Method;
+use crate::minimize::{precond::PreconditionerKind, Method};
 use crate::run::{BackendChoice, RunOptions, Status};
 use crate::scene::Scene;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -41,8 +41,15 @@ pub enum Command {
         /// Output directory.
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        #[arg(long, value_enum, default_value = "fire")]
-        method: Method,
+        /// Minimizer; default solver.method of the scene, else fire.
+        #[arg(long, value_enum)]
+        method: Option<Method>,
+        /// L-BFGS preconditioner; default solver.preconditioner of the scene, else diagonal.
+        #[arg(long, value_enum)]
+        preconditioner: Option<PreconditionerKind>,
+        /// Iterations between Gauss–Newton refactorizations (overrides solver.refresh_iters).
+        #[arg(long)]
+        refresh_iters: Option<usize>,
         #[arg(long, value_enum, default_value = "cpu")]
         backend: BackendKind,
         /// GPU adapter name (substring); also WGPU_ADAPTER_NAME.
@@ -195,6 +202,8 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             config,
             out,
             method,
+            preconditioner,
+            refresh_iters,
             backend,
             adapter,
             precision,
@@ -223,9 +232,22 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                     return Err(fail(EXIT_BAD_INPUT, "--dt0: must be a finite number > 0"));
                 }
             }
+            if refresh_iters == Some(0) {
+                return Err(fail(EXIT_BAD_INPUT, "--refresh-iters: must be ≥ 1"));
+            }
+            let method = method.or(cfg.solver.method).unwrap_or(Method::Fire);
+            let preconditioner = preconditioner.unwrap_or(cfg.solver.preconditioner);
+            if preconditioner == PreconditionerKind::GaussNewton && method != Method::Lbfgs {
+                return Err(fail(
+                    EXIT_BAD_INPUT,
+                    format!("--preconditioner gauss-newton needs --method lbfgs (method is {})", method.name()),
+                ));
+            }
             let scene = Scene::build(&cfg);
             let mut opts = RunOptions::new(out.clone());
             opts.method = method;
+            opts.preconditioner = preconditioner;
+            opts.refresh_iters = refresh_iters.unwrap_or(cfg.solver.refresh_iters) as u64;
             opts.backend = match backend {
                 BackendKind::Cpu => BackendChoice::Cpu,
                 BackendKind::Gpu => BackendChoice::Gpu { adapter, precision },
@@ -242,10 +264,11 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             }
             if !quiet {
                 eprintln!(
-                    "thinsheet run: {name}: {} points, {} triangles, method {}, backend {:?}",
+                    "thinsheet run: {name}: {} points, {} triangles, method {} ({} preconditioner), backend {:?}",
                     scene.resolved.n_points,
                     scene.resolved.n_triangles,
                     method.name(),
+                    preconditioner.name(),
                     backend
                 );
             }

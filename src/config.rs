@@ -215,6 +215,16 @@ fn default_seed() -> u64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverConfig {
+    /// Minimizer (the `run --method` flag overrides it); default FIRE.
+    #[serde(default)]
+    pub method: Option<crate::minimize::Method>,
+    /// L-BFGS's preconditioner: "diagonal" (default) or "gauss-newton" (the factorized
+    /// Gauss–Newton Hessian, for ultra-thin sheets; CPU-side sparse Cholesky).
+    #[serde(default = "default_preconditioner")]
+    pub preconditioner: crate::minimize::precond::PreconditionerKind,
+    /// Iterations between refactorizations of the Gauss–Newton preconditioner.
+    #[serde(default = "default_refresh_iters")]
+    pub refresh_iters: usize,
     /// Convergence: max per-vertex force ≤ force_tol · force scale.
     #[serde(default = "default_force_tol")]
     pub force_tol: f64,
@@ -238,6 +248,12 @@ pub struct SolverConfig {
     #[serde(default = "default_ckpt_secs")]
     pub checkpoint_seconds: f64,
 }
+fn default_preconditioner() -> crate::minimize::precond::PreconditionerKind {
+    crate::minimize::precond::PreconditionerKind::Diagonal
+}
+fn default_refresh_iters() -> usize {
+    crate::run::DEFAULT_REFRESH_ITERS as usize
+}
 fn default_force_tol() -> f64 {
     1e-6
 }
@@ -259,6 +275,9 @@ fn default_ckpt_secs() -> f64 {
 impl Default for SolverConfig {
     fn default() -> Self {
         SolverConfig {
+            method: None,
+            preconditioner: default_preconditioner(),
+            refresh_iters: default_refresh_iters(),
             force_tol: default_force_tol(),
             rms_tol: default_rms_tol(),
             force_scale: AutoOr::Auto,
@@ -517,6 +536,16 @@ impl SceneConfig {
         }
         if s.max_iters == 0 {
             return Err(err("solver.max_iters", "must be ≥ 1".into()));
+        }
+        if s.refresh_iters == 0 {
+            return Err(err("solver.refresh_iters", "must be ≥ 1".into()));
+        }
+        use crate::minimize::{precond::PreconditionerKind, Method};
+        if s.preconditioner == PreconditionerKind::GaussNewton && s.method.is_some_and(|m| m != Method::Lbfgs) {
+            return Err(err(
+                "solver.preconditioner",
+                "\"gauss-newton\" needs solver.method = \"lbfgs\" (it is L-BFGS's initial inverse Hessian)".into(),
+            ));
         }
         if !(s.max_seconds.is_finite() && s.max_seconds >= 0.0) {
             return Err(err("solver.max_seconds", "must be ≥ 0".into()));

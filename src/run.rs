@@ -5,6 +5,7 @@ use crate::backend::{Backend, BackendInfo, Eval, Vector};
 use crate::config::{LoadingMode, SceneConfig};
 use crate::io::checkpoint::{fnv1a, write_atomic, Checkpoint, Header};
 use crate::io::state::write_state;
+use crate::minimize::precond::{FactorStats, GaussNewton, PreconditionerKind};
 use crate::minimize::{fire, Method, Minimizer, Progress};
 use crate::model::Energy;
 use crate::scene::{Resolved, Scene};
@@ -13,6 +14,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
+/// Iterations between refactorizations of the Gauss–Newton preconditioner.
+pub const DEFAULT_REFRESH_ITERS: u64 = 10;
 
 #[derive(Debug, Clone)]
 pub enum BackendChoice {
@@ -23,6 +26,9 @@ pub enum BackendChoice {
 #[derive(Debug, Clone)]
 pub struct RunOptions {
     pub method: Method,
+    /// L-BFGS's preconditioner and, for Gauss–Newton, its refactorization interval.
+    pub preconditioner: PreconditionerKind,
+    pub refresh_iters: u64,
     pub backend: BackendChoice,
     pub out: PathBuf,
     pub resume: bool,
@@ -40,6 +46,8 @@ impl RunOptions {
     pub fn new(out: PathBuf) -> RunOptions {
         RunOptions {
             method: Method::Fire,
+            preconditioner: PreconditionerKind::Diagonal,
+            refresh_iters: DEFAULT_REFRESH_ITERS,
             backend: BackendChoice::Cpu,
             out,
             resume: false,
@@ -79,6 +87,9 @@ pub struct Summary {
     pub converged: bool,
     pub stop_reason: String,
     pub method: String,
+    /// Cost of the Gauss–Newton preconditioner (absent for the diagonal one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub preconditioner: Option<FactorStats>,
     pub backend: BackendInfo,
     pub iterations: u64,
     pub evaluations: u64,
@@ -165,7 +176,10 @@ fn scalars_json(m: &Minimizer) -> serde_json::Value {
     match m {
         Minimizer::Fire(s) => serde_json::json!({"fire": s.s, "params": s.params}),
         Minimizer::Cg(s) => serde_json::json!({"cg": s.s}),
-        Minimizer::Lbfgs(s) => serde_json::json!({"lbfgs": s.s}),
+        Minimizer::Lbfgs(s) => serde_json::json!({
+            "lbfgs": s.s,
+            "gauss_newton": m.gauss_newton().map(|gn| serde_json::json!({"at_iteration": gn.at_iteration, "stats": gn.stats})),
+        }),
     }
 }
 
@@ -207,6 +221,14 @@ fn restore<B: Backend>(b: &mut B, m: &mut Minimizer, ck: &Checkpoint, path: &Pat
             s.last = b.evaluate(s.x, s.g);
             s.fresh = true;
         }
+    }
+    if let Some(gn) = m.gauss_newton_mut() {
+        let g = &sc["gauss_newton"];
+        if let Some(it) = g["at_iteration"].as_u64() {
+            gn.factor(b.model(), get("x_pre")?, it);
+        }
+        // The rebuild is not counted: the stats continue the interrupted run's.
+        gn.stats = serde_json::from_value(g["stats"].clone()).map_err(|e| bad(&e.to_string()))?;
     }
     Ok(())
 }
@@ -253,7 +275,15 @@ pub fn run_with<B: Backend>(
     b.upload(xv, &start);
 
     let tol = (sol.force_tol * scene.resolved.force_scale, sol.rms_tol * scene.resolved.force_scale);
-    let mut m = Minimizer::new(b, opts.method, xv, wv, capv, opts.max_step * min_spacing, tol);
+    let gauss_newton = match (opts.preconditioner, opts.method) {
+        (PreconditionerKind::Diagonal, _) => None,
+        (PreconditionerKind::GaussNewton, Method::Lbfgs) => Some(Box::new(GaussNewton::new(model, opts.refresh_iters))),
+        (k, m) => {
+            return Err(RunError(format!("preconditioner `{}` works with method lbfgs, not `{}`", k.name(), m.name())))
+        }
+    };
+    let mut m = Minimizer::new(b, opts.method, xv, wv, capv, opts.max_step * min_spacing, tol, gauss_newton);
+    let label = m.label();
     if let (Minimizer::Fire(s), Some(dt0)) = (&mut m, opts.dt0) {
         s.params.dt0 = dt0;
         s.s.dt = dt0;
@@ -270,12 +300,11 @@ pub fn run_with<B: Backend>(
                     ck.header.scene_hash
                 )));
             }
-            if ck.header.method != opts.method.name() {
+            if ck.header.method != label {
                 return Err(RunError(format!(
-                    "checkpoint {}: was written by method `{}`, not `{}`",
+                    "checkpoint {}: was written by method `{}`, not `{label}`",
                     ck_path.display(),
                     ck.header.method,
-                    opts.method.name()
                 )));
             }
             if ck.header.n_values != n {
@@ -396,7 +425,8 @@ pub fn run_with<B: Backend>(
         status,
         converged: status == Status::Converged,
         stop_reason,
-        method: opts.method.name().into(),
+        method: label.clone(),
+        preconditioner: m.gauss_newton().map(|gn| gn.stats),
         backend: b.info(),
         iterations: m.iterations(),
         evaluations: m.evaluations(),
@@ -438,7 +468,13 @@ fn write_checkpoint<B: Backend>(
     path: &Path,
 ) -> Result<(), RunError> {
     let vecs = stored_vectors(m);
-    let data: Vec<Vec<f64>> = vecs.iter().map(|(_, v)| b.download(*v)).collect();
+    let mut names: Vec<String> = vecs.iter().map(|(n, _)| n.clone()).collect();
+    let mut data: Vec<Vec<f64>> = vecs.iter().map(|(_, v)| b.download(*v)).collect();
+    // The Gauss–Newton factor is rebuilt on resume from the positions it was assembled at.
+    if let Some(gn) = m.gauss_newton().filter(|gn| !gn.at_x.is_empty()) {
+        names.push("x_pre".into());
+        data.push(gn.at_x.clone());
+    }
     if data.iter().any(|v| v.iter().any(|x| !x.is_finite())) {
         return Ok(()); // never checkpoint a non-finite state
     }
@@ -446,23 +482,15 @@ fn write_checkpoint<B: Backend>(
         header: Header {
             version: env!("CARGO_PKG_VERSION").into(),
             scene_hash: hash.into(),
-            method: m_name(m).into(),
+            method: m.label(),
             n_values: b.len(),
-            vectors: vecs.iter().map(|(n, _)| n.clone()).collect(),
+            vectors: names,
             scalars: scalars_json(m),
             run: serde_json::to_value(book).expect("serializes"),
         },
         vectors: data,
     };
     ck.write(path).map_err(|e| RunError(format!("checkpoint {}: cannot be written: {e}", path.display())))
-}
-
-fn m_name(m: &Minimizer) -> &'static str {
-    match m {
-        Minimizer::Fire(_) => "fire",
-        Minimizer::Cg(_) => "cg",
-        Minimizer::Lbfgs(_) => "lbfgs",
-    }
 }
 
 fn progress_bar(quiet: bool, total: u64) -> Option<indicatif::ProgressBar> {

@@ -4,17 +4,27 @@
 mod common;
 use common::*;
 use std::process::Command;
+use thinsheet::minimize::precond::PreconditionerKind;
 use thinsheet::minimize::Method;
 use thinsheet::run::{run, RunOptions, Status};
+
+/// Every minimizer the run command offers: FIRE, CG, L-BFGS with the diagonal and with the
+/// Gauss–Newton preconditioner.
+const SOLVERS: [(Method, PreconditionerKind); 4] = [
+    (Method::Fire, PreconditionerKind::Diagonal),
+    (Method::Cg, PreconditionerKind::Diagonal),
+    (Method::Lbfgs, PreconditionerKind::Diagonal),
+    (Method::Lbfgs, PreconditionerKind::GaussNewton),
+];
 
 fn tight(text: &str) -> String {
     format!("{text}\n[solver]\nforce_tol = 1e-9\nrms_tol = 1e-10\nmax_iters = 100000\n")
 }
 
-fn relax(text: &str, method: Method, out: Option<&std::path::Path>) -> thinsheet::run::RunResult {
+fn relax(text: &str, solver: (Method, PreconditionerKind), out: Option<&std::path::Path>) -> thinsheet::run::RunResult {
     let s = scene(text);
     let mut o = RunOptions::new(out.map(|p| p.to_path_buf()).unwrap_or_default());
-    o.method = method;
+    (o.method, o.preconditioner) = solver;
     o.write = out.is_some();
     run(&s, "test", &o).unwrap()
 }
@@ -24,7 +34,7 @@ fn fire_cg_and_lbfgs_reach_the_same_dcone_minimum() {
     // h = 0.05: at h = 0.03 this 217-point d-cone is bistable (FIRE and L-BFGS settle in
     // minima 0.57% apart in energy), and the test is about the minimizers, not the physics.
     let text = tight(&dcone(8, 0.05, ""));
-    let runs: Vec<_> = [Method::Fire, Method::Cg, Method::Lbfgs].iter().map(|&m| relax(&text, m, None)).collect();
+    let runs: Vec<_> = SOLVERS.iter().map(|&m| relax(&text, m, None)).collect();
     for r in &runs {
         assert_eq!(
             r.summary.status,
@@ -54,7 +64,7 @@ fn every_minimizer_solves_the_clamped_plate_to_the_uniform_strain() {
     let area: f64 = s.model.area.iter().sum();
     let tr = e[0] + e[1];
     let exact = area * m.stretch * (tr * tr + 2.0 * (m.poisson - 1.0) * (e[0] * e[1] - e[2] * e[2]));
-    for method in [Method::Fire, Method::Cg, Method::Lbfgs] {
+    for method in SOLVERS {
         let r = relax(&text, method, None);
         assert_eq!(r.summary.status, Status::Converged, "{method:?}: {}", r.summary.stop_reason);
         let rel = (r.summary.energy_total - exact).abs() / exact;
@@ -65,15 +75,17 @@ fn every_minimizer_solves_the_clamped_plate_to_the_uniform_strain() {
 #[test]
 fn a_run_stopped_and_resumed_reaches_the_uninterrupted_state() {
     let text = dcone(8, 0.03, "");
-    for method in [Method::Fire, Method::Cg, Method::Lbfgs] {
+    for method in SOLVERS {
         let full = relax(&text, method, None);
         let dir = tempfile::tempdir().unwrap();
         let s = scene(&text);
         let mut cfg = s.config.clone();
-        cfg.solver.max_iters = 150;
+        // Stop mid-way, and for Gauss–Newton between two refactorizations (every 10), so the
+        // resumed run must rebuild the factor from the checkpointed positions.
+        cfg.solver.max_iters = (full.summary.iterations as usize / 2).min(150) / 10 * 10 + 7;
         let short = thinsheet::scene::Scene::build(&cfg);
         let mut o = RunOptions::new(dir.path().to_path_buf());
-        o.method = method;
+        (o.method, o.preconditioner) = method;
         let first = run(&short, "test", &o).unwrap();
         assert_eq!(first.summary.status, Status::NotConverged);
         o.resume = true;
@@ -231,7 +243,7 @@ fn stability_checks_report_the_distance_between_minima() {
 
 #[test]
 fn force_control_at_the_reaction_force_reproduces_the_held_deflection() {
-    let held = relax(&dcone(8, 0.03, ""), Method::Lbfgs, None);
+    let held = relax(&dcone(8, 0.03, ""), (Method::Lbfgs, PreconditionerKind::Diagonal), None);
     assert_eq!(held.summary.status, Status::Converged);
     let f = held.summary.reaction_force.unwrap();
     assert!(f > 0.0);
@@ -240,7 +252,7 @@ fn force_control_at_the_reaction_force_reproduces_the_held_deflection() {
     let pushed_text = dcone(8, 0.03, "")
         .replace("mode = \"deflection\"\ndeflection = 0.1", &format!("mode = \"force\"\nforce = {f:e}"))
         .replace("radius = 1.0\n", &format!("radius = 1.0\nwall = {cp:e}\n"));
-    let pushed = relax(&pushed_text, Method::Lbfgs, None);
+    let pushed = relax(&pushed_text, (Method::Lbfgs, PreconditionerKind::Diagonal), None);
     assert_eq!(pushed.summary.status, Status::Converged);
     // The push potential's G(x, y) and offset a shift the balance slightly; 2% in ε.
     assert!((pushed.summary.deflection - 0.1).abs() < 0.002, "ε = {} under F = {f:e}", pushed.summary.deflection);

@@ -1,8 +1,10 @@
-//! L-BFGS (Nocedal 1980, two-loop recursion) with memory m, the diagonal preconditioner as
-//! its initial inverse Hessian (scaled by s·y / y·Wy), and the φ′ line search.
+//! L-BFGS (Nocedal 1980, two-loop recursion) with memory m and the φ′ line search. Its
+//! initial inverse Hessian is a [`Preconditioner`]: the diagonal stiffness scaled by
+//! s·y / y·Wy, or the Gauss–Newton factor unscaled (it already carries the curvature's scale,
+//! and scaling would cost a second solve per iteration).
 
-use super::cg::precondition;
 use super::line_search::LineSearch;
+use super::precond::Preconditioner;
 use super::Progress;
 use crate::backend::{Backend, Eval, Vector};
 use serde::{Deserialize, Serialize};
@@ -25,7 +27,7 @@ pub struct LbfgsState {
     pub d: Vector,
     pub xt: Vector,
     pub gt: Vector,
-    pub w: Vector,
+    pub pre: Preconditioner,
     /// Stored pairs, oldest first (only the first rho.len() are in use).
     pub sv: Vec<Vector>,
     pub yv: Vec<Vector>,
@@ -35,7 +37,7 @@ pub struct LbfgsState {
 }
 
 impl LbfgsState {
-    pub fn new<B: Backend>(b: &mut B, x: Vector, w: Vector, memory: usize, max_move: f64) -> LbfgsState {
+    pub fn new<B: Backend>(b: &mut B, x: Vector, pre: Preconditioner, memory: usize, max_move: f64) -> LbfgsState {
         LbfgsState {
             s: LbfgsScalars { iteration: 0, evaluations: 0, memory, rho: Vec::new(), gamma: 1.0, resets: 0 },
             x,
@@ -43,7 +45,7 @@ impl LbfgsState {
             d: b.alloc(),
             xt: b.alloc(),
             gt: b.alloc(),
-            w,
+            pre,
             sv: (0..memory).map(|_| b.alloc()).collect(),
             yv: (0..memory).map(|_| b.alloc()).collect(),
             max_move,
@@ -62,10 +64,12 @@ impl LbfgsState {
             a[i] = self.s.rho[i] * b.dot(self.sv[i], q);
             b.axpby(-a[i], self.yv[i], 1.0, q);
         }
-        // r = γ W q, computed into xt as scratch (xt is overwritten by the line search).
+        // r = γ P⁻¹ q, computed into xt as scratch (xt is overwritten by the line search).
         let r = self.xt;
-        precondition(b, self.w, q, r);
-        b.axpby(0.0, q, self.s.gamma, r);
+        self.pre.apply(b, q, r);
+        if self.s.gamma != 1.0 {
+            b.axpby(0.0, q, self.s.gamma, r);
+        }
         for i in 0..k {
             let beta = self.s.rho[i] * b.dot(self.yv[i], r);
             b.axpby(a[i] - beta, self.sv[i], 1.0, r);
@@ -87,6 +91,7 @@ impl LbfgsState {
                 p.converged = true;
                 break;
             }
+            self.pre.refresh(b, self.x, self.s.iteration);
             self.direction(b);
             let mut slope0 = b.dot(self.g, self.d);
             #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must count as "not descent"
@@ -131,10 +136,12 @@ impl LbfgsState {
             std::mem::swap(&mut self.x, &mut self.xt);
             std::mem::swap(&mut self.g, &mut self.gt);
             if sy > 0.0 {
-                // γ = s·y / y·W y, with W y computed into xt (free now).
-                precondition(b, self.w, yn, self.xt);
-                let ywy = b.dot(yn, self.xt);
-                self.s.gamma = sy / ywy;
+                if let Preconditioner::Diagonal(_) = self.pre {
+                    // γ = s·y / y·W y, with W y computed into xt (free now).
+                    self.pre.apply(b, yn, self.xt);
+                    let ywy = b.dot(yn, self.xt);
+                    self.s.gamma = sy / ywy;
+                }
                 self.s.rho.push(1.0 / sy);
             }
             self.s.iteration += 1;

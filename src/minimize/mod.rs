@@ -5,6 +5,7 @@ pub mod cg;
 pub mod fire;
 pub mod lbfgs;
 pub mod line_search;
+pub mod precond;
 
 use crate::backend::{Backend, Eval, Vector};
 use serde::{Deserialize, Serialize};
@@ -57,6 +58,8 @@ pub const LBFGS_MEMORY: usize = 8;
 impl Minimizer {
     /// `x` holds the start, `w` the per-component inverse masses (diagonal preconditioner),
     /// `cap` each point's largest move per step; `tol` the absolute (max, rms) force targets.
+    /// `gauss_newton` replaces the diagonal preconditioner of L-BFGS (the others ignore it:
+    /// the caller refuses that combination).
     pub fn new<B: Backend>(
         b: &mut B,
         method: Method,
@@ -65,6 +68,7 @@ impl Minimizer {
         cap: Vector,
         max_move: f64,
         tol: (f64, f64),
+        gauss_newton: Option<Box<precond::GaussNewton>>,
     ) -> Minimizer {
         match method {
             Method::Fire => {
@@ -75,7 +79,13 @@ impl Minimizer {
                 Minimizer::Fire(st)
             }
             Method::Cg => Minimizer::Cg(cg::CgState::new(b, x, w, max_move)),
-            Method::Lbfgs => Minimizer::Lbfgs(lbfgs::LbfgsState::new(b, x, w, LBFGS_MEMORY, max_move)),
+            Method::Lbfgs => {
+                let pre = match gauss_newton {
+                    Some(gn) => precond::Preconditioner::GaussNewton(gn),
+                    None => precond::Preconditioner::Diagonal(w),
+                };
+                Minimizer::Lbfgs(lbfgs::LbfgsState::new(b, x, pre, LBFGS_MEMORY, max_move))
+            }
         }
     }
 
@@ -96,6 +106,32 @@ impl Minimizer {
             }
             Minimizer::Cg(st) => st.steps(b, n, tol),
             Minimizer::Lbfgs(st) => st.steps(b, n, tol),
+        }
+    }
+
+    /// The method and preconditioner, as checkpoints and summaries name them.
+    pub fn label(&self) -> String {
+        match self {
+            Minimizer::Fire(_) => "fire".into(),
+            Minimizer::Cg(_) => "cg".into(),
+            Minimizer::Lbfgs(s) => match s.pre.kind() {
+                precond::PreconditionerKind::Diagonal => "lbfgs".into(),
+                k => format!("lbfgs/{}", k.name()),
+            },
+        }
+    }
+
+    /// The Gauss–Newton preconditioner, if this minimizer has one.
+    pub fn gauss_newton(&self) -> Option<&precond::GaussNewton> {
+        match self {
+            Minimizer::Lbfgs(lbfgs::LbfgsState { pre: precond::Preconditioner::GaussNewton(gn), .. }) => Some(gn),
+            _ => None,
+        }
+    }
+    pub fn gauss_newton_mut(&mut self) -> Option<&mut precond::GaussNewton> {
+        match self {
+            Minimizer::Lbfgs(lbfgs::LbfgsState { pre: precond::Preconditioner::GaussNewton(gn), .. }) => Some(gn),
+            _ => None,
         }
     }
 

@@ -34,6 +34,26 @@ impl Wall {
         let radial = if rho > 0.0 { 2.0 * dr / rho } else { 0.0 };
         (u, [f * radial * x[0], f * radial * x[1], f * 2.0 * x[2]])
     }
+
+    /// The PSD part U''(s) ∇s∇sᵀ of the wall's Hessian at one point (s: distance to the rim
+    /// circle, U = C_p s⁻⁸, so U'' = 72 C_p s⁻¹⁰); the rest, U'(s)∇²s, is dropped by the
+    /// Gauss–Newton preconditioner (model::hessian).
+    pub fn normal_hessian(&self, x: V3) -> [[f64; 3]; 3] {
+        let rho = (x[0] * x[0] + x[1] * x[1]).sqrt();
+        let dr = rho - self.radius;
+        let s2 = dr * dr + x[2] * x[2];
+        let upp = 72.0 * self.cp / (s2 * s2 * s2 * s2 * s2);
+        // ∇s·s = ((ρ−R)x/ρ, (ρ−R)y/ρ, z); U''∇s∇sᵀ = U''/s² (s∇s)(s∇s)ᵀ.
+        let radial = if rho > 0.0 { dr / rho } else { 0.0 };
+        let g = [radial * x[0], radial * x[1], x[2]];
+        let mut h = [[0.0; 3]; 3];
+        for a in 0..3 {
+            for b in 0..3 {
+                h[a][b] = upp / s2 * g[a] * g[b];
+            }
+        }
+        h
+    }
 }
 
 #[derive(Debug, Clone, Copy, Serialize)]

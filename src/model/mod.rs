@@ -3,6 +3,7 @@
 
 pub mod external;
 pub mod geometry;
+pub mod hessian;
 pub mod material;
 pub mod operators;
 

@@ -1,0 +1,285 @@
+//! The Gauss–Newton approximation of the energy's Hessian, as a sparse symmetric matrix over
+//! the 3N components (lower triangle, compressed columns).
+//!
+//! Per triangle the energy is quadratic in γ = O_tΔ and in C = K_tθ (equations (1)–(2) with
+//! the operators of appendix A), so its Hessian is
+//!   A_t J_Δᵀ O_tᵀ S O_t J_Δ + A_b J_θᵀ K_tᵀ B K_t J_θ + Σ_e (∂E/∂Δ_e) ∂²Δ_e + Σ_e (∂E/∂θ_e) ∂²θ_e,
+//! with S, B the (constant) Hessians of the energy densities and J the Jacobians of the edge
+//! measures. Gauss–Newton keeps the first two terms: positive semi-definite, and exactly the
+//! split between stiff stretching (∝ Yh/a²) and soft bending (∝ Yh³/a⁴) that makes thin
+//! sheets ill-conditioned. Of the rest it keeps the tension part of the edge term
+//! (∂E/∂Δ_e > 0 times ∂²Δ_e = [[I, −I], [−I, I]]/ℓ₀) and the wall's normal term
+//! U''(s)∇s∇sᵀ (§II, r⁻⁸ rim), both PSD too. Held points get identity rows.
+
+use super::geometry::{edge_strain, hinge_angle};
+use super::material::Material;
+use super::operators::{apply, apply_t, Op};
+use super::Model;
+use crate::lattice::NONE;
+use nalgebra::{Matrix3, SymmetricEigen};
+use rayon::prelude::*;
+
+/// Up to six points per triangle: its own three and the wing points of its edges.
+const MAX_PATCH: usize = 6;
+type Patch = ([u32; MAX_PATCH], usize);
+/// A dense element matrix over a patch's 3·6 components.
+type Element = [[f64; 3 * MAX_PATCH]; 3 * MAX_PATCH];
+
+/// The fixed sparsity pattern (lower triangle of the 3N × 3N matrix) and each triangle's patch.
+#[derive(Debug, Clone)]
+pub struct HessianPattern {
+    pub dim: usize,
+    pub col_ptr: Vec<usize>,
+    pub row_idx: Vec<usize>,
+    /// Per point: the points it couples to with index ≥ its own, sorted (itself first).
+    upper: Vec<Vec<u32>>,
+    patches: Vec<Patch>,
+    /// Projected (PSD) Hessians of the stretching and bending densities.
+    s_hess: Matrix3<f64>,
+    b_hess: Matrix3<f64>,
+}
+
+fn patch_of(m: &Model, t: usize) -> Patch {
+    let mut p = ([NONE; MAX_PATCH], 0);
+    let mut add = |v: u32| {
+        if v != NONE && !p.0[..p.1].contains(&v) {
+            p.0[p.1] = v;
+            p.1 += 1;
+        }
+    };
+    for &e in &m.tri_edges[t] {
+        let e = e as usize;
+        m.edges[e].into_iter().for_each(&mut add);
+        m.wings[e].into_iter().for_each(&mut add);
+    }
+    p
+}
+
+/// The Hessian of a quadratic density from its gradient function (exact: the gradient is
+/// linear), with negative eigenvalues clipped so the approximation stays PSD for any κ_G.
+fn density_hessian(grad: impl Fn([f64; 3]) -> [f64; 3]) -> Matrix3<f64> {
+    let g0 = grad([0.0; 3]);
+    let mut h = Matrix3::zeros();
+    for j in 0..3 {
+        let mut u = [0.0; 3];
+        u[j] = 1.0;
+        let g = grad(u);
+        for i in 0..3 {
+            h[(i, j)] = g[i] - g0[i];
+        }
+    }
+    let h = 0.5 * (h + h.transpose());
+    let eig = SymmetricEigen::new(h);
+    let d = Matrix3::from_diagonal(&eig.eigenvalues.map(|l| l.max(0.0)));
+    eig.eigenvectors * d * eig.eigenvectors.transpose()
+}
+
+fn op_matrix(op: &Op) -> Matrix3<f64> {
+    Matrix3::from_row_slice(op)
+}
+
+impl HessianPattern {
+    pub fn new(m: &Model) -> HessianPattern {
+        let n = m.n_points;
+        let patches: Vec<Patch> = (0..m.n_triangles()).map(|t| patch_of(m, t)).collect();
+        let mut upper: Vec<Vec<u32>> = (0..n as u32).map(|v| vec![v]).collect();
+        for (p, k) in &patches {
+            for &a in &p[..*k] {
+                for &b in &p[..*k] {
+                    if b > a {
+                        upper[a as usize].push(b);
+                    }
+                }
+            }
+        }
+        for u in &mut upper {
+            u[1..].sort_unstable();
+            u.dedup();
+        }
+        let dim = 3 * n;
+        let mut col_ptr = Vec::with_capacity(dim + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0);
+        for (v, u) in upper.iter().enumerate() {
+            for a in 0..3 {
+                for &w in u {
+                    let first = if w as usize == v { a } else { 0 };
+                    for b in first..3 {
+                        row_idx.push(3 * w as usize + b);
+                    }
+                }
+                col_ptr.push(row_idx.len());
+            }
+        }
+        let mat: Material = m.material;
+        HessianPattern {
+            dim,
+            col_ptr,
+            row_idx,
+            upper,
+            patches,
+            s_hess: density_hessian(|g| mat.stretching(g).1),
+            b_hess: density_hessian(|c| mat.bending(c).2),
+        }
+    }
+
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// Index into the value array of entry (row 3w+b, column 3v+a), w ≥ v.
+    fn slot(&self, v: usize, a: usize, w: usize, b: usize) -> usize {
+        let c = 3 * v + a;
+        if w == v {
+            return self.col_ptr[c] + b - a;
+        }
+        let rank = self.upper[v][1..].binary_search(&(w as u32)).expect("pair outside the pattern") + 1;
+        self.col_ptr[c] + (3 - a) + 3 * (rank - 1) + b
+    }
+
+    fn element(&self, m: &Model, x: &[f64], t: usize, out: &mut Element) {
+        for row in out.iter_mut() {
+            row.fill(0.0);
+        }
+        let (pv, k) = &self.patches[t];
+        let local = |v: u32| pv[..*k].iter().position(|&u| u == v).expect("point of the patch");
+        let pt = |v: u32| {
+            let i = 3 * v as usize;
+            [x[i], x[i + 1], x[i + 2]]
+        };
+        let te = m.tri_edges[t];
+        // Rows of J_Δ and J_θ over the patch's components.
+        let mut jd = [[0.0; 3 * MAX_PATCH]; 3];
+        let mut jt = [[0.0; 3 * MAX_PATCH]; 3];
+        let mut delta = [0.0; 3];
+        for (kk, &e) in te.iter().enumerate() {
+            let e = e as usize;
+            let [p, q] = m.edges[e];
+            let (dv, dq) = edge_strain(pt(p), pt(q), m.rest_length[e]);
+            delta[kk] = dv;
+            let (lp, lq) = (local(p), local(q));
+            for c in 0..3 {
+                jd[kk][3 * lq + c] = dq[c];
+                jd[kk][3 * lp + c] = -dq[c];
+            }
+            let [a, b] = m.wings[e];
+            if b != NONE {
+                let (_, g) = hinge_angle(pt(p), pt(q), pt(a), pt(b));
+                for (r, v) in [p, q, a, b].into_iter().enumerate() {
+                    let l = local(v);
+                    for c in 0..3 {
+                        jt[kk][3 * l + c] += g[r][c];
+                    }
+                }
+            }
+        }
+        // Stretching: A_t Oᵀ S O, and the tension term of each edge.
+        let o = op_matrix(&m.strain_op[t]);
+        let ws = m.area[t] * o.transpose() * self.s_hess * o;
+        let gamma = apply(&m.strain_op[t], delta);
+        let de = apply_t(&m.strain_op[t], m.material.stretching(gamma).1);
+        let n = 3 * k;
+        let mut add_gram = |w: &Matrix3<f64>, j: &[[f64; 3 * MAX_PATCH]; 3]| {
+            for i in 0..3 {
+                for l in 0..3 {
+                    let wil = w[(i, l)];
+                    if wil == 0.0 {
+                        continue;
+                    }
+                    for r in 0..n {
+                        let jr = wil * j[i][r];
+                        if jr == 0.0 {
+                            continue;
+                        }
+                        for c in 0..n {
+                            out[r][c] += jr * j[l][c];
+                        }
+                    }
+                }
+            }
+        };
+        add_gram(&ws, &jd);
+        if m.bend_area[t] > 0.0 {
+            let kop = op_matrix(&m.curvature_op[t]);
+            let wb = m.bend_area[t] * kop.transpose() * self.b_hess * kop;
+            add_gram(&wb, &jt);
+        }
+        for (kk, &e) in te.iter().enumerate() {
+            let sigma = m.area[t] * de[kk];
+            if sigma > 0.0 {
+                let e = e as usize;
+                let [p, q] = m.edges[e];
+                let w = sigma / m.rest_length[e];
+                let (lp, lq) = (local(p), local(q));
+                for c in 0..3 {
+                    out[3 * lp + c][3 * lp + c] += w;
+                    out[3 * lq + c][3 * lq + c] += w;
+                    out[3 * lp + c][3 * lq + c] -= w;
+                    out[3 * lq + c][3 * lp + c] -= w;
+                }
+            }
+        }
+    }
+
+    /// The Gauss–Newton Hessian at positions x, as values on this pattern.
+    pub fn assemble(&self, m: &Model, x: &[f64]) -> Vec<f64> {
+        const CHUNK: usize = 2048;
+        let mut val = vec![0.0; self.nnz()];
+        let mut elems: Vec<Element> = vec![[[0.0; 3 * MAX_PATCH]; 3 * MAX_PATCH]; CHUNK];
+        for start in (0..m.n_triangles()).step_by(CHUNK) {
+            let end = (start + CHUNK).min(m.n_triangles());
+            elems[..end - start].par_iter_mut().enumerate().for_each(|(i, el)| self.element(m, x, start + i, el));
+            for (i, el) in elems[..end - start].iter().enumerate() {
+                let (pv, k) = &self.patches[start + i];
+                for li in 0..*k {
+                    for lj in 0..*k {
+                        let (vi, vj) = (pv[li] as usize, pv[lj] as usize);
+                        // Column point v ≤ row point w; within one point, row ≥ column.
+                        if vj > vi || m.held[vi] || m.held[vj] {
+                            continue;
+                        }
+                        for a in 0..3 {
+                            for b in 0..3 {
+                                if vi == vj && b < a {
+                                    continue;
+                                }
+                                val[self.slot(vj, a, vi, b)] += el[3 * li + b][3 * lj + a];
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(wall) = m.wall {
+            for v in (0..m.n_points).filter(|&v| !m.held[v]) {
+                let h = wall.normal_hessian([x[3 * v], x[3 * v + 1], x[3 * v + 2]]);
+                for a in 0..3 {
+                    for b in a..3 {
+                        val[self.slot(v, a, v, b)] += h[a][b];
+                    }
+                }
+            }
+        }
+        for v in (0..m.n_points).filter(|&v| m.held[v]) {
+            for a in 0..3 {
+                val[self.slot(v, a, v, a)] = 1.0;
+            }
+        }
+        val
+    }
+
+    /// y = H x for values `val` on this pattern (tests and diagnostics).
+    pub fn multiply(&self, val: &[f64], x: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; self.dim];
+        for c in 0..self.dim {
+            for s in self.col_ptr[c]..self.col_ptr[c + 1] {
+                let r = self.row_idx[s];
+                y[r] += val[s] * x[c];
+                if r != c {
+                    y[c] += val[s] * x[r];
+                }
+            }
+        }
+        y
+    }
+}
