@@ -51,7 +51,6 @@ pub fn cpu_table(rings: &[usize], seconds: f64) {
 /// Iterations, evaluations and wall time to converge the embedded default d-cone with each
 /// method, at the given thicknesses (the README's table).
 pub fn convergence_table(thicknesses: &[f64]) {
-    use crate::minimize::Method;
     use crate::run::{run, RunOptions};
     println!("| R/h | method | converged | iterations | evaluations | seconds | energy |");
     println!("|---:|---|---|---:|---:|---:|---:|");
@@ -60,15 +59,15 @@ pub fn convergence_table(thicknesses: &[f64]) {
         cfg.material.thickness = h;
         cfg.solver.max_iters = 400_000;
         let scene = Scene::build(&cfg);
-        for m in [Method::Fire, Method::Cg, Method::Lbfgs] {
+        for (m, pre) in crate::minimize::ALL_SOLVERS {
             let mut o = RunOptions::new(Default::default());
             o.write = false;
-            o.method = m;
+            (o.method, o.preconditioner) = (m, pre);
             match run(&scene, "default", &o) {
                 Ok(r) => println!(
                     "| {:.0} | {} | {} | {} | {} | {:.1} | {:.9e} |",
                     1.0 / h,
-                    m.name(),
+                    r.summary.method,
                     r.summary.converged,
                     r.summary.iterations,
                     r.summary.evaluations,

@@ -235,19 +235,18 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if refresh_iters == Some(0) {
                 return Err(fail(EXIT_BAD_INPUT, "--refresh-iters: must be ≥ 1"));
             }
-            let method = method.or(cfg.solver.method).unwrap_or(Method::Fire);
-            let preconditioner = preconditioner.unwrap_or(cfg.solver.preconditioner);
+            let scene = Scene::build(&cfg);
+            let mut opts = RunOptions::for_scene(out.clone(), &cfg.solver);
+            opts.method = method.unwrap_or(opts.method);
+            opts.preconditioner = preconditioner.unwrap_or(opts.preconditioner);
+            opts.refresh_iters = refresh_iters.map(|n| n as u64).unwrap_or(opts.refresh_iters);
+            let (method, preconditioner) = (opts.method, opts.preconditioner);
             if preconditioner == PreconditionerKind::GaussNewton && method != Method::Lbfgs {
                 return Err(fail(
                     EXIT_BAD_INPUT,
                     format!("--preconditioner gauss-newton needs --method lbfgs (method is {})", method.name()),
                 ));
             }
-            let scene = Scene::build(&cfg);
-            let mut opts = RunOptions::new(out.clone());
-            opts.method = method;
-            opts.preconditioner = preconditioner;
-            opts.refresh_iters = refresh_iters.unwrap_or(cfg.solver.refresh_iters) as u64;
             opts.backend = match backend {
                 BackendKind::Cpu => BackendChoice::Cpu,
                 BackendKind::Gpu => BackendChoice::Gpu { adapter, precision },

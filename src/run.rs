@@ -43,6 +43,16 @@ pub struct RunOptions {
 }
 
 impl RunOptions {
+    /// The defaults, with the method, preconditioner and refresh interval the scene's
+    /// `[solver]` table asks for (FIRE when it names none).
+    pub fn for_scene(out: PathBuf, solver: &crate::config::SolverConfig) -> RunOptions {
+        let mut o = RunOptions::new(out);
+        o.method = solver.method.unwrap_or(Method::Fire);
+        o.preconditioner = solver.preconditioner;
+        o.refresh_iters = solver.refresh_iters as u64;
+        o
+    }
+
     pub fn new(out: PathBuf) -> RunOptions {
         RunOptions {
             method: Method::Fire,

@@ -8,14 +8,7 @@ use thinsheet::minimize::precond::PreconditionerKind;
 use thinsheet::minimize::Method;
 use thinsheet::run::{run, RunOptions, Status};
 
-/// Every minimizer the run command offers: FIRE, CG, L-BFGS with the diagonal and with the
-/// Gauss–Newton preconditioner.
-const SOLVERS: [(Method, PreconditionerKind); 4] = [
-    (Method::Fire, PreconditionerKind::Diagonal),
-    (Method::Cg, PreconditionerKind::Diagonal),
-    (Method::Lbfgs, PreconditionerKind::Diagonal),
-    (Method::Lbfgs, PreconditionerKind::GaussNewton),
-];
+use thinsheet::minimize::ALL_SOLVERS as SOLVERS;
 
 fn tight(text: &str) -> String {
     format!("{text}\n[solver]\nforce_tol = 1e-9\nrms_tol = 1e-10\nmax_iters = 100000\n")

@@ -42,6 +42,10 @@ pub struct RimReport {
     pub converged: Option<bool>,
     pub settings: RimSettings,
     pub buckled_region: Option<Buckle>,
+    /// Number of separate places where the sheet lifts off the ring: 1 for a d-cone, 0 for
+    /// an axisymmetric c-cone; a c-cone with lifted regions has buckled, and the analytic
+    /// (axisymmetric) solution does not describe it.
+    pub lifted_regions: usize,
     /// Centre lines of the sectors used (material angle, rad).
     pub sector_centers: Vec<f64>,
     /// Material radius of the rim contact (R, or R/sin θ₀ for c-cones).
@@ -68,11 +72,12 @@ pub struct RimReport {
 }
 
 /// Where the sheet lifts off the ring: per azimuthal bin, the closest approach of the
-/// sheet to the ring line; bins farther than twice the closest approach are lifted, and the
-/// longest circular run of lifted bins is the buckled region. Bins are made coarse enough
-/// that each holds several points near the ring, and a run narrower than 0.1 rad or than
-/// two bins is lattice noise: an axisymmetric sheet has no buckled region.
-pub fn buckled_region(x: &[f64], rim: f64, max_bins: usize) -> Option<Buckle> {
+/// sheet to the ring line; bins farther than twice the closest approach are lifted, and each
+/// circular run of lifted bins is a lifted region. Bins are made coarse enough that each
+/// holds several points near the ring, and a run narrower than 0.1 rad or than two bins is
+/// lattice noise: an axisymmetric sheet has no lifted region. Returns (centre, width) of
+/// every region, widest first.
+pub fn lifted_regions(x: &[f64], rim: f64, max_bins: usize) -> Vec<Buckle> {
     let close = x.chunks(3).filter(|p| ((p[0] * p[0] + p[1] * p[1]).sqrt() - rim).abs() < 0.1 * rim).count();
     let bins = (close / 4).clamp(8, max_bins.max(8));
     let mut near = vec![f64::INFINITY; bins];
@@ -88,15 +93,16 @@ pub fn buckled_region(x: &[f64], rim: f64, max_bins: usize) -> Option<Buckle> {
     }
     let dmin = near.iter().cloned().fold(f64::INFINITY, f64::min);
     if !dmin.is_finite() {
-        return None;
+        return Vec::new();
     }
     let lifted: Vec<bool> = near.iter().map(|&d| d > 2.0 * dmin).collect();
-    if lifted.iter().all(|&l| l) || !lifted.iter().any(|&l| l) {
-        return None;
-    }
-    // Longest circular run.
-    let start = lifted.iter().position(|&l| !l).unwrap();
-    let (mut best, mut best_start, mut run, mut run_start) = (0, 0, 0, 0);
+    let Some(start) = lifted.iter().position(|&l| !l) else {
+        return Vec::new(); // lifted everywhere: not touching the ring at all
+    };
+    // Circular runs, starting just after a bin in contact.
+    let w = TAU / bins as f64;
+    let mut runs = Vec::new();
+    let (mut run, mut run_start) = (0, 0);
     for i in 1..=bins {
         let k = (start + i) % bins;
         if lifted[k] {
@@ -104,19 +110,21 @@ pub fn buckled_region(x: &[f64], rim: f64, max_bins: usize) -> Option<Buckle> {
                 run_start = k;
             }
             run += 1;
-            if run > best {
-                best = run;
-                best_start = run_start;
+        } else if run > 0 {
+            if run >= 2 && (run as f64) * w >= 0.1 {
+                let center = ((run_start as f64 + run as f64 / 2.0) * w).rem_euclid(TAU);
+                runs.push(Buckle { center, width: run as f64 * w });
             }
-        } else {
             run = 0;
         }
     }
-    let w = TAU / bins as f64;
-    if best < 2 || (best as f64) * w < 0.1 {
-        return None;
-    }
-    Some(Buckle { center: ((best_start as f64 + best as f64 / 2.0) * w).rem_euclid(TAU), width: best as f64 * w })
+    runs.sort_by(|a, b| b.width.total_cmp(&a.width));
+    runs
+}
+
+/// The buckled region of a d-cone: the widest lifted region.
+pub fn buckled_region(x: &[f64], rim: f64, max_bins: usize) -> Option<Buckle> {
+    lifted_regions(x, rim, max_bins).into_iter().next()
 }
 
 fn angle_diff(a: f64, b: f64) -> f64 {
@@ -137,7 +145,9 @@ pub fn report(
     let period = scene.lattice.period.unwrap_or(TAU);
     let curv: Vec<[f64; 3]> = triangle_tensors(&scene.model, x).into_iter().map(|(_, c)| c).collect();
     let tri = analyze(&scene.lattice, &curv);
-    let buckle = if scene.lattice.half_angle.is_some() { None } else { buckled_region(x, rim, settings.bins) };
+    let lifted = lifted_regions(x, rim, settings.bins);
+    // A c-cone's profile is taken anywhere (it is axisymmetric) — unless it has buckled.
+    let buckle = if scene.lattice.half_angle.is_some() { None } else { lifted.first().cloned() };
     // Material angle of the sector centre lines: the buckle's azimuth + separation (d-cones
     // map material to space angles one to one); c-cones use the angle opposite the seam.
     let base = match &buckle {
@@ -248,6 +258,7 @@ pub fn report(
         peak_ratio_to_analytic: analytic.map(|a| c_rr / a.crr_peak),
         settings,
         buckled_region: buckle,
+        lifted_regions: lifted.len(),
         sector_centers: centers,
         rim_material_radius: r_rim,
         c_rr_rim: c_rr,
@@ -414,6 +425,13 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
                 .map(|b| format!(", buckled region at {:.3} rad, width {:.3} rad", b.center, b.width))
                 .unwrap_or_default()
         );
+        if scene.lattice.half_angle.is_some() && rep.lifted_regions > 0 {
+            eprintln!(
+                "warning: this c-cone has buckled — the sheet lifts off the ring in {} places — so the \
+                 axisymmetric analytic solution (§IV) does not describe it; a smaller force keeps it axisymmetric",
+                rep.lifted_regions
+            );
+        }
     }
     Ok(())
 }

@@ -52,6 +52,15 @@ pub enum Minimizer {
     Lbfgs(lbfgs::LbfgsState),
 }
 
+/// Every minimizer `run` offers, as (method, preconditioner): FIRE, CG, and L-BFGS with the
+/// diagonal and with the Gauss–Newton preconditioner.
+pub const ALL_SOLVERS: [(Method, precond::PreconditionerKind); 4] = [
+    (Method::Fire, precond::PreconditionerKind::Diagonal),
+    (Method::Cg, precond::PreconditionerKind::Diagonal),
+    (Method::Lbfgs, precond::PreconditionerKind::Diagonal),
+    (Method::Lbfgs, precond::PreconditionerKind::GaussNewton),
+];
+
 /// Memory of L-BFGS.
 pub const LBFGS_MEMORY: usize = 8;
 
