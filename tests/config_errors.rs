@@ -83,6 +83,47 @@ fn mode_requires_its_parameter() {
 }
 
 #[test]
+fn solver_choices_are_checked() {
+    let with = |solver: &str| format!("{GOOD}[solver]\n{solver}\n");
+    expect_error(&with("method = \"newton\""), "solver.method", "unknown variant");
+    expect_error(&with("preconditioner = \"ilu\""), "solver.preconditioner", "unknown variant");
+    expect_error(
+        &with("method = \"fire\"\npreconditioner = \"gauss-newton\""),
+        "solver.preconditioner",
+        "needs solver.method = \"lbfgs\"",
+    );
+    expect_error(&with("refresh_iters = 0"), "solver.refresh_iters", "≥ 1");
+    SceneConfig::from_toml(
+        &with("method = \"lbfgs\"\npreconditioner = \"gauss-newton\"\nrefresh_iters = 5"),
+        "good.toml",
+    )
+    .unwrap();
+}
+
+#[test]
+fn the_cli_refuses_gauss_newton_without_lbfgs() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("good.toml");
+    std::fs::write(&p, GOOD).unwrap();
+    let out = dir.path().to_str().unwrap();
+    for extra in [
+        vec!["--preconditioner", "gauss-newton"],
+        vec!["--method", "cg", "--preconditioner", "gauss-newton"],
+        vec!["--refresh-iters", "0"],
+    ] {
+        let mut args = vec!["run", p.to_str().unwrap(), "--quiet", "--out", out];
+        args.extend(&extra);
+        let o = Command::new(env!("CARGO_BIN_EXE_thinsheet")).args(&args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{extra:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("--preconditioner gauss-newton needs --method lbfgs") || err.contains("--refresh-iters"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
 fn the_cli_exits_2_with_the_message() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("bad.toml");

@@ -1,13 +1,14 @@
 //! Minimization on the GPU backend (on lavapipe in CI: WGPU_BACKEND=vulkan): the device
 //! FIRE batch against the host reference FIRE, stop conditions inside a batch, and full
-//! relaxations (FIRE batches, CG through the generic Backend operations) reaching the CPU
-//! minimum. A test that finds no adapter fails with the how-to message.
+//! relaxations (FIRE batches, CG through the generic Backend operations, L-BFGS with the
+//! host-side Gauss–Newton factor) reaching the CPU minimum. A test that finds no adapter fails with the how-to message.
 
 use thinsheet::backend::cpu::CpuBackend;
 use thinsheet::backend::gpu::{GpuBackend, GpuOptions, Precision, PrecisionExt};
 use thinsheet::backend::{Backend, Vector};
 use thinsheet::config::SceneConfig;
 use thinsheet::minimize::fire::{reference_steps, FireBatch, FireParams, FireState};
+use thinsheet::minimize::precond::PreconditionerKind;
 use thinsheet::minimize::Method;
 use thinsheet::run::{run_with, RunOptions, Status};
 use thinsheet::scene::Scene;
@@ -196,8 +197,13 @@ fn gpu_f32_fire_descends() {
 }
 
 fn relax<B: Backend>(b: &mut B, s: &Scene, method: Method) -> thinsheet::run::RunResult {
+    relax_with(b, s, method, PreconditionerKind::Diagonal)
+}
+
+fn relax_with<B: Backend>(b: &mut B, s: &Scene, method: Method, pre: PreconditionerKind) -> thinsheet::run::RunResult {
     let mut o = RunOptions::new(std::path::PathBuf::new());
     o.method = method;
+    o.preconditioner = pre;
     o.write = false;
     let t0 = std::time::Instant::now();
     let r = run_with(b, s, "test", &o).unwrap_or_else(|e| panic!("{e}"));
@@ -246,4 +252,22 @@ fn gpu_cg_through_the_generic_operations_reaches_the_cpu_minimum() {
         println!("CG minimum: GPU vs CPU relative {e:.2e}");
         assert!(e <= 1e-8, "GPU CG minimum {} vs CPU {} (rel {e:e})", rg.summary.energy_total, rc.summary.energy_total);
     }
+}
+
+#[test]
+fn gpu_lbfgs_with_the_host_gauss_newton_factor_follows_the_cpu_run() {
+    // The factor lives on the host: each iteration downloads the gradient and uploads the
+    // direction. In f64 the device and host evaluations agree to rounding, so the runs take
+    // the same number of iterations to the same minimum.
+    let s = scene(&dcone(7, 0.01, "[solver]\nforce_tol = 1e-9\nrms_tol = 1e-10\n"));
+    let mut cpu = CpuBackend::new(s.model.clone());
+    let rc = relax_with(&mut cpu, &s, Method::Lbfgs, PreconditionerKind::GaussNewton);
+    let mut gpu = open(&s, Precision::F64);
+    let rg = relax_with(&mut gpu, &s, Method::Lbfgs, PreconditionerKind::GaussNewton);
+    assert_eq!(rc.summary.status, Status::Converged, "{}", rc.summary.stop_reason);
+    assert_eq!(rg.summary.status, Status::Converged, "{}", rg.summary.stop_reason);
+    let e = rel(rg.summary.energy_total, rc.summary.energy_total);
+    assert!(e <= 1e-10, "GPU minimum {} vs CPU {} (rel {e:e})", rg.summary.energy_total, rc.summary.energy_total);
+    let (ic, ig) = (rc.summary.iterations as f64, rg.summary.iterations as f64);
+    assert!((ig - ic).abs() <= 0.1 * ic, "iterations: GPU {ig} vs CPU {ic}");
 }

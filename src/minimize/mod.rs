@@ -69,6 +69,7 @@ impl Minimizer {
     /// `cap` each point's largest move per step; `tol` the absolute (max, rms) force targets.
     /// `gauss_newton` replaces the diagonal preconditioner of L-BFGS (the others ignore it:
     /// the caller refuses that combination).
+    #[allow(clippy::too_many_arguments)] // one call site (run.rs); each argument is distinct
     pub fn new<B: Backend>(
         b: &mut B,
         method: Method,

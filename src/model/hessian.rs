@@ -272,11 +272,11 @@ impl HessianPattern {
     pub fn multiply(&self, val: &[f64], x: &[f64]) -> Vec<f64> {
         let mut y = vec![0.0; self.dim];
         for c in 0..self.dim {
-            for s in self.col_ptr[c]..self.col_ptr[c + 1] {
-                let r = self.row_idx[s];
-                y[r] += val[s] * x[c];
+            let span = self.col_ptr[c]..self.col_ptr[c + 1];
+            for (&r, &h) in self.row_idx[span.clone()].iter().zip(&val[span]) {
+                y[r] += h * x[c];
                 if r != c {
-                    y[c] += val[s] * x[r];
+                    y[c] += h * x[r];
                 }
             }
         }
