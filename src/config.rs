@@ -194,6 +194,14 @@ pub struct InitialConfig {
     pub shape: InitialShape,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub depth: Option<f64>,
+    /// One-fold start for d-cones (shape = "cone" on a disk lattice): generators within
+    /// about `fold_width` rad of the +x axis drop by an extra `fold`·ρ/R, so the relaxation
+    /// starts on the single buckled region of the paper's figure 1 instead of choosing
+    /// among symmetric ones.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fold: Option<f64>,
+    #[serde(default = "default_fold_width")]
+    pub fold_width: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -210,6 +218,9 @@ pub struct InitialConfig {
 }
 fn default_seed() -> u64 {
     1
+}
+fn default_fold_width() -> f64 {
+    0.6
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -489,6 +500,17 @@ impl SceneConfig {
         }
         if !(ini.perturb.is_finite() && (0.0..0.5).contains(&ini.perturb)) {
             return Err(err("initial.perturb", format!("must lie in [0, 0.5) local spacings (got {})", ini.perturb)));
+        }
+        if let Some(f) = ini.fold {
+            if !(ini.shape == InitialShape::Cone && l.kind == LatticeKind::Disk) {
+                return Err(err("initial.fold", "applies only to shape = \"cone\" on a disk lattice".into()));
+            }
+            if !(f.is_finite() && (0.0..=1.0).contains(&f)) {
+                return Err(err("initial.fold", format!("must lie in [0, 1] (got {f})")));
+            }
+        }
+        if !(ini.fold_width.is_finite() && ini.fold_width > 0.0 && ini.fold_width <= std::f64::consts::PI) {
+            return Err(err("initial.fold_width", format!("must lie in (0, π] rad (got {})", ini.fold_width)));
         }
         match ini.shape {
             InitialShape::Cone if l.kind == LatticeKind::Disk => match ini.depth {

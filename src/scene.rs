@@ -186,7 +186,11 @@ fn initial_positions(cfg: &SceneConfig, lat: &Lattice, gap: f64, held: &[bool], 
             }
             (InitialShape::Cone, None) => {
                 let d = ini.depth.unwrap();
-                [p[0], p[1], d * (1.0 - r / rim) - gap]
+                let fold = ini.fold.map_or(0.0, |f| {
+                    let phi = p[1].atan2(p[0]);
+                    f * (r / rim) * (-(phi / ini.fold_width).powi(2)).exp()
+                });
+                [p[0], p[1], d * (1.0 - r / rim) - gap - fold]
             }
             (InitialShape::Flat, _) => [p[0], p[1], -gap],
             (InitialShape::Stretched, _) => {

@@ -107,6 +107,25 @@ fn a_thin_dcone_buckles_and_a_thick_one_stays_axisymmetric() {
     assert!(r.buckled_region.is_none(), "R/h = 33 at ε = 0.1 should stay axisymmetric: {:?}", r.buckled_region);
 }
 
+#[test]
+fn a_fold_start_relaxes_to_the_one_fold_dcone_on_its_axis() {
+    // From the plain cone the buckled region(s) land wherever the lattice and the random
+    // perturbation put them (here one region at 4.27 rad; on the 67,951-point paper lattice
+    // two); `fold` seeds one on the +x axis.
+    let s = scene(&format!("{}fold = 0.2\n", dcone(12, 0.01, "")));
+    let mut o = RunOptions::new(Default::default());
+    o.write = false;
+    (o.method, o.preconditioner) = (Method::Lbfgs, thinsheet::minimize::precond::PreconditionerKind::GaussNewton);
+    let r = run(&s, "test", &o).unwrap();
+    assert_eq!(r.summary.status, Status::Converged, "{}", r.summary.stop_reason);
+    let wide = RimSettings { sector_width: 0.3, ..Default::default() };
+    let (rep, _) = report(&s, &r.positions, wide, None, None).unwrap();
+    assert_eq!(rep.lifted_regions, 1, "{:?}", rep.buckled_region);
+    let b = rep.buckled_region.unwrap();
+    let off = (b.center + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    assert!(off.abs() < 0.3, "the fold was seeded on the +x axis, the buckled region is at {} rad", b.center);
+}
+
 /// Curvatures of a flat-rest disk lifted onto the graph z = f(x, y).
 fn graph(
     rings: usize,

@@ -83,6 +83,19 @@ fn mode_requires_its_parameter() {
 }
 
 #[test]
+fn fold_needs_a_disk_cone_start_and_a_sane_size() {
+    let cone = GOOD.replace("shape = \"flat\"", "shape = \"cone\"\ndepth = 0.1");
+    expect_error(&GOOD.replace("shape = \"flat\"", "shape = \"flat\"\nfold = 0.2"), "initial.fold", "only to shape");
+    expect_error(&cone.replace("depth = 0.1", "depth = 0.1\nfold = 2.0"), "initial.fold", "[0, 1]");
+    expect_error(
+        &cone.replace("depth = 0.1", "depth = 0.1\nfold = 0.2\nfold_width = 0.0"),
+        "initial.fold_width",
+        "(0, π]",
+    );
+    SceneConfig::from_toml(&cone.replace("depth = 0.1", "depth = 0.1\nfold = 0.2"), "good.toml").unwrap();
+}
+
+#[test]
 fn solver_choices_are_checked() {
     let with = |solver: &str| format!("{GOOD}[solver]\n{solver}\n");
     expect_error(&with("method = \"newton\""), "solver.method", "unknown variant");

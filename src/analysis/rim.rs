@@ -425,6 +425,14 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
                 .map(|b| format!(", buckled region at {:.3} rad, width {:.3} rad", b.center, b.width))
                 .unwrap_or_default()
         );
+        if scene.lattice.half_angle.is_none() && rep.lifted_regions > 1 {
+            eprintln!(
+                "warning: this d-cone lifts off the ring in {} places; the paper's sector rule (§II: {:.3} rad \
+                 from the buckled region) assumes one, and the sector may fall in another lifted region \
+                 (start from [initial] fold to get the one-fold d-cone)",
+                rep.lifted_regions, rep.settings.separation
+            );
+        }
         if scene.lattice.half_angle.is_some() && rep.lifted_regions > 0 {
             eprintln!(
                 "warning: this c-cone has buckled — the sheet lifts off the ring in {} places — so the \
