@@ -37,8 +37,8 @@ fn ccone_peak_ratio(rings: usize) -> f64 {
 
 #[test]
 fn ccone_rim_peak_approaches_the_analytic_solution_under_refinement() {
-    // F = 2e-6 ≈ 0.6 F_d: at F_d (3.4e-6) the coarse c-cone buckles and the axisymmetric
-    // theory no longer applies (see configs/ccone-small.toml).
+    // F = 2e-6 ≈ 0.5 F_d: at 3.4e-6 ≈ 0.8 F_d the coarse c-cone buckles and the
+    // axisymmetric theory no longer applies (see configs/ccone-small.toml).
     let coarse = ccone_peak_ratio(36);
     let fine = ccone_peak_ratio(64);
     for q in [coarse, fine] {

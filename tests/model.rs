@@ -270,7 +270,10 @@ fn ccone_seam_joined_at_its_initial_cone_has_zero_stretching() {
 
 #[test]
 fn paper_lattice_has_67951_points_and_the_reported_density_ratios() {
-    let cfg = thinsheet::config::SceneConfig::from_file(std::path::Path::new("configs/dcone-paper.toml")).unwrap();
+    let mut cfg = thinsheet::config::SceneConfig::from_file(std::path::Path::new("configs/dcone-paper.toml")).unwrap();
+    // The shipped scene starts from a folded cone; its lattice at rest must be stress-free.
+    cfg.initial.shape = thinsheet::config::InitialShape::Flat;
+    (cfg.initial.fold, cfg.initial.perturb) = (None, 0.0);
     let s = thinsheet::scene::Scene::build(&cfg);
     assert_eq!(s.resolved.n_points, 67_951);
     let (e, _) = eval(&s.model, &s.initial);

@@ -2,7 +2,7 @@
 //! the rim values of C_rr and C_θθ and their ratio, the rim width b (FWHM of the C_rr
 //! peak) and depth d, for d-cones and c-cones.
 
-use super::curvature::{analyze, TriangleCurvature};
+use super::curvature::analyze;
 use crate::backend::cpu_eval::triangle_tensors;
 use crate::config::SceneConfig;
 use crate::scene::Scene;
@@ -50,12 +50,14 @@ pub struct RimReport {
     pub sector_centers: Vec<f64>,
     /// Material radius of the rim contact (R, or R/sin θ₀ for c-cones).
     pub rim_material_radius: f64,
-    /// Mean of the four largest C_rr near the peak (signed as the peak), the mean of their
-    /// C_θθ, and |C_rr/C_θθ|.
+    /// Per sector, the mean of the four largest C_rr near the peak (signed as the peak) and
+    /// of their C_θθ (§II), averaged over the sectors; and |C_rr/C_θθ| of those averages.
     pub c_rr_rim: f64,
     pub c_tt_rim: f64,
     pub ratio: f64,
-    /// Material radius of the peak and the FWHM b of the C_rr peak.
+    /// |C_rr/C_θθ| of each sector on its own (their spread is the sector uncertainty, §II).
+    pub sector_ratios: Vec<f64>,
+    /// Material radius of the peak and the FWHM b of the C_rr peak (sector means).
     pub peak_radius: f64,
     pub width_b: f64,
     /// Largest deviation d of the meridian from the straight line through its flanks.
@@ -127,6 +129,46 @@ pub fn buckled_region(x: &[f64], rim: f64, max_bins: usize) -> Option<Buckle> {
     lifted_regions(x, rim, max_bins).into_iter().next()
 }
 
+/// The rim peak of one sector's radially ordered profile.
+struct SectorPeak {
+    c_rr: f64,
+    c_tt: f64,
+    radius: f64,
+    fwhm: f64,
+}
+
+/// The extremum of C_rr within 0.25 R of the rim, the means of the four largest C_rr there
+/// (signed as the peak) and of their C_θθ, and the FWHM of the peak.
+fn sector_peak(profile: &[[f64; 3]], r_rim: f64, rim: f64) -> Result<SectorPeak, String> {
+    let near: Vec<usize> = (0..profile.len()).filter(|&i| (profile[i][0] - r_rim).abs() < 0.25 * rim).collect();
+    let Some(&ipk) = near.iter().max_by(|&&a, &&b| profile[a][1].abs().total_cmp(&profile[b][1].abs())) else {
+        return Err("no profile triangles near the rim".into());
+    };
+    let sign = profile[ipk][1].signum();
+    let mut order = near.clone();
+    order.sort_by(|&a, &b| (sign * profile[b][1]).total_cmp(&(sign * profile[a][1])));
+    let top: Vec<usize> = order.into_iter().take(4).collect();
+    let c_rr = top.iter().map(|&i| profile[i][1]).sum::<f64>() / top.len() as f64;
+    let c_tt = top.iter().map(|&i| profile[i][2]).sum::<f64>() / top.len() as f64;
+    let half = 0.5 * sign * profile[ipk][1];
+    let crossing = |dir: isize| -> f64 {
+        let mut i = ipk as isize;
+        loop {
+            let j = i + dir;
+            if j < 0 || j as usize >= profile.len() {
+                return profile[i as usize][0];
+            }
+            let (a, b) = (profile[i as usize], profile[j as usize]);
+            if sign * b[1] < half {
+                let t = (sign * a[1] - half) / (sign * a[1] - sign * b[1]);
+                return a[0] + t * (b[0] - a[0]);
+            }
+            i = j;
+        }
+    };
+    Ok(SectorPeak { c_rr, c_tt, radius: profile[ipk][0], fwhm: crossing(1) - crossing(-1) })
+}
+
 fn angle_diff(a: f64, b: f64) -> f64 {
     (a - b + PI).rem_euclid(TAU) - PI
 }
@@ -167,55 +209,36 @@ pub fn report(
     if centers.is_empty() {
         centers.push(base);
     }
-    // Profile: (r, C_rr, C_θθ) of triangles in the sectors, by radius.
-    let mut prof: Vec<&TriangleCurvature> = tri
-        .iter()
-        .enumerate()
-        .filter(|(t, tc)| {
-            scene.model.bend_area[*t] > 0.0
-                && centers.iter().any(|&c| angle_diff(tc.theta, c).abs() <= 0.5 * settings.sector_width)
-        })
-        .map(|(_, tc)| tc)
-        .collect();
-    prof.sort_by(|a, b| a.r.partial_cmp(&b.r).unwrap());
-    if prof.len() < 8 {
+    // Profile: (r, C_rr, C_θθ) of the triangles of each sector, by radius.
+    let sector_profile = |c: f64| -> Vec<[f64; 3]> {
+        let mut p: Vec<[f64; 3]> = tri
+            .iter()
+            .enumerate()
+            .filter(|(t, tc)| {
+                scene.model.bend_area[*t] > 0.0 && angle_diff(tc.theta, c).abs() <= 0.5 * settings.sector_width
+            })
+            .map(|(_, tc)| [tc.r, tc.c_rr, tc.c_tt])
+            .collect();
+        p.sort_by(|a, b| a[0].total_cmp(&b[0]));
+        p
+    };
+    let sectors: Vec<Vec<[f64; 3]>> = centers.iter().map(|&c| sector_profile(c)).collect();
+    let fewest = sectors.iter().map(|p| p.len()).min().unwrap_or(0);
+    if fewest < 8 {
         return Err(format!(
-            "only {} triangles in the profile sector: the lattice is too coarse for a sector of {} rad",
-            prof.len(),
+            "only {fewest} triangles in a profile sector: the lattice is too coarse for a sector of {} rad",
             settings.sector_width
         ));
     }
-    let profile: Vec<[f64; 3]> = prof.iter().map(|t| [t.r, t.c_rr, t.c_tt]).collect();
-    // Rim peak: the extremum of C_rr within 0.25 R of the rim.
-    let near: Vec<usize> = (0..profile.len()).filter(|&i| (profile[i][0] - r_rim).abs() < 0.25 * rim).collect();
-    if near.is_empty() {
-        return Err("no profile triangles near the rim".into());
-    }
-    let ipk = *near.iter().max_by(|&&a, &&b| profile[a][1].abs().partial_cmp(&profile[b][1].abs()).unwrap()).unwrap();
-    let sign = profile[ipk][1].signum();
-    let mut order = near.clone();
-    order.sort_by(|&a, &b| (sign * profile[b][1]).partial_cmp(&(sign * profile[a][1])).unwrap());
-    let top: Vec<usize> = order.into_iter().take(4).collect();
-    let c_rr = top.iter().map(|&i| profile[i][1]).sum::<f64>() / top.len() as f64;
-    let c_tt = top.iter().map(|&i| profile[i][2]).sum::<f64>() / top.len() as f64;
-    // FWHM of the peak, on the radially ordered profile.
-    let half = 0.5 * sign * profile[ipk][1];
-    let crossing = |dir: isize| -> f64 {
-        let mut i = ipk as isize;
-        loop {
-            let j = i + dir;
-            if j < 0 || j as usize >= profile.len() {
-                return profile[i as usize][0];
-            }
-            let (a, b) = (profile[i as usize], profile[j as usize]);
-            if sign * b[1] < half {
-                let t = (sign * a[1] - half) / (sign * a[1] - sign * b[1]);
-                return a[0] + t * (b[0] - a[0]);
-            }
-            i = j;
-        }
-    };
-    let b = crossing(1) - crossing(-1);
+    // Rim values per sector (§II: the four largest C_rr near the peak and their C_θθ),
+    // averaged over the sectors as the paper suggests; the spread is their uncertainty.
+    let peaks: Vec<SectorPeak> = sectors.iter().map(|p| sector_peak(p, r_rim, rim)).collect::<Result<_, _>>()?;
+    let n = peaks.len() as f64;
+    let mean = |f: &dyn Fn(&SectorPeak) -> f64| peaks.iter().map(f).sum::<f64>() / n;
+    let (c_rr, c_tt, rp, b) = (mean(&|p| p.c_rr), mean(&|p| p.c_tt), mean(&|p| p.radius), mean(&|p| p.fwhm));
+    let ratios: Vec<f64> = peaks.iter().map(|p| (p.c_rr / p.c_tt).abs()).collect();
+    let mut profile: Vec<[f64; 3]> = sectors.concat();
+    profile.sort_by(|a, b| a[0].total_cmp(&b[0]));
     // Depth: deviation of the meridian (ρ, z) in the sector from the straight line fitted
     // to its flanks 3b–6b either side of the peak.
     let mut mer: Vec<(f64, f64, f64)> = Vec::new(); // (r, rho, z)
@@ -227,7 +250,6 @@ pub fn report(
             mer.push((r, (q[0] * q[0] + q[1] * q[1]).sqrt(), q[2]));
         }
     }
-    let rp = profile[ipk][0];
     let flank: Vec<&(f64, f64, f64)> =
         mer.iter().filter(|m| ((m.0 - rp).abs() >= 3.0 * b) && ((m.0 - rp).abs() <= 6.0 * b)).collect();
     let depth = if flank.len() >= 2 {
@@ -264,6 +286,7 @@ pub fn report(
         c_rr_rim: c_rr,
         c_tt_rim: c_tt,
         ratio: (c_rr / c_tt).abs(),
+        sector_ratios: ratios,
         peak_radius: rp,
         width_b: b,
         depth_d: depth,
