@@ -235,7 +235,7 @@ fn restore<B: Backend>(b: &mut B, m: &mut Minimizer, ck: &Checkpoint, path: &Pat
     if let Some(gn) = m.gauss_newton_mut() {
         let g = &sc["gauss_newton"];
         if let Some(it) = g["at_iteration"].as_u64() {
-            gn.factor(b.model(), get("x_pre")?, it);
+            gn.factor(b.model(), get("x_pre")?, it).map_err(|e| bad(&e))?;
         }
         // The rebuild is not counted: the stats continue the interrupted run's.
         gn.stats = serde_json::from_value(g["stats"].clone()).map_err(|e| bad(&e.to_string()))?;
@@ -378,7 +378,9 @@ pub fn run_with<B: Backend>(
         }
         if p.failed || !p.eval.energy.is_finite() {
             stop_reason = if p.eval.energy.is_finite() {
-                "minimizer failed: no descent step found / persistent uphill motion".to_string()
+                m.gauss_newton()
+                    .and_then(|gn| gn.failure.clone())
+                    .unwrap_or_else(|| "minimizer failed: no descent step found / persistent uphill motion".to_string())
             } else {
                 "diverged: the energy became non-finite (time step too large?)".to_string()
             };

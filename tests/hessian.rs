@@ -94,7 +94,7 @@ fn the_factor_solves_the_shifted_system() {
     let s = scene(&dcone(8, 0.03, ""));
     let x = jiggle(&s.model, &s.loaded(s.initial.clone()), 0.3, 3);
     let mut gn = GaussNewton::new(&s.model, 10);
-    gn.factor(&s.model, &x, 0);
+    gn.factor(&s.model, &x, 0).unwrap();
     let p = HessianPattern::new(&s.model);
     let mut h = p.assemble(&s.model, &x);
     // P = H + μ diag(H) (the diagonal entry leads each column of the lower triangle).
@@ -110,4 +110,15 @@ fn the_factor_solves_the_shifted_system() {
     let rel = norm(&err) / norm(&r);
     assert!(rel < 1e-6, "|P P⁻¹ r − r| / |r| = {rel:e}");
     assert_eq!(gn.stats.factorizations, 1);
+}
+
+#[test]
+fn a_non_finite_state_fails_the_factorization_with_a_reason_not_a_panic() {
+    let s = scene(&dcone(6, 0.03, ""));
+    let mut x = s.loaded(s.initial.clone());
+    x[3 * 5 + 2] = f64::NAN;
+    let mut gn = GaussNewton::new(&s.model, 10);
+    let e = gn.factor(&s.model, &x, 40).unwrap_err();
+    assert!(e.contains("iteration 40") && e.contains("non-finite"), "{e}");
+    assert_eq!(gn.failure.as_deref(), Some(e.as_str()));
 }

@@ -91,7 +91,10 @@ impl LbfgsState {
                 p.converged = true;
                 break;
             }
-            self.pre.refresh(b, self.x, self.s.iteration);
+            if self.pre.refresh(b, self.x, self.s.iteration).is_err() {
+                p.failed = true; // the reason is kept in the preconditioner
+                break;
+            }
             self.direction(b);
             let mut slope0 = b.dot(self.g, self.d);
             #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must count as "not descent"

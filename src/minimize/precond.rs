@@ -63,6 +63,8 @@ pub struct GaussNewton {
     pub at_iteration: Option<u64>,
     pub at_x: Vec<f64>,
     pub stats: FactorStats,
+    /// Why the last factorization failed (the run reports it as its stop reason).
+    pub failure: Option<String>,
 }
 
 impl GaussNewton {
@@ -79,11 +81,13 @@ impl GaussNewton {
             at_iteration: None,
             at_x: Vec::new(),
             stats: FactorStats { nnz, ..Default::default() },
+            failure: None,
         }
     }
 
     /// Assemble H at x and factor H + μ·diag(H) for the smallest μ ≥ SHIFT that works.
-    pub fn factor(&mut self, m: &Model, x: &[f64], iteration: u64) {
+    /// Fails only if no μ ≤ 1 does, which for a PSD H means non-finite entries.
+    pub fn factor(&mut self, m: &Model, x: &[f64], iteration: u64) -> Result<(), String> {
         let t = Instant::now();
         let h = self.pattern.assemble(m, x);
         self.stats.assembly_seconds += t.elapsed().as_secs_f64();
@@ -101,7 +105,14 @@ impl GaussNewton {
                 // H is PSD, so H + μ diag(H) is definite for any μ > 0 in exact arithmetic;
                 // rounding is all a retry has to overcome, and μ = 1 always does.
                 Err(_) if mu < 1.0 => mu *= 100.0,
-                Err(e) => panic!("Cholesky of H + diag(H) failed: {e:?}"),
+                Err(e) => {
+                    let bad = h.iter().filter(|v| !v.is_finite()).count();
+                    self.failure = Some(format!(
+                        "Gauss–Newton preconditioner: Cholesky of H + diag(H) failed at iteration {iteration} \
+                         ({e:?}; {bad} non-finite entries in H)"
+                    ));
+                    return Err(self.failure.clone().unwrap());
+                }
             }
         };
         self.stats.max_shift = self.stats.max_shift.max(mu);
@@ -110,6 +121,7 @@ impl GaussNewton {
         self.stats.factorizations += 1;
         self.at_iteration = Some(iteration);
         self.at_x = x.to_vec();
+        Ok(())
     }
 
     /// v ← P⁻¹ v.
@@ -159,13 +171,14 @@ impl Preconditioner {
     }
 
     /// Refactor at x if this iteration is due (a no-op for the diagonal).
-    pub fn refresh<B: Backend>(&mut self, b: &mut B, x: Vector, iteration: u64) {
+    pub fn refresh<B: Backend>(&mut self, b: &mut B, x: Vector, iteration: u64) -> Result<(), String> {
         if let Preconditioner::GaussNewton(gn) = self {
             if gn.is_due(iteration) {
                 let xh = b.download(x);
-                gn.factor(b.model(), &xh, iteration);
+                return gn.factor(b.model(), &xh, iteration);
             }
         }
+        Ok(())
     }
 
     pub fn stats(&self) -> Option<FactorStats> {
