@@ -103,7 +103,7 @@ impl GaussNewton {
             match Llt::try_new_with_symbolic(self.symbolic.clone(), mat.as_ref(), Side::Lower) {
                 Ok(l) => break l,
                 // H is PSD, so H + μ diag(H) is definite for any μ > 0 in exact arithmetic;
-                // rounding is all a retry has to overcome, and μ = 1 always does.
+                // rounding is all a retry has to overcome. Past μ = 1, H is not finite.
                 Err(_) if mu < 1.0 => mu *= 100.0,
                 Err(e) => {
                     let bad = h.iter().filter(|v| !v.is_finite()).count();
