@@ -4,29 +4,12 @@
 // `update_scalars`) line by line: failure of the previous step, convergence, the power
 // test with its Δt/α updates, the uphill flag, and the n_neg_max stop. When the run
 // stops, `active` drops to 0 and every later kernel of the recorded batch returns at once.
-// `fire_finish` is the check after the last recorded iteration.
+// `fire_finish` is the check after the last recorded iteration. `reduce_norms` comes from
+// reduce_partials.wgsl.
 
 @group(0) @binding(0) var<uniform> dims: Dims;
 @group(0) @binding(1) var<storage, read_write> fire: Fire;
 @group(0) @binding(2) var<storage, read> part: array<acc>;
-
-fn reduce_norms(lid: u32) {
-    var s0 = acc(0.0);
-    var s1 = acc(0.0);
-    var s2 = acc(0.0);
-    var s3 = acc(0.0);
-    for (var j = lid; j < dims.n_wg_pts; j = j + WG) {
-        s0 = max(s0, part[4u * j]);
-        s1 = s1 + part[4u * j + 1u];
-        s2 = s2 + part[4u * j + 2u];
-        s3 = s3 + part[4u * j + 3u];
-    }
-    red[lid] = s0;
-    red[WG + lid] = s1;
-    red[2u * WG + lid] = s2;
-    red[3u * WG + lid] = s3;
-    tree_reduce(lid, 4u, 1u);
-}
 
 // Forces of the latest evaluation; false if that step produced a non-finite state.
 fn store_norms_and_check() -> bool {

@@ -309,7 +309,8 @@ fn builtin_calls(src: &str) -> Vec<String> {
 #[test]
 fn shaders_call_only_exactly_rounded_builtins() {
     for (file, src) in kernels::SHADER_FILES {
-        let mut all = String::from(kernels::COMMON);
+        // Every file with the shared snippets a kernel may be assembled with.
+        let mut all = format!("{}\n{}\n", kernels::COMMON, kernels::REDUCE_PARTIALS);
         all.push_str(src);
         for call in builtin_calls(&all) {
             assert!(

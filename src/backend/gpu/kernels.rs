@@ -37,10 +37,15 @@ pub enum Kernel {
 }
 
 pub const COMMON: &str = include_str!("../../../shaders/common.wgsl");
+/// The partials reduction of `reduce4` and `fire_scalars`: it reads their bindings, so it is
+/// appended to those kernels only.
+pub const REDUCE_PARTIALS: &str = include_str!("../../../shaders/reduce_partials.wgsl");
+const USES_PARTIALS: [&str; 2] = ["reduce4.wgsl", "fire_scalars.wgsl"];
 
 /// (file name, source) of every shader file.
 pub const SHADER_FILES: &[(&str, &str)] = &[
     ("common.wgsl", COMMON),
+    ("reduce_partials.wgsl", REDUCE_PARTIALS),
     ("edge.wgsl", include_str!("../../../shaders/edge.wgsl")),
     ("triangle.wgsl", include_str!("../../../shaders/triangle.wgsl")),
     ("edge_gather.wgsl", include_str!("../../../shaders/edge_gather.wgsl")),
@@ -144,7 +149,8 @@ pub fn header(real: Precision, acc: Precision) -> String {
 /// Complete WGSL source of `kernel` for the (real, acc) variant.
 pub fn source(kernel: Kernel, real: Precision, acc: Precision) -> String {
     let (f, _) = kernel.file_and_entry();
-    format!("{}\n{}\n{}", header(real, acc), COMMON, file(f))
+    let partials = if USES_PARTIALS.contains(&f) { REDUCE_PARTIALS } else { "" };
+    format!("{}\n{}\n{}\n{}", header(real, acc), COMMON, partials, file(f))
 }
 
 /// The (real, acc) variants an adapter with or without SHADER_F64 can run.
