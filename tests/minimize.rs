@@ -3,7 +3,6 @@
 
 mod common;
 use common::*;
-use std::process::Command;
 use thinsheet::minimize::precond::PreconditionerKind;
 use thinsheet::minimize::Method;
 use thinsheet::run::{run, RunOptions, Status};
@@ -89,10 +88,6 @@ fn a_run_stopped_and_resumed_reaches_the_uninterrupted_state() {
     }
 }
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_thinsheet"))
-}
-
 fn write_scene(dir: &std::path::Path, text: &str) -> std::path::PathBuf {
     let p = dir.join("scene.toml");
     std::fs::write(&p, text).unwrap();
@@ -104,10 +99,7 @@ fn damaged_or_foreign_checkpoints_give_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
-    let st = bin()
-        .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--max-iters", "50"])
-        .status()
-        .unwrap();
+    let st = run_command(&cfg, &out).args(["--max-iters", "50"]).status().unwrap();
     assert_eq!(st.code(), Some(3), "a run stopped by its iteration limit exits 3 (not converged)");
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(summary.contains("\"converged\": false") && summary.contains("not-converged"));
@@ -115,10 +107,7 @@ fn damaged_or_foreign_checkpoints_give_clear_errors() {
     let mut bytes = std::fs::read(&ck).unwrap();
     // Another scene: a different thickness.
     let other = write_scene(dir.path(), &dcone(6, 0.02, ""));
-    let o = bin()
-        .args(["run", other.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"])
-        .output()
-        .unwrap();
+    let o = run_command(&other, &out).args(["--resume"]).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("different scene"), "{}", String::from_utf8_lossy(&o.stderr));
     // A flipped byte.
@@ -126,10 +115,7 @@ fn damaged_or_foreign_checkpoints_give_clear_errors() {
     bytes[k] ^= 0x5a;
     std::fs::write(&ck, &bytes).unwrap();
     let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
-    let o = bin()
-        .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"])
-        .output()
-        .unwrap();
+    let o = run_command(&cfg, &out).args(["--resume"]).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("damaged") && !err.contains("panicked"), "{err}");
@@ -142,11 +128,7 @@ fn sigkill_at_any_moment_leaves_a_valid_checkpoint() {
     let text = format!("{}\n[solver]\ncheckpoint_iters = 20\n", dcone(12, 0.03, ""));
     let cfg = write_scene(dir.path(), &text);
     for delay_ms in [300u64, 700, 1100] {
-        let mut child = bin()
-            .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"])
-            .stdout(std::process::Stdio::null())
-            .spawn()
-            .unwrap();
+        let mut child = run_command(&cfg, &out).args(["--resume"]).stdout(std::process::Stdio::null()).spawn().unwrap();
         std::thread::sleep(std::time::Duration::from_millis(delay_ms));
         child.kill().unwrap(); // SIGKILL
         child.wait().unwrap();
@@ -156,10 +138,7 @@ fn sigkill_at_any_moment_leaves_a_valid_checkpoint() {
         }
     }
     // And the run can be finished from there.
-    let st = bin()
-        .args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--resume"])
-        .status()
-        .unwrap();
+    let st = run_command(&cfg, &out).args(["--resume"]).status().unwrap();
     assert_eq!(st.code(), Some(0));
 }
 
@@ -168,20 +147,7 @@ fn an_absurd_time_step_is_reported_as_divergence_without_nan_outputs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
-    let o = bin()
-        .args([
-            "run",
-            cfg.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-            "--dt0",
-            "1e12",
-            "--max-step",
-            "1e12",
-        ])
-        .output()
-        .unwrap();
+    let o = run_command(&cfg, &out).args(["--dt0", "1e12", "--max-step", "1e12"]).output().unwrap();
     assert_eq!(o.status.code(), Some(4), "{}", String::from_utf8_lossy(&o.stdout));
     assert!(String::from_utf8_lossy(&o.stdout).contains("DIVERGED"));
     for f in std::fs::read_dir(&out).unwrap() {
@@ -203,22 +169,8 @@ fn stability_checks_report_the_distance_between_minima() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
-    let st = bin()
-        .args([
-            "run",
-            cfg.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-            "--method",
-            "lbfgs",
-            "--perturb",
-            "0.05",
-            "--seed",
-            "3",
-            "--starts",
-            "1",
-        ])
+    let st = run_command(&cfg, &out)
+        .args(["--method", "lbfgs", "--perturb", "0.05", "--seed", "3", "--starts", "1"])
         .status()
         .unwrap();
     assert_eq!(st.code(), Some(0));

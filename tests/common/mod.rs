@@ -7,6 +7,15 @@ use thinsheet::config::SceneConfig;
 use thinsheet::model::Model;
 use thinsheet::scene::Scene;
 
+/// `thinsheet run CONFIG --out OUT --quiet`, ready for more arguments; the GPU backend is
+/// Vulkan unless WGPU_BACKEND says otherwise (lavapipe in CI).
+pub fn run_command(cfg: &std::path::Path, out: &std::path::Path) -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_thinsheet"));
+    c.env("WGPU_BACKEND", std::env::var("WGPU_BACKEND").unwrap_or_else(|_| "vulkan".into()));
+    c.args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+    c
+}
+
 pub fn scene(text: &str) -> Scene {
     Scene::build(&SceneConfig::from_toml(text, "test.toml").unwrap_or_else(|e| panic!("{e}")))
 }
