@@ -2,7 +2,7 @@
 
 use crate::backend::Precision;
 use crate::config::{ConfigError, SceneConfig, DEFAULT_SCENE_NAME};
-use crate::minimize::{precond::PreconditionerKind, Method};
+use crate::config::{solver_pair_ok, Method, PreconditionerKind};
 use crate::run::{BackendChoice, RunOptions, Status};
 use crate::scene::Scene;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -238,10 +238,16 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             let scene = Scene::build(&cfg);
             let mut opts = RunOptions::for_scene(out.clone(), &cfg.solver);
             opts.method = method.unwrap_or(opts.method);
-            opts.preconditioner = preconditioner.unwrap_or(opts.preconditioner);
+            opts.preconditioner = match (preconditioner, method) {
+                (Some(p), _) => p,
+                // `--method` other than lbfgs on a scene whose L-BFGS preconditioner is set:
+                // the scene's choice belongs to the method the flag replaced.
+                (None, Some(m)) if !solver_pair_ok(m, opts.preconditioner) => PreconditionerKind::Diagonal,
+                (None, _) => opts.preconditioner,
+            };
             opts.refresh_iters = refresh_iters.map(|n| n as u64).unwrap_or(opts.refresh_iters);
             let (method, preconditioner) = (opts.method, opts.preconditioner);
-            if preconditioner == PreconditionerKind::GaussNewton && method != Method::Lbfgs {
+            if !solver_pair_ok(method, preconditioner) {
                 return Err(fail(
                     EXIT_BAD_INPUT,
                     format!("--preconditioner gauss-newton needs --method lbfgs (method is {})", method.name()),

@@ -14,6 +14,57 @@ use std::path::{Path, PathBuf};
 pub const DEFAULT_SCENE: &str = include_str!("../configs/dcone.toml");
 pub const DEFAULT_SCENE_NAME: &str = "configs/dcone.toml (embedded default)";
 
+/// Minimizers a scene or `run --method` can name (src/minimize/ has one file each).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    Fire,
+    Cg,
+    Lbfgs,
+    /// Newton's method on the exact Hessian (shifted sparse Cholesky, line search).
+    Newton,
+}
+
+impl Method {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Fire => "fire",
+            Method::Cg => "cg",
+            Method::Lbfgs => "lbfgs",
+            Method::Newton => "newton",
+        }
+    }
+}
+
+/// L-BFGS's initial inverse Hessian.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum PreconditionerKind {
+    /// Inverse diagonal stiffness per point (model::diagonal_stiffness).
+    Diagonal,
+    /// Factorized Gauss–Newton Hessian (stretching + bending + wall).
+    GaussNewton,
+}
+
+impl PreconditionerKind {
+    pub fn name(&self) -> &'static str {
+        match self {
+            PreconditionerKind::Diagonal => "diagonal",
+            PreconditionerKind::GaussNewton => "gauss-newton",
+        }
+    }
+}
+
+/// Iterations between refactorizations of the Gauss–Newton preconditioner.
+pub const DEFAULT_REFRESH_ITERS: u64 = 10;
+
+/// The one rule that ties the preconditioner to the method (the Gauss–Newton factor is
+/// L-BFGS's initial inverse Hessian), checked for scene files and again after `run`'s flags
+/// have overridden them; each caller names the rule in its own vocabulary (field or flag).
+pub fn solver_pair_ok(method: Method, pre: PreconditionerKind) -> bool {
+    pre != PreconditionerKind::GaussNewton || method == Method::Lbfgs
+}
+
 /// A bad input: which file, which field, which rule.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConfigError {
@@ -228,11 +279,11 @@ fn default_fold_width() -> f64 {
 pub struct SolverConfig {
     /// Minimizer (the `run --method` flag overrides it); default FIRE.
     #[serde(default)]
-    pub method: Option<crate::minimize::Method>,
+    pub method: Option<Method>,
     /// L-BFGS's preconditioner: "diagonal" (default) or "gauss-newton" (the factorized
     /// Gauss–Newton Hessian, for ultra-thin sheets; CPU-side sparse Cholesky).
     #[serde(default = "default_preconditioner")]
-    pub preconditioner: crate::minimize::precond::PreconditionerKind,
+    pub preconditioner: PreconditionerKind,
     /// Iterations between refactorizations of the Gauss–Newton preconditioner.
     #[serde(default = "default_refresh_iters")]
     pub refresh_iters: usize,
@@ -259,11 +310,11 @@ pub struct SolverConfig {
     #[serde(default = "default_ckpt_secs")]
     pub checkpoint_seconds: f64,
 }
-fn default_preconditioner() -> crate::minimize::precond::PreconditionerKind {
-    crate::minimize::precond::PreconditionerKind::Diagonal
+fn default_preconditioner() -> PreconditionerKind {
+    PreconditionerKind::Diagonal
 }
 fn default_refresh_iters() -> usize {
-    crate::run::DEFAULT_REFRESH_ITERS as usize
+    DEFAULT_REFRESH_ITERS as usize
 }
 fn default_force_tol() -> f64 {
     1e-6
@@ -562,8 +613,7 @@ impl SceneConfig {
         if s.refresh_iters == 0 {
             return Err(err("solver.refresh_iters", "must be ≥ 1".into()));
         }
-        use crate::minimize::{precond::PreconditionerKind, Method};
-        if s.preconditioner == PreconditionerKind::GaussNewton && s.method.is_some_and(|m| m != Method::Lbfgs) {
+        if s.method.is_some_and(|m| !solver_pair_ok(m, s.preconditioner)) {
             return Err(err(
                 "solver.preconditioner",
                 "\"gauss-newton\" needs solver.method = \"lbfgs\" (it is L-BFGS's initial inverse Hessian)".into(),

@@ -7,6 +7,7 @@
 pub mod analysis;
 pub mod backend;
 pub mod bench;
+pub mod certificate;
 pub mod cli;
 pub mod config;
 pub mod io;
@@ -15,4 +16,5 @@ pub mod minimize;
 pub mod model;
 pub mod run;
 pub mod scene;
+pub mod sparse;
 pub mod stability;

@@ -1,12 +1,13 @@
 //! One relaxation: scene + backend + minimizer + checkpoints + outputs.
 
 use crate::backend::cpu::CpuBackend;
-use crate::backend::{Backend, BackendInfo, Eval, Vector};
+use crate::backend::{Backend, BackendInfo, Eval};
 use crate::config::{LoadingMode, SceneConfig};
+use crate::config::{Method, PreconditionerKind, DEFAULT_REFRESH_ITERS};
 use crate::io::checkpoint::{fnv1a, write_atomic, Checkpoint, Header};
+use crate::io::history::{write_history, HistoryRow};
 use crate::io::state::write_state;
-use crate::minimize::precond::{FactorStats, GaussNewton, PreconditionerKind};
-use crate::minimize::{fire, Method, Minimizer, Progress};
+use crate::minimize::{FactorStats, Progress, Setup, Solver};
 use crate::model::Energy;
 use crate::scene::{Resolved, Scene};
 use serde::{Deserialize, Serialize};
@@ -14,8 +15,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
-/// Iterations between refactorizations of the Gauss–Newton preconditioner.
-pub const DEFAULT_REFRESH_ITERS: u64 = 10;
 
 #[derive(Debug, Clone)]
 pub enum BackendChoice {
@@ -40,6 +39,10 @@ pub struct RunOptions {
     pub start: Option<Vec<f64>>,
     /// Write outputs (state.vtu, summary.json, convergence.csv, checkpoints).
     pub write: bool,
+    /// Certify a converged state (lowest eigenvalues of the exact Hessian), and how many
+    /// times to step along a negative mode and re-minimize when it is a saddle.
+    pub certify: bool,
+    pub escapes: u32,
 }
 
 impl RunOptions {
@@ -66,19 +69,10 @@ impl RunOptions {
             max_step: 0.1,
             start: None,
             write: true,
+            certify: true,
+            escapes: 0,
         }
     }
-}
-
-/// One row of convergence.csv.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-pub struct HistoryRow {
-    pub iteration: u64,
-    pub evaluations: u64,
-    pub seconds: f64,
-    pub energy: f64,
-    pub max_force: f64,
-    pub rms_force: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -96,10 +90,18 @@ pub struct Summary {
     pub status: Status,
     pub converged: bool,
     pub stop_reason: String,
+    pub stop: StopReason,
     pub method: String,
-    /// Cost of the Gauss–Newton preconditioner (absent for the diagonal one).
+    /// Cost of the sparse factorizations (Gauss–Newton preconditioner, Newton).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub preconditioner: Option<FactorStats>,
+    /// The stability certificate of the final state (converged runs; `--no-certify` skips it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<crate::certificate::Certificate>,
+    /// Saddles left along their negative mode and re-minimized.
+    pub escapes: u32,
+    /// Peak resident memory of the process (VmHWM), bytes.
+    pub peak_memory_bytes: Option<u64>,
     pub backend: BackendInfo,
     pub iterations: u64,
     pub evaluations: u64,
@@ -166,30 +168,33 @@ pub fn run(scene: &Scene, scene_name: &str, opts: &RunOptions) -> Result<RunResu
     }
 }
 
-/// Names of the vectors a checkpoint stores per method (the rest is recomputed from x).
-fn stored_vectors(m: &Minimizer) -> Vec<(String, Vector)> {
-    match m {
-        Minimizer::Fire(s) => vec![("x".into(), s.x), ("v".into(), s.v)],
-        Minimizer::Cg(s) => vec![("x".into(), s.x), ("d".into(), s.d)],
-        Minimizer::Lbfgs(s) => {
-            let mut v = vec![("x".into(), s.x)];
-            for i in 0..s.s.rho.len() {
-                v.push((format!("s{i}"), s.sv[i]));
-                v.push((format!("y{i}"), s.yv[i]));
-            }
-            v
-        }
-    }
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind", content = "detail")]
+pub enum StopReason {
+    Converged { force_tol: f64, rms_tol: f64 },
+    IterationLimit(usize),
+    EvaluationLimit(usize),
+    TimeLimit(f64),
+    /// The energy became non-finite.
+    Diverged,
+    /// The method could make no step (its own reason where it has one).
+    Failed(String),
 }
 
-fn scalars_json(m: &Minimizer) -> serde_json::Value {
-    match m {
-        Minimizer::Fire(s) => serde_json::json!({"fire": s.s, "params": s.params}),
-        Minimizer::Cg(s) => serde_json::json!({"cg": s.s}),
-        Minimizer::Lbfgs(s) => serde_json::json!({
-            "lbfgs": s.s,
-            "gauss_newton": m.gauss_newton().map(|gn| serde_json::json!({"at_iteration": gn.at_iteration, "stats": gn.stats})),
-        }),
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StopReason::Converged { force_tol, rms_tol } => write!(
+                f,
+                "converged: max force ≤ {force_tol:e} and RMS force ≤ {rms_tol:e} (× force scale)"
+            ),
+            StopReason::IterationLimit(n) => write!(f, "iteration limit {n} reached"),
+            StopReason::EvaluationLimit(n) => write!(f, "evaluation limit {n} reached"),
+            StopReason::TimeLimit(s) => write!(f, "time limit {s} s reached"),
+            StopReason::Diverged => f.write_str("diverged: the energy became non-finite (time step too large?)"),
+            StopReason::Failed(why) => f.write_str(why),
+        }
     }
 }
 
@@ -197,61 +202,16 @@ fn scalars_json(m: &Minimizer) -> serde_json::Value {
 struct RunBook {
     elapsed: f64,
     history: Vec<HistoryRow>,
-}
-
-fn restore<B: Backend>(b: &mut B, m: &mut Minimizer, ck: &Checkpoint, path: &Path) -> Result<(), RunError> {
-    let bad = |w: &str| RunError(format!("checkpoint {}: {w}", path.display()));
-    let get = |name: &str| ck.vector(name).ok_or_else(|| bad(&format!("lacks vector `{name}`")));
-    let sc = &ck.header.scalars;
-    match m {
-        Minimizer::Fire(s) => {
-            s.s = serde_json::from_value(sc["fire"].clone()).map_err(|e| bad(&e.to_string()))?;
-            s.params = serde_json::from_value(sc["params"].clone()).map_err(|e| bad(&e.to_string()))?;
-            b.upload(s.x, get("x")?);
-            b.upload(s.v, get("v")?);
-            s.last = b.evaluate(s.x, s.g);
-            s.fresh = true;
-        }
-        Minimizer::Cg(s) => {
-            s.s = serde_json::from_value(sc["cg"].clone()).map_err(|e| bad(&e.to_string()))?;
-            b.upload(s.x, get("x")?);
-            b.upload(s.d, get("d")?);
-            s.last = b.evaluate(s.x, s.g);
-            crate::minimize::cg::precondition(b, s.w, s.g, s.z);
-            s.s.gz = b.dot(s.g, s.z);
-            s.fresh = true;
-        }
-        Minimizer::Lbfgs(s) => {
-            s.s = serde_json::from_value(sc["lbfgs"].clone()).map_err(|e| bad(&e.to_string()))?;
-            b.upload(s.x, get("x")?);
-            for i in 0..s.s.rho.len() {
-                b.upload(s.sv[i], get(&format!("s{i}"))?);
-                b.upload(s.yv[i], get(&format!("y{i}"))?);
-            }
-            s.last = b.evaluate(s.x, s.g);
-            s.fresh = true;
-        }
-    }
-    if let Some(gn) = m.gauss_newton_mut() {
-        let g = &sc["gauss_newton"];
-        if let Some(it) = g["at_iteration"].as_u64() {
-            gn.factor(b.model(), get("x_pre")?, it).map_err(|e| bad(&e))?;
-        }
-        // The rebuild is not counted: the stats continue the interrupted run's.
-        gn.stats = serde_json::from_value(g["stats"].clone()).map_err(|e| bad(&e.to_string()))?;
-    }
-    Ok(())
-}
-
-pub fn write_history(path: &Path, rows: &[HistoryRow]) -> std::io::Result<()> {
-    let mut s = String::from("iteration,evaluations,seconds,energy,max_force,rms_force\n");
-    for r in rows {
-        s.push_str(&format!(
-            "{},{},{:.6},{:e},{:e},{:e}\n",
-            r.iteration, r.evaluations, r.seconds, r.energy, r.max_force, r.rms_force
-        ));
-    }
-    write_atomic(path, s.as_bytes())
+    /// Iterations and evaluations of the relaxations before the last escape from a saddle.
+    #[serde(default)]
+    escapes: u32,
+    #[serde(default)]
+    iteration_offset: u64,
+    #[serde(default)]
+    evaluation_offset: u64,
+    /// `elapsed` as the checkpoint this session resumed from recorded it.
+    #[serde(skip)]
+    elapsed_at_resume: f64,
 }
 
 pub fn run_with<B: Backend>(
@@ -265,6 +225,13 @@ pub fn run_with<B: Backend>(
     // The backend was built from this scene's model; read the host copy, not the backend's.
     let model = &scene.model;
     let n = b.len();
+    if !crate::config::solver_pair_ok(opts.method, opts.preconditioner) {
+        return Err(RunError(format!(
+            "preconditioner `{}` works with method lbfgs, not `{}`",
+            opts.preconditioner.name(),
+            opts.method.name()
+        )));
+    }
     if opts.write {
         std::fs::create_dir_all(&opts.out)
             .map_err(|e| RunError(format!("{}: cannot create output directory: {e}", opts.out.display())))?;
@@ -277,154 +244,95 @@ pub fn run_with<B: Backend>(
     let w: Vec<f64> = stiff.iter().flat_map(|&k| [1.0 / k; 3]).collect();
     let cap: Vec<f64> = spacing.iter().flat_map(|&s| [opts.max_step * s; 3]).collect();
     let min_spacing = spacing.iter().cloned().fold(f64::INFINITY, f64::min);
-    let (wv, capv, xv) = (b.alloc(), b.alloc(), b.alloc());
+    let (wv, capv) = (b.alloc(), b.alloc());
     b.upload(wv, &w);
     b.upload(capv, &cap);
-    let start = scene.loaded(opts.start.clone().unwrap_or_else(|| scene.initial.clone()));
-    assert_eq!(start.len(), n);
-    b.upload(xv, &start);
+    let mut start = scene.loaded(opts.start.clone().unwrap_or_else(|| scene.initial.clone()));
+    if start.len() != n {
+        return Err(RunError(format!("start state has {} values, the scene needs {n}", start.len())));
+    }
 
     let tol = (sol.force_tol * scene.resolved.force_scale, sol.rms_tol * scene.resolved.force_scale);
-    let gauss_newton = match (opts.preconditioner, opts.method) {
-        (PreconditionerKind::Diagonal, _) => None,
-        (PreconditionerKind::GaussNewton, Method::Lbfgs) => Some(Box::new(GaussNewton::new(model, opts.refresh_iters))),
-        (k, m) => {
-            return Err(RunError(format!("preconditioner `{}` works with method lbfgs, not `{}`", k.name(), m.name())))
-        }
-    };
-    let mut m = Minimizer::new(b, opts.method, xv, wv, capv, opts.max_step * min_spacing, tol, gauss_newton);
-    let label = m.label();
-    if let (Minimizer::Fire(s), Some(dt0)) = (&mut m, opts.dt0) {
-        s.params.dt0 = dt0;
-        s.s.dt = dt0;
-    }
+    // Newton's steps are exact, so it may move points further per trial (the line search
+    // still shortens a step that runs into the wall).
+    let max_move = opts.max_step * min_spacing * if opts.method == Method::Newton { 10.0 } else { 1.0 };
     let hash = scene_hash(cfg);
-    let mut book = RunBook { elapsed: 0.0, history: Vec::new() };
-    if opts.resume {
-        if ck_path.exists() {
-            let ck = Checkpoint::read(&ck_path).map_err(|e| RunError(e.to_string()))?;
-            if ck.header.scene_hash != hash {
-                return Err(RunError(format!(
-                    "checkpoint {}: was written for a different scene (hash {} ≠ {hash}); use another --out directory or drop --resume",
-                    ck_path.display(),
-                    ck.header.scene_hash
-                )));
-            }
-            if ck.header.method != label {
-                return Err(RunError(format!(
-                    "checkpoint {}: was written by method `{}`, not `{label}`",
-                    ck_path.display(),
-                    ck.header.method,
-                )));
-            }
-            if ck.header.n_values != n {
-                return Err(RunError(format!(
-                    "checkpoint {}: holds {} values, the scene needs {n}",
-                    ck_path.display(),
-                    ck.header.n_values
-                )));
-            }
-            restore(b, &mut m, &ck, &ck_path)?;
-            book = serde_json::from_value(ck.header.run.clone())
-                .map_err(|e| RunError(format!("checkpoint {}: {e}", ck_path.display())))?;
-        } else if !opts.quiet {
-            eprintln!("no checkpoint in {}: starting from the initial state", opts.out.display());
-        }
-    }
-
-    let batch = match opts.method {
-        Method::Fire => 200,
-        _ => 20,
+    let mut book = RunBook {
+        elapsed: 0.0,
+        history: Vec::new(),
+        escapes: 0,
+        iteration_offset: 0,
+        evaluation_offset: 0,
+        elapsed_at_resume: 0.0,
     };
+    let mut resume = opts.resume;
     let t0 = Instant::now();
-    let elapsed0 = book.elapsed;
-    let secs = |t0: &Instant| elapsed0 + t0.elapsed().as_secs_f64();
     let bar = progress_bar(opts.quiet, sol.max_iters as u64);
-    let it0 = m.iterations();
-    let mut last_ck_iter = it0;
-    let mut last_ck_time = Instant::now();
-    let mut p: Progress;
-    let stop_reason;
-    loop {
-        let left = sol.max_iters.saturating_sub(m.iterations() as usize);
-        p = m.steps(b, batch.min(left.max(1)), tol);
-        let it = m.iterations();
-        let row = HistoryRow {
-            iteration: it,
-            evaluations: m.evaluations(),
-            seconds: secs(&t0),
-            energy: p.eval.energy.total(),
-            max_force: p.max_force,
-            rms_force: p.rms_force,
+    // One relaxation per pass; a saddle that is escaped starts the next pass from beside it.
+    let (m, p, stop, certificate) = loop {
+        let xv = b.alloc();
+        b.upload(xv, &start);
+        let setup = Setup {
+            method: opts.method,
+            preconditioner: opts.preconditioner,
+            refresh_iters: opts.refresh_iters,
+            x: xv,
+            w: wv,
+            cap: capv,
+            max_move,
+            dt0: opts.dt0,
         };
-        if row.energy.is_finite() && row.max_force.is_finite() {
-            book.history.push(row);
+        let mut m = crate::minimize::build(b, setup).map_err(RunError)?;
+        if std::mem::take(&mut resume) {
+            if ck_path.exists() {
+                book = restore_checkpoint(b, m.as_mut(), &ck_path, &hash, n)?;
+            } else if !opts.quiet {
+                eprintln!("no checkpoint in {}: starting from the initial state", opts.out.display());
+            }
         }
-        if let Some(bar) = &bar {
-            bar.set_position(it);
-            let rate = (it - it0) as f64 / t0.elapsed().as_secs_f64().max(1e-9);
-            bar.set_message(format!(
-                "E {:.9e}  max|F|/scale {:.2e}  {:.0} it/s",
-                row.energy,
-                p.max_force / scene.resolved.force_scale,
-                rate
-            ));
+        let (p, stop) = relax(b, m.as_mut(), scene, opts, tol, &mut book, &t0, &bar, &hash, &ck_path)?;
+        let certificate = match (&stop, opts.certify) {
+            (StopReason::Converged { .. }, true) => {
+                let x = b.download(m.x());
+                match crate::certificate::certify(model, &x) {
+                    Ok(c) => Some(c),
+                    Err(e) => {
+                        if !opts.quiet {
+                            eprintln!("stability certificate skipped: {e}");
+                        }
+                        None
+                    }
+                }
+            }
+            _ => None,
+        };
+        let saddle = certificate.as_ref().and_then(|c| c.negative_mode.as_ref());
+        match saddle {
+            Some(mode) if book.escapes < opts.escapes => {
+                book.escapes += 1;
+                book.iteration_offset += m.iterations();
+                book.evaluation_offset += m.evaluations();
+                start = b.download(m.x());
+                crate::certificate::step_along(&mut start, mode, &spacing, &model.held, 0.5);
+                if !opts.quiet {
+                    eprintln!("saddle (lowest eigenvalue {:.3e}): escaping along its mode", certificate.as_ref().map(|c| c.lowest_eigenvalues[0]).unwrap_or(0.0));
+                }
+            }
+            _ => break (m, p, stop, certificate),
         }
-        if let Err(e) = b.health() {
-            return Err(RunError(format!(
-                "{e}; the last checkpoint in {} stays valid: rerun with --resume",
-                opts.out.display()
-            )));
-        }
-        if p.failed || !p.eval.energy.is_finite() {
-            stop_reason = if p.eval.energy.is_finite() {
-                m.gauss_newton()
-                    .and_then(|gn| gn.failure.clone())
-                    .unwrap_or_else(|| "minimizer failed: no descent step found / persistent uphill motion".to_string())
-            } else {
-                "diverged: the energy became non-finite (time step too large?)".to_string()
-            };
-            break;
-        }
-        if p.converged {
-            stop_reason =
-                format!("converged: max force ≤ {:e} and RMS force ≤ {:e} (× force scale)", sol.force_tol, sol.rms_tol);
-            break;
-        }
-        if it as usize >= sol.max_iters {
-            stop_reason = format!("iteration limit {} reached", sol.max_iters);
-            break;
-        }
-        if m.evaluations() as usize >= sol.max_evals {
-            stop_reason = format!("evaluation limit {} reached", sol.max_evals);
-            break;
-        }
-        if sol.max_seconds > 0.0 && secs(&t0) >= sol.max_seconds {
-            stop_reason = format!("time limit {} s reached", sol.max_seconds);
-            break;
-        }
-        let due_iter = sol.checkpoint_iters > 0 && it - last_ck_iter >= sol.checkpoint_iters as u64;
-        let due_time = last_ck_time.elapsed().as_secs_f64() >= sol.checkpoint_seconds;
-        if opts.write && (due_iter || due_time) {
-            book.elapsed = secs(&t0);
-            write_checkpoint(b, &m, &hash, &book, &ck_path)?;
-            write_history(&opts.out.join("convergence.csv"), &book.history).map_err(|e| RunError(e.to_string()))?;
-            last_ck_iter = it;
-            last_ck_time = Instant::now();
-        }
-    }
+    };
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
     let diverged = !p.eval.energy.is_finite() || !p.max_force.is_finite();
     let status = if diverged {
         Status::Diverged
-    } else if p.converged {
+    } else if matches!(stop, StopReason::Converged { .. }) {
         Status::Converged
     } else {
         Status::NotConverged
     };
-    book.elapsed = secs(&t0);
+    book.elapsed = book.elapsed_at_resume + t0.elapsed().as_secs_f64();
     let positions = b.download(m.x());
     let gradient = b.download(m.g());
     let rim = cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0);
@@ -436,12 +344,16 @@ pub fn run_with<B: Backend>(
         scene: scene_name.into(),
         status,
         converged: status == Status::Converged,
-        stop_reason,
-        method: label.clone(),
-        preconditioner: m.gauss_newton().map(|gn| gn.stats),
+        stop_reason: stop.to_string(),
+        stop,
+        method: m.label(),
+        preconditioner: m.factor_stats(),
+        certificate,
+        escapes: book.escapes,
+        peak_memory_bytes: peak_memory_bytes(),
         backend: b.info(),
-        iterations: m.iterations(),
-        evaluations: m.evaluations(),
+        iterations: book.iteration_offset + m.iterations(),
+        evaluations: book.evaluation_offset + m.evaluations(),
         host_device_syncs: b.syncs(),
         wall_seconds: book.elapsed,
         energy: p.eval.energy,
@@ -460,36 +372,146 @@ pub fn run_with<B: Backend>(
     if opts.write {
         // Only finite states are written: a diverged run keeps its last good checkpoint.
         if !diverged {
-            write_checkpoint(b, &m, &hash, &book, &ck_path)?;
+            write_checkpoint(b, m.as_ref(), &hash, &book, &ck_path)?;
             let extra = crate::analysis::cell_fields(scene, &positions);
             write_state(&opts.out.join("state.vtu"), &scene.lattice, model, &positions, Some(&gradient), &extra)
                 .map_err(|e| RunError(e.to_string()))?;
         }
         write_history(&opts.out.join("convergence.csv"), &book.history).map_err(|e| RunError(e.to_string()))?;
-        let js = serde_json::to_string_pretty(&summary).expect("summary serializes");
+        let js = serde_json::to_string_pretty(&summary).map_err(|e| RunError(e.to_string()))?;
         write_atomic(&opts.out.join("summary.json"), js.as_bytes()).map_err(|e| RunError(e.to_string()))?;
     }
     Ok(RunResult { summary, positions, gradient, history: book.history })
 }
 
+/// The executor's loop for one relaxation: batches of the solver's iterations, progress,
+/// limits and checkpoints.
+#[allow(clippy::too_many_arguments)] // the run's context, one call site
+fn relax<B: Backend>(
+    b: &mut B,
+    m: &mut dyn Solver<B>,
+    scene: &Scene,
+    opts: &RunOptions,
+    tol: (f64, f64),
+    book: &mut RunBook,
+    t0: &Instant,
+    bar: &Option<indicatif::ProgressBar>,
+    hash: &str,
+    ck_path: &Path,
+) -> Result<(Progress, StopReason), RunError> {
+    let sol = &scene.config.solver;
+    let secs = |book: &RunBook| book.elapsed_at_resume + t0.elapsed().as_secs_f64();
+    let batch = m.batch();
+    let it0 = m.iterations();
+    let mut last_ck_iter = it0;
+    let mut last_ck_time = Instant::now();
+    loop {
+        let done = book.iteration_offset + m.iterations();
+        let left = (sol.max_iters as u64).saturating_sub(done) as usize;
+        let p = m.steps(b, batch.min(left.max(1)), tol);
+        let it = book.iteration_offset + m.iterations();
+        let evals = book.evaluation_offset + m.evaluations();
+        let row = HistoryRow {
+            iteration: it,
+            evaluations: evals,
+            seconds: secs(book),
+            energy: p.eval.energy.total(),
+            max_force: p.max_force,
+            rms_force: p.rms_force,
+        };
+        if row.energy.is_finite() && row.max_force.is_finite() {
+            book.history.push(row);
+        }
+        if let Some(bar) = bar {
+            bar.set_position(it);
+            let rate = (m.iterations() - it0) as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+            bar.set_message(format!(
+                "E {:.9e}  max|F|/scale {:.2e}  {:.0} it/s",
+                row.energy,
+                p.max_force / scene.resolved.force_scale,
+                rate
+            ));
+        }
+        if let Err(e) = b.health() {
+            return Err(RunError(format!(
+                "{e}; the last checkpoint in {} stays valid: rerun with --resume",
+                opts.out.display()
+            )));
+        }
+        if !p.eval.energy.is_finite() {
+            return Ok((p, StopReason::Diverged));
+        }
+        if p.failed {
+            let why = m
+                .failure()
+                .unwrap_or_else(|| "minimizer failed: no descent step found / persistent uphill motion".to_string());
+            return Ok((p, StopReason::Failed(why)));
+        }
+        if p.converged {
+            return Ok((p, StopReason::Converged { force_tol: sol.force_tol, rms_tol: sol.rms_tol }));
+        }
+        if it as usize >= sol.max_iters {
+            return Ok((p, StopReason::IterationLimit(sol.max_iters)));
+        }
+        if evals as usize >= sol.max_evals {
+            return Ok((p, StopReason::EvaluationLimit(sol.max_evals)));
+        }
+        if sol.max_seconds > 0.0 && secs(book) >= sol.max_seconds {
+            return Ok((p, StopReason::TimeLimit(sol.max_seconds)));
+        }
+        let due_iter = sol.checkpoint_iters > 0 && m.iterations() - last_ck_iter >= sol.checkpoint_iters as u64;
+        let due_time = last_ck_time.elapsed().as_secs_f64() >= sol.checkpoint_seconds;
+        if opts.write && (due_iter || due_time) {
+            book.elapsed = secs(book);
+            write_checkpoint(b, m, hash, book, ck_path)?;
+            write_history(&opts.out.join("convergence.csv"), &book.history).map_err(|e| RunError(e.to_string()))?;
+            last_ck_iter = m.iterations();
+            last_ck_time = Instant::now();
+        }
+    }
+}
+
+fn restore_checkpoint<B: Backend>(
+    b: &mut B,
+    m: &mut dyn Solver<B>,
+    ck_path: &Path,
+    hash: &str,
+    n: usize,
+) -> Result<RunBook, RunError> {
+    let ck = Checkpoint::read(ck_path).map_err(|e| RunError(e.to_string()))?;
+    let bad = |w: String| RunError(format!("checkpoint {}: {w}", ck_path.display()));
+    if ck.header.scene_hash != hash {
+        return Err(bad(format!(
+            "was written for a different scene (hash {} ≠ {hash}); use another --out directory or drop --resume",
+            ck.header.scene_hash
+        )));
+    }
+    let label = m.label();
+    if ck.header.method != label {
+        return Err(bad(format!("was written by method `{}`, not `{label}`", ck.header.method)));
+    }
+    if ck.header.n_values != n {
+        return Err(bad(format!("holds {} values, the scene needs {n}", ck.header.n_values)));
+    }
+    let vector = |name: &str| ck.vector(name).map(|v| v.to_vec()).ok_or_else(|| format!("lacks vector `{name}`"));
+    m.restore(b, &vector, &ck.header.scalars).map_err(bad)?;
+    let mut book: RunBook = serde_json::from_value(ck.header.run.clone()).map_err(|e| bad(e.to_string()))?;
+    book.elapsed_at_resume = book.elapsed;
+    Ok(book)
+}
+
 fn write_checkpoint<B: Backend>(
     b: &mut B,
-    m: &Minimizer,
+    m: &dyn Solver<B>,
     hash: &str,
     book: &RunBook,
     path: &Path,
 ) -> Result<(), RunError> {
-    let vecs = stored_vectors(m);
-    let mut names: Vec<String> = vecs.iter().map(|(n, _)| n.clone()).collect();
-    let mut data: Vec<Vec<f64>> = vecs.iter().map(|(_, v)| b.download(*v)).collect();
-    // The Gauss–Newton factor is rebuilt on resume from the positions it was assembled at.
-    if let Some(gn) = m.gauss_newton().filter(|gn| !gn.at_x.is_empty()) {
-        names.push("x_pre".into());
-        data.push(gn.at_x.clone());
-    }
-    if data.iter().any(|v| v.iter().any(|x| !x.is_finite())) {
+    let saved = m.save(b);
+    if saved.vectors.iter().any(|(_, v)| v.iter().any(|x| !x.is_finite())) {
         return Ok(()); // never checkpoint a non-finite state
     }
+    let (names, data): (Vec<String>, Vec<Vec<f64>>) = saved.vectors.into_iter().unzip();
     let ck = Checkpoint {
         header: Header {
             version: env!("CARGO_PKG_VERSION").into(),
@@ -497,12 +519,19 @@ fn write_checkpoint<B: Backend>(
             method: m.label(),
             n_values: b.len(),
             vectors: names,
-            scalars: scalars_json(m),
-            run: serde_json::to_value(book).expect("serializes"),
+            scalars: saved.scalars,
+            run: serde_json::to_value(book).map_err(|e| RunError(e.to_string()))?,
         },
         vectors: data,
     };
     ck.write(path).map_err(|e| RunError(format!("checkpoint {}: cannot be written: {e}", path.display())))
+}
+
+/// Peak resident memory of this process (VmHWM in /proc/self/status), where the system has it.
+pub fn peak_memory_bytes() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let kb = s.lines().find(|l| l.starts_with("VmHWM:"))?.split_whitespace().nth(1)?.parse::<u64>().ok()?;
+    Some(kb * 1024)
 }
 
 fn progress_bar(quiet: bool, total: u64) -> Option<indicatif::ProgressBar> {
@@ -529,4 +558,4 @@ pub fn evaluate_state(scene: &Scene, x: &[f64]) -> (Eval, f64, f64, Vec<f64>) {
     (e, mx, rms, b.download(gv))
 }
 
-pub use fire::FireParams;
+pub use crate::minimize::fire::FireParams;

@@ -115,7 +115,7 @@ fn a_fold_start_relaxes_to_the_one_fold_dcone_on_its_axis() {
     let s = scene(&format!("{}fold = 0.2\n", dcone(12, 0.01, "")));
     let mut o = RunOptions::new(Default::default());
     o.write = false;
-    (o.method, o.preconditioner) = (Method::Lbfgs, thinsheet::minimize::precond::PreconditionerKind::GaussNewton);
+    (o.method, o.preconditioner) = (Method::Lbfgs, thinsheet::minimize::PreconditionerKind::GaussNewton);
     let r = run(&s, "test", &o).unwrap();
     assert_eq!(r.summary.status, Status::Converged, "{}", r.summary.stop_reason);
     let wide = RimSettings { sector_width: 0.3, ..Default::default() };

@@ -7,7 +7,7 @@ mod common;
 use common::scene;
 use thinsheet::analysis::rim::{report, RimSettings};
 use thinsheet::config::SceneConfig;
-use thinsheet::minimize::{precond::PreconditionerKind, Method};
+use thinsheet::minimize::{Method, PreconditionerKind};
 use thinsheet::run::{run, RunOptions, Status};
 
 fn ccone_peak_ratio(rings: usize) -> f64 {

@@ -98,7 +98,7 @@ fn fold_needs_a_disk_cone_start_and_a_sane_size() {
 #[test]
 fn solver_choices_are_checked() {
     let with = |solver: &str| format!("{GOOD}[solver]\n{solver}\n");
-    expect_error(&with("method = \"newton\""), "solver.method", "unknown variant");
+    expect_error(&with("method = \"bfgs\""), "solver.method", "unknown variant");
     expect_error(&with("preconditioner = \"ilu\""), "solver.preconditioner", "unknown variant");
     expect_error(
         &with("method = \"fire\"\npreconditioner = \"gauss-newton\""),

@@ -5,7 +5,7 @@
 mod common;
 use common::*;
 use thinsheet::minimize::precond::GaussNewton;
-use thinsheet::model::hessian::HessianPattern;
+use thinsheet::model::hessian::{HessianKind, HessianPattern};
 use thinsheet::model::Model;
 
 fn random_vector(m: &Model, seed: u64) -> Vec<f64> {
@@ -36,7 +36,7 @@ fn gauss_newton_is_the_exact_hessian_of_a_stress_free_flat_sheet() {
         "[lattice]\nkind = \"disk\"\nrings = 10\nside = 1.5\n[[lattice.density]]\nr = 0.5\nw = 0.2\ns = -0.02\n\
          [material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.05\n[loading]\nmode = \"none\"\n[initial]\nshape = \"flat\"\n",
     );
-    let p = HessianPattern::new(&s.model);
+    let p = HessianPattern::new(&s.model, HessianKind::GaussNewton);
     let h = p.assemble(&s.model, &s.initial);
     for seed in 1..4 {
         let v = random_vector(&s.model, seed);
@@ -59,7 +59,7 @@ fn gauss_newton_hessian_is_positive_semidefinite_on_deformed_sheets() {
     for text in [dcone(8, 0.03, ""), ccone(8, 0.01, 1e-4), dcone_force(8, 0.01, 1e-4)] {
         let s = scene(&text);
         let x = jiggle(&s.model, &s.loaded(s.initial.clone()), 0.3, 7);
-        let p = HessianPattern::new(&s.model);
+        let p = HessianPattern::new(&s.model, HessianKind::GaussNewton);
         let h = p.assemble(&s.model, &x);
         assert!(h.iter().all(|v| v.is_finite()));
         for seed in 1..20 {
@@ -93,9 +93,9 @@ fn wall_normal_stiffness_is_the_second_derivative_along_the_distance_gradient() 
 fn the_factor_solves_the_shifted_system() {
     let s = scene(&dcone(8, 0.03, ""));
     let x = jiggle(&s.model, &s.loaded(s.initial.clone()), 0.3, 3);
-    let mut gn = GaussNewton::new(&s.model, 10);
+    let mut gn = GaussNewton::new(&s.model, 10).unwrap();
     gn.factor(&s.model, &x, 0).unwrap();
-    let p = HessianPattern::new(&s.model);
+    let p = HessianPattern::new(&s.model, HessianKind::GaussNewton);
     let mut h = p.assemble(&s.model, &x);
     // P = H + μ diag(H) (the diagonal entry leads each column of the lower triangle).
     let mu = gn.stats.max_shift;
@@ -117,7 +117,7 @@ fn a_non_finite_state_fails_the_factorization_with_a_reason_not_a_panic() {
     let s = scene(&dcone(6, 0.03, ""));
     let mut x = s.loaded(s.initial.clone());
     x[3 * 5 + 2] = f64::NAN;
-    let mut gn = GaussNewton::new(&s.model, 10);
+    let mut gn = GaussNewton::new(&s.model, 10).unwrap();
     let e = gn.factor(&s.model, &x, 40).unwrap_err();
     assert!(e.contains("iteration 40") && e.contains("non-finite"), "{e}");
     assert_eq!(gn.failure.as_deref(), Some(e.as_str()));

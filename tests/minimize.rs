@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use thinsheet::minimize::precond::PreconditionerKind;
+use thinsheet::minimize::PreconditionerKind;
 use thinsheet::minimize::Method;
 use thinsheet::run::{run, RunOptions, Status};
 

@@ -3,7 +3,7 @@
 //! above and from the side. Each is written as SVG and PNG.
 
 use super::plots::{write_chart, write_scatter_map, Chart, Series, Style};
-use crate::run::HistoryRow;
+use crate::io::history::HistoryRow;
 use std::path::Path;
 
 pub fn convergence(dir: &Path, rows: &[HistoryRow], force_scale: f64) -> Result<(), String> {

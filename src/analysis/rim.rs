@@ -431,7 +431,7 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
         }
         super::figures::normalized_profiles(&dir.join("profiles_normalized"), &runs)?;
     }
-    if let Ok(rows) = read_history(&dir.join("convergence.csv")) {
+    if let Ok(rows) = crate::io::history::read_history(&dir.join("convergence.csv")) {
         super::figures::convergence(dir, &rows, js["force_scale"].as_f64().unwrap_or(1.0))?;
     }
     if !quiet {
@@ -465,29 +465,4 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
         }
     }
     Ok(())
-}
-
-/// Rows of a convergence.csv written by `run`.
-pub fn read_history(path: &Path) -> Result<Vec<crate::run::HistoryRow>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut rows = Vec::new();
-    for (i, line) in text.lines().enumerate().skip(1) {
-        let f: Vec<f64> = line
-            .split(',')
-            .map(|v| v.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| format!("{}: line {}: {e}", path.display(), i + 1))?;
-        if f.len() != 6 {
-            return Err(format!("{}: line {}: expected 6 columns", path.display(), i + 1));
-        }
-        rows.push(crate::run::HistoryRow {
-            iteration: f[0] as u64,
-            evaluations: f[1] as u64,
-            seconds: f[2],
-            energy: f[3],
-            max_force: f[4],
-            rms_force: f[5],
-        });
-    }
-    Ok(rows)
 }

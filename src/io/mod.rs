@@ -1,5 +1,6 @@
 //! Files: VTK XML state files, checkpoints, summaries.
 
 pub mod checkpoint;
+pub mod history;
 pub mod state;
 pub mod vtu;

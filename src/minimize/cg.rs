@@ -114,3 +114,45 @@ pub fn precondition<B: Backend>(b: &mut B, w: Vector, g: Vector, z: Vector) {
     b.axpby(0.0, g, 0.0, z);
     b.axpy_weighted(1.0, w, g, z);
 }
+
+impl<B: Backend> super::Solver<B> for CgState {
+    fn label(&self) -> String {
+        "cg".into()
+    }
+    fn steps(&mut self, b: &mut B, n: usize, tol: (f64, f64)) -> Progress {
+        CgState::steps(self, b, n, tol)
+    }
+    fn x(&self) -> Vector {
+        self.x
+    }
+    fn g(&self) -> Vector {
+        self.g
+    }
+    fn iterations(&self) -> u64 {
+        self.s.iteration
+    }
+    fn evaluations(&self) -> u64 {
+        self.s.evaluations
+    }
+    fn save(&self, b: &mut B) -> super::Saved {
+        super::Saved {
+            vectors: vec![("x".into(), b.download(self.x)), ("d".into(), b.download(self.d))],
+            scalars: serde_json::json!({"cg": self.s}),
+        }
+    }
+    fn restore(
+        &mut self,
+        b: &mut B,
+        vector: &dyn Fn(&str) -> Result<Vec<f64>, String>,
+        scalars: &serde_json::Value,
+    ) -> Result<(), String> {
+        self.s = super::scalars_of(scalars, "cg")?;
+        b.upload(self.x, &vector("x")?);
+        b.upload(self.d, &vector("d")?);
+        self.last = b.evaluate(self.x, self.g);
+        precondition(b, self.w, self.g, self.z);
+        self.s.gz = b.dot(self.g, self.z);
+        self.fresh = true;
+        Ok(())
+    }
+}

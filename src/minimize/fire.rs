@@ -168,3 +168,56 @@ pub fn reference_steps<B: Backend>(b: &mut B, st: &mut FireState, steps: usize) 
     out.rms_force = frms;
     out
 }
+
+impl<B: Backend> super::Solver<B> for FireState {
+    fn label(&self) -> String {
+        "fire".into()
+    }
+    fn steps(&mut self, b: &mut B, n: usize, tol: (f64, f64)) -> super::Progress {
+        (self.tol_max, self.tol_rms) = tol;
+        let r = b.fire_steps(self, n);
+        super::Progress {
+            steps: r.steps,
+            eval: r.eval,
+            max_force: r.max_force,
+            rms_force: r.rms_force,
+            converged: r.converged,
+            failed: r.failed,
+        }
+    }
+    fn batch(&self) -> usize {
+        200
+    }
+    fn x(&self) -> Vector {
+        self.x
+    }
+    fn g(&self) -> Vector {
+        self.g
+    }
+    fn iterations(&self) -> u64 {
+        self.s.iteration
+    }
+    fn evaluations(&self) -> u64 {
+        self.s.iteration + 1
+    }
+    fn save(&self, b: &mut B) -> super::Saved {
+        super::Saved {
+            vectors: vec![("x".into(), b.download(self.x)), ("v".into(), b.download(self.v))],
+            scalars: serde_json::json!({"fire": self.s, "params": self.params}),
+        }
+    }
+    fn restore(
+        &mut self,
+        b: &mut B,
+        vector: &dyn Fn(&str) -> Result<Vec<f64>, String>,
+        scalars: &serde_json::Value,
+    ) -> Result<(), String> {
+        self.s = super::scalars_of(scalars, "fire")?;
+        self.params = super::scalars_of(scalars, "params")?;
+        b.upload(self.x, &vector("x")?);
+        b.upload(self.v, &vector("v")?);
+        self.last = b.evaluate(self.x, self.g);
+        self.fresh = true;
+        Ok(())
+    }
+}

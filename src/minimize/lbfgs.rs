@@ -157,3 +157,82 @@ impl LbfgsState {
         p
     }
 }
+
+impl<B: Backend> super::Solver<B> for LbfgsState {
+    fn label(&self) -> String {
+        match self.pre.kind() {
+            crate::config::PreconditionerKind::Diagonal => "lbfgs".into(),
+            k => format!("lbfgs/{}", k.name()),
+        }
+    }
+    fn steps(&mut self, b: &mut B, n: usize, tol: (f64, f64)) -> Progress {
+        LbfgsState::steps(self, b, n, tol)
+    }
+    fn x(&self) -> Vector {
+        self.x
+    }
+    fn g(&self) -> Vector {
+        self.g
+    }
+    fn iterations(&self) -> u64 {
+        self.s.iteration
+    }
+    fn evaluations(&self) -> u64 {
+        self.s.evaluations
+    }
+    fn save(&self, b: &mut B) -> super::Saved {
+        let mut vectors = vec![("x".into(), b.download(self.x))];
+        for i in 0..self.s.rho.len() {
+            vectors.push((format!("s{i}"), b.download(self.sv[i])));
+            vectors.push((format!("y{i}"), b.download(self.yv[i])));
+        }
+        // The Gauss–Newton factor is rebuilt on resume from the positions it was assembled at.
+        let gn = match &self.pre {
+            Preconditioner::GaussNewton(gn) => Some(gn),
+            Preconditioner::Diagonal(_) => None,
+        };
+        if let Some(gn) = gn.filter(|gn| !gn.at_x.is_empty()) {
+            vectors.push(("x_pre".into(), gn.at_x.clone()));
+        }
+        super::Saved {
+            vectors,
+            scalars: serde_json::json!({
+                "lbfgs": self.s,
+                "gauss_newton": gn.map(|gn| serde_json::json!({"at_iteration": gn.at_iteration, "stats": gn.stats})),
+            }),
+        }
+    }
+    fn restore(
+        &mut self,
+        b: &mut B,
+        vector: &dyn Fn(&str) -> Result<Vec<f64>, String>,
+        scalars: &serde_json::Value,
+    ) -> Result<(), String> {
+        self.s = super::scalars_of(scalars, "lbfgs")?;
+        b.upload(self.x, &vector("x")?);
+        for i in 0..self.s.rho.len() {
+            b.upload(self.sv[i], &vector(&format!("s{i}"))?);
+            b.upload(self.yv[i], &vector(&format!("y{i}"))?);
+        }
+        self.last = b.evaluate(self.x, self.g);
+        self.fresh = true;
+        if let Preconditioner::GaussNewton(gn) = &mut self.pre {
+            let g = &scalars["gauss_newton"];
+            if let Some(it) = g["at_iteration"].as_u64() {
+                gn.factor(b.model(), &vector("x_pre")?, it)?;
+            }
+            // The rebuild is not counted: the stats continue the interrupted run's.
+            gn.stats = super::scalars_of(g, "stats")?;
+        }
+        Ok(())
+    }
+    fn factor_stats(&self) -> Option<super::FactorStats> {
+        self.pre.stats()
+    }
+    fn failure(&self) -> Option<String> {
+        match &self.pre {
+            Preconditioner::GaussNewton(gn) => gn.failure.clone(),
+            Preconditioner::Diagonal(_) => None,
+        }
+    }
+}

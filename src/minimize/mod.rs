@@ -1,32 +1,21 @@
 //! Minimizers, written once against the [`Backend`](crate::backend::Backend) interface:
 //! the loop lives on the host, the vectors in the backend.
+//!
+//! Each method is one file with one type implementing [`Solver`]: its step, its vectors,
+//! its counters and its checkpoint content. The executor (`run.rs`) owns the loop,
+//! tolerances, limits, checkpoints and progress, and knows no method by name; [`build`] is
+//! the one place that maps a [`Method`] to its type.
 
 pub mod cg;
 pub mod fire;
 pub mod lbfgs;
 pub mod line_search;
+pub mod newton;
 pub mod precond;
 
 use crate::backend::{Backend, Eval, Vector};
-use serde::{Deserialize, Serialize};
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Method {
-    Fire,
-    Cg,
-    Lbfgs,
-}
-
-impl Method {
-    pub fn name(&self) -> &'static str {
-        match self {
-            Method::Fire => "fire",
-            Method::Cg => "cg",
-            Method::Lbfgs => "lbfgs",
-        }
-    }
-}
+pub use crate::config::{Method, PreconditionerKind};
+use serde::Serialize;
 
 /// Where a batch of iterations left the minimizer.
 #[derive(Debug, Clone, Copy, Default)]
@@ -45,135 +34,121 @@ impl Progress {
     }
 }
 
-/// One minimizer of any method, with its vectors in backend `B`.
-pub enum Minimizer {
-    Fire(fire::FireState),
-    Cg(cg::CgState),
-    Lbfgs(lbfgs::LbfgsState),
+/// What a solver stores in a checkpoint: named host copies of its vectors and its scalars.
+pub struct Saved {
+    pub vectors: Vec<(String, Vec<f64>)>,
+    pub scalars: serde_json::Value,
 }
 
-/// Every minimizer `run` offers, as (method, preconditioner): FIRE, CG, and L-BFGS with the
-/// diagonal and with the Gauss–Newton preconditioner.
-pub const ALL_SOLVERS: [(Method, precond::PreconditionerKind); 4] = [
-    (Method::Fire, precond::PreconditionerKind::Diagonal),
-    (Method::Cg, precond::PreconditionerKind::Diagonal),
-    (Method::Lbfgs, precond::PreconditionerKind::Diagonal),
-    (Method::Lbfgs, precond::PreconditionerKind::GaussNewton),
+/// Cost of a solver's sparse factorizations (Gauss–Newton preconditioner, Newton), for
+/// summary.json.
+#[derive(Debug, Clone, Copy, Default, Serialize, serde::Deserialize, PartialEq)]
+pub struct FactorStats {
+    pub factorizations: u64,
+    /// Factorizations that failed (not definite) and were retried with a larger shift.
+    #[serde(default)]
+    pub failed_factorizations: u64,
+    pub assembly_seconds: f64,
+    pub factor_seconds: f64,
+    pub solves: u64,
+    pub solve_seconds: f64,
+    /// Nonzeros of the lower triangle of H and of the factor L.
+    pub nnz: usize,
+    #[serde(default)]
+    pub factor_nnz: usize,
+    /// The largest relative diagonal shift μ that was needed, and the last one.
+    pub max_shift: f64,
+    #[serde(default)]
+    pub last_shift: f64,
+}
+
+/// One minimization method. `B` is the backend its vectors live in.
+pub trait Solver<B: Backend> {
+    /// The method (and preconditioner), as checkpoints and summaries name it.
+    fn label(&self) -> String;
+    /// Advance by up to `n` iterations, stopping early when the (max, rms) force targets
+    /// `tol` are met or no step can be made.
+    fn steps(&mut self, b: &mut B, n: usize, tol: (f64, f64)) -> Progress;
+    /// Iterations between the executor's looks at the state (progress, limits, checkpoints).
+    fn batch(&self) -> usize {
+        20
+    }
+    /// The vectors holding the current positions and the gradient there.
+    fn x(&self) -> Vector;
+    fn g(&self) -> Vector;
+    fn iterations(&self) -> u64;
+    /// Energy-and-gradient evaluations so far.
+    fn evaluations(&self) -> u64;
+    fn save(&self, b: &mut B) -> Saved;
+    /// Continue from a checkpoint's content (`vector` looks a stored vector up by name), so
+    /// that the run proceeds bit for bit as if uninterrupted.
+    fn restore(&mut self, b: &mut B, vector: &dyn Fn(&str) -> Result<Vec<f64>, String>, scalars: &serde_json::Value)
+        -> Result<(), String>;
+    /// Cost of its sparse factorizations, if it has any.
+    fn factor_stats(&self) -> Option<FactorStats> {
+        None
+    }
+    /// Why the last step failed, where the method knows more than "no descent step".
+    fn failure(&self) -> Option<String> {
+        None
+    }
+}
+
+/// Everything a solver is built from.
+pub struct Setup {
+    pub method: Method,
+    pub preconditioner: PreconditionerKind,
+    pub refresh_iters: u64,
+    /// Start positions (the vector becomes the solver's), inverse masses / diagonal
+    /// preconditioner, and each point's displacement cap per step (FIRE).
+    pub x: Vector,
+    pub w: Vector,
+    pub cap: Vector,
+    /// Largest move of any point in one line-search trial.
+    pub max_move: f64,
+    /// FIRE's Δt₀ override.
+    pub dt0: Option<f64>,
+}
+
+/// Every solver `run` offers, as (method, preconditioner).
+pub const ALL_SOLVERS: [(Method, PreconditionerKind); 5] = [
+    (Method::Fire, PreconditionerKind::Diagonal),
+    (Method::Cg, PreconditionerKind::Diagonal),
+    (Method::Lbfgs, PreconditionerKind::Diagonal),
+    (Method::Lbfgs, PreconditionerKind::GaussNewton),
+    (Method::Newton, PreconditionerKind::Diagonal),
 ];
 
 /// Memory of L-BFGS.
 pub const LBFGS_MEMORY: usize = 8;
 
-impl Minimizer {
-    /// `x` holds the start, `w` the per-component inverse masses (diagonal preconditioner),
-    /// `cap` each point's largest move per step; `tol` the absolute (max, rms) force targets.
-    /// `gauss_newton` replaces the diagonal preconditioner of L-BFGS (the others ignore it:
-    /// the caller refuses that combination).
-    #[allow(clippy::too_many_arguments)] // one call site (run.rs); each argument is distinct
-    pub fn new<B: Backend>(
-        b: &mut B,
-        method: Method,
-        x: Vector,
-        w: Vector,
-        cap: Vector,
-        max_move: f64,
-        tol: (f64, f64),
-        gauss_newton: Option<Box<precond::GaussNewton>>,
-    ) -> Minimizer {
-        match method {
-            Method::Fire => {
-                let (v, g) = (b.alloc(), b.alloc());
-                let mut st = fire::FireState::new(fire::FireParams::default(), x, v, g, w, cap);
-                st.tol_max = tol.0;
-                st.tol_rms = tol.1;
-                Minimizer::Fire(st)
+/// The registry: a [`Method`] to its solver. The pairing rule is checked by the caller
+/// (`config::solver_pair_ok`).
+pub fn build<'a, B: Backend + 'a>(b: &mut B, s: Setup) -> Result<Box<dyn Solver<B> + 'a>, String> {
+    Ok(match s.method {
+        Method::Fire => {
+            let (v, g) = (b.alloc(), b.alloc());
+            let mut params = fire::FireParams::default();
+            if let Some(dt0) = s.dt0 {
+                params.dt0 = dt0;
             }
-            Method::Cg => Minimizer::Cg(cg::CgState::new(b, x, w, max_move)),
-            Method::Lbfgs => {
-                let pre = match gauss_newton {
-                    Some(gn) => precond::Preconditioner::GaussNewton(gn),
-                    None => precond::Preconditioner::Diagonal(w),
-                };
-                Minimizer::Lbfgs(lbfgs::LbfgsState::new(b, x, pre, LBFGS_MEMORY, max_move))
-            }
+            Box::new(fire::FireState::new(params, s.x, v, g, s.w, s.cap))
         }
-    }
-
-    pub fn steps<B: Backend>(&mut self, b: &mut B, n: usize, tol: (f64, f64)) -> Progress {
-        match self {
-            Minimizer::Fire(st) => {
-                st.tol_max = tol.0;
-                st.tol_rms = tol.1;
-                let r = b.fire_steps(st, n);
-                Progress {
-                    steps: r.steps,
-                    eval: r.eval,
-                    max_force: r.max_force,
-                    rms_force: r.rms_force,
-                    converged: r.converged,
-                    failed: r.failed,
+        Method::Cg => Box::new(cg::CgState::new(b, s.x, s.w, s.max_move)),
+        Method::Lbfgs => {
+            let pre = match s.preconditioner {
+                PreconditionerKind::GaussNewton => {
+                    precond::Preconditioner::GaussNewton(Box::new(precond::GaussNewton::new(b.model(), s.refresh_iters)?))
                 }
-            }
-            Minimizer::Cg(st) => st.steps(b, n, tol),
-            Minimizer::Lbfgs(st) => st.steps(b, n, tol),
+                PreconditionerKind::Diagonal => precond::Preconditioner::Diagonal(s.w),
+            };
+            Box::new(lbfgs::LbfgsState::new(b, s.x, pre, LBFGS_MEMORY, s.max_move))
         }
-    }
+        Method::Newton => Box::new(newton::NewtonState::new(b, s.x, s.max_move)?),
+    })
+}
 
-    /// The method and preconditioner, as checkpoints and summaries name them.
-    pub fn label(&self) -> String {
-        match self {
-            Minimizer::Fire(_) => "fire".into(),
-            Minimizer::Cg(_) => "cg".into(),
-            Minimizer::Lbfgs(s) => match s.pre.kind() {
-                precond::PreconditionerKind::Diagonal => "lbfgs".into(),
-                k => format!("lbfgs/{}", k.name()),
-            },
-        }
-    }
-
-    /// The Gauss–Newton preconditioner, if this minimizer has one.
-    pub fn gauss_newton(&self) -> Option<&precond::GaussNewton> {
-        match self {
-            Minimizer::Lbfgs(lbfgs::LbfgsState { pre: precond::Preconditioner::GaussNewton(gn), .. }) => Some(gn),
-            _ => None,
-        }
-    }
-    pub fn gauss_newton_mut(&mut self) -> Option<&mut precond::GaussNewton> {
-        match self {
-            Minimizer::Lbfgs(lbfgs::LbfgsState { pre: precond::Preconditioner::GaussNewton(gn), .. }) => Some(gn),
-            _ => None,
-        }
-    }
-
-    /// The vector holding the current positions.
-    pub fn x(&self) -> Vector {
-        match self {
-            Minimizer::Fire(s) => s.x,
-            Minimizer::Cg(s) => s.x,
-            Minimizer::Lbfgs(s) => s.x,
-        }
-    }
-    pub fn g(&self) -> Vector {
-        match self {
-            Minimizer::Fire(s) => s.g,
-            Minimizer::Cg(s) => s.g,
-            Minimizer::Lbfgs(s) => s.g,
-        }
-    }
-
-    pub fn iterations(&self) -> u64 {
-        match self {
-            Minimizer::Fire(s) => s.s.iteration,
-            Minimizer::Cg(s) => s.s.iteration,
-            Minimizer::Lbfgs(s) => s.s.iteration,
-        }
-    }
-    /// Energy-and-gradient evaluations so far.
-    pub fn evaluations(&self) -> u64 {
-        match self {
-            Minimizer::Fire(s) => s.s.iteration + 1,
-            Minimizer::Cg(s) => s.s.evaluations,
-            Minimizer::Lbfgs(s) => s.s.evaluations,
-        }
-    }
+/// Decode a checkpoint's scalar record of one method.
+pub fn scalars_of<T: serde::de::DeserializeOwned>(v: &serde_json::Value, key: &str) -> Result<T, String> {
+    serde_json::from_value(v[key].clone()).map_err(|e| format!("scalars `{key}`: {e}"))
 }

@@ -8,56 +8,22 @@
 //! iterations that are multiples of `refresh`, from positions that checkpoints store, so a
 //! resumed run factors exactly the matrices an uninterrupted one would.
 
+use super::FactorStats;
 use crate::backend::{Backend, Vector};
-use crate::model::hessian::HessianPattern;
+use crate::config::PreconditionerKind;
+use crate::model::hessian::{HessianKind, HessianPattern};
 use crate::model::Model;
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{MatMut, Side};
-use serde::{Deserialize, Serialize};
+use crate::sparse::SparseFactor;
 use std::time::Instant;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum PreconditionerKind {
-    /// Inverse diagonal stiffness per point (model::diagonal_stiffness).
-    Diagonal,
-    /// Factorized Gauss–Newton Hessian (stretching + bending + wall).
-    GaussNewton,
-}
-
-impl PreconditionerKind {
-    pub fn name(&self) -> &'static str {
-        match self {
-            PreconditionerKind::Diagonal => "diagonal",
-            PreconditionerKind::GaussNewton => "gauss-newton",
-        }
-    }
-}
 
 /// Relative diagonal shift μ of P = H + μ·diag(H): H is singular along rigid rotations about
 /// the axis (no term of the energy resists them), and the shift keeps P definite. Raised
 /// ×100 while the factorization fails.
 const SHIFT: f64 = 1e-8;
 
-/// What the Gauss–Newton preconditioner has cost so far (reported in summary.json).
-#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
-pub struct FactorStats {
-    pub factorizations: u64,
-    pub assembly_seconds: f64,
-    pub factor_seconds: f64,
-    pub solves: u64,
-    pub solve_seconds: f64,
-    /// Nonzeros of the lower triangle of H, and the largest shift μ that was needed.
-    pub nnz: usize,
-    pub max_shift: f64,
-}
-
 pub struct GaussNewton {
     pattern: HessianPattern,
-    symbolic: SymbolicLlt<usize>,
-    llt: Option<Llt<usize, f64>>,
+    factor: SparseFactor,
     pub refresh: u64,
     /// Iteration of the current factorization, and the positions it was assembled at.
     pub at_iteration: Option<u64>,
@@ -68,21 +34,11 @@ pub struct GaussNewton {
 }
 
 impl GaussNewton {
-    pub fn new(m: &Model, refresh: u64) -> GaussNewton {
-        let pattern = HessianPattern::new(m);
-        let symbolic = SymbolicLlt::try_new(symbolic_of(&pattern).as_ref(), Side::Lower)
-            .expect("symbolic Cholesky of a valid lower-triangular pattern");
-        let nnz = pattern.nnz();
-        GaussNewton {
-            pattern,
-            symbolic,
-            llt: None,
-            refresh: refresh.max(1),
-            at_iteration: None,
-            at_x: Vec::new(),
-            stats: FactorStats { nnz, ..Default::default() },
-            failure: None,
-        }
+    pub fn new(m: &Model, refresh: u64) -> Result<GaussNewton, String> {
+        let pattern = HessianPattern::new(m, HessianKind::GaussNewton);
+        let factor = pattern.factor()?;
+        let stats = FactorStats { nnz: pattern.nnz(), factor_nnz: factor.factor_nnz(), ..Default::default() };
+        Ok(GaussNewton { pattern, factor, refresh: refresh.max(1), at_iteration: None, at_x: Vec::new(), stats, failure: None })
     }
 
     /// Assemble H at x and factor H + μ·diag(H) for the smallest μ ≥ SHIFT that works.
@@ -92,31 +48,28 @@ impl GaussNewton {
         let h = self.pattern.assemble(m, x);
         self.stats.assembly_seconds += t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let diag: Vec<usize> = (0..self.pattern.dim).map(|c| self.pattern.col_ptr[c]).collect();
+        let diag: Vec<f64> = self.factor.diagonal_slots().map(|s| h[s].abs()).collect();
         let mut mu = SHIFT;
-        let llt = loop {
-            let mut val = h.clone();
-            for &s in &diag {
-                val[s] += mu * h[s].abs() + f64::MIN_POSITIVE;
+        loop {
+            let shift: Vec<f64> = diag.iter().map(|d| mu * d + f64::MIN_POSITIVE).collect();
+            if self.factor.factor(&h, &shift) {
+                break;
             }
-            let mat = SparseColMat::new(symbolic_of(&self.pattern), val);
-            match Llt::try_new_with_symbolic(self.symbolic.clone(), mat.as_ref(), Side::Lower) {
-                Ok(l) => break l,
-                // H is PSD, so H + μ diag(H) is definite for any μ > 0 in exact arithmetic;
-                // rounding is all a retry has to overcome. Past μ = 1, H is not finite.
-                Err(_) if mu < 1.0 => mu *= 100.0,
-                Err(e) => {
-                    let bad = h.iter().filter(|v| !v.is_finite()).count();
-                    self.failure = Some(format!(
-                        "Gauss–Newton preconditioner: Cholesky of H + diag(H) failed at iteration {iteration} \
-                         ({e:?}; {bad} non-finite entries in H)"
-                    ));
-                    return Err(self.failure.clone().unwrap());
-                }
+            self.stats.failed_factorizations += 1;
+            // H is PSD, so H + μ diag(H) is definite for any μ > 0 in exact arithmetic;
+            // rounding is all a retry has to overcome. Past μ = 1, H is not finite.
+            if mu >= 1.0 {
+                let bad = h.iter().filter(|v| !v.is_finite()).count();
+                self.failure = Some(format!(
+                    "Gauss–Newton preconditioner: Cholesky of H + diag(H) failed at iteration {iteration} \
+                     ({bad} non-finite entries in H)"
+                ));
+                return Err(self.failure.clone().unwrap_or_default());
             }
-        };
+            mu *= 100.0;
+        }
         self.stats.max_shift = self.stats.max_shift.max(mu);
-        self.llt = Some(llt);
+        self.stats.last_shift = mu;
         self.stats.factor_seconds += t.elapsed().as_secs_f64();
         self.stats.factorizations += 1;
         self.at_iteration = Some(iteration);
@@ -127,19 +80,14 @@ impl GaussNewton {
     /// v ← P⁻¹ v.
     pub fn solve(&mut self, v: &mut [f64]) {
         let t = Instant::now();
-        let n = v.len();
-        self.llt.as_ref().expect("factor before solve").solve_in_place(MatMut::from_column_major_slice_mut(v, n, 1));
+        self.factor.solve(v);
         self.stats.solves += 1;
         self.stats.solve_seconds += t.elapsed().as_secs_f64();
     }
 
     pub fn is_due(&self, iteration: u64) -> bool {
-        self.llt.is_none() || (iteration.is_multiple_of(self.refresh) && self.at_iteration != Some(iteration))
+        !self.factor.is_factored() || (iteration.is_multiple_of(self.refresh) && self.at_iteration != Some(iteration))
     }
-}
-
-fn symbolic_of(p: &HessianPattern) -> SymbolicSparseColMat<usize> {
-    SymbolicSparseColMat::new_checked(p.dim, p.dim, p.col_ptr.clone(), None, p.row_idx.clone())
 }
 
 pub enum Preconditioner {

@@ -56,6 +56,39 @@ impl Wall {
     }
 }
 
+impl Wall {
+    /// The full Hessian of the wall at one point: with q = s² = (ρ−R)² + z² and U = C_p q⁻⁴,
+    /// ∇²U = U_qq ∇q∇qᵀ + U_q ∇²q, ∇²q = 2[x̂x̂ᵀ + (ρ−R)/ρ (I − x̂x̂ᵀ)] in the plane and 2 along z.
+    /// On the axis the in-plane part is dropped, as in [`Wall::point`].
+    pub fn hessian(&self, x: V3) -> [[f64; 3]; 3] {
+        let rho = (x[0] * x[0] + x[1] * x[1]).sqrt();
+        let dr = rho - self.radius;
+        let q = dr * dr + x[2] * x[2];
+        let q2 = q * q;
+        let q5 = q2 * q2 * q;
+        let uq = -4.0 * self.cp / q5;
+        let uqq = 20.0 * self.cp / (q5 * q);
+        let mut h = [[0.0; 3]; 3];
+        let (radial, n) = if rho > 0.0 { (dr / rho, [x[0] / rho, x[1] / rho]) } else { (0.0, [0.0, 0.0]) };
+        let gq = [2.0 * radial * x[0], 2.0 * radial * x[1], 2.0 * x[2]];
+        for a in 0..3 {
+            for b in 0..3 {
+                h[a][b] = uqq * gq[a] * gq[b];
+            }
+        }
+        if rho > 0.0 {
+            for a in 0..2 {
+                for b in 0..2 {
+                    let id = if a == b { 1.0 } else { 0.0 };
+                    h[a][b] += uq * 2.0 * (n[a] * n[b] + radial * (id - n[a] * n[b]));
+                }
+            }
+        }
+        h[2][2] += uq * 2.0;
+        h
+    }
+}
+
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Push {
     pub force: f64,
@@ -75,5 +108,19 @@ impl Push {
         let dgx = -2.0 * x[0] / (self.xi * self.xi) * gx * gx * gy;
         let dgy = -2.0 * x[1] / (self.xi * self.xi) * gy * gy * gx;
         (-zc * g * self.force, [-zc * dgx * self.force, -zc * dgy * self.force, -g * self.force])
+    }
+
+    /// The Hessian of the pushing potential at the centre point (g_x'' = −2/ξ² g_x² + 8x²/ξ⁴ g_x³).
+    pub fn hessian(&self, x: V3) -> [[f64; 3]; 3] {
+        let xi2 = self.xi * self.xi;
+        let gx = 1.0 / (1.0 + x[0] * x[0] / xi2);
+        let gy = 1.0 / (1.0 + x[1] * x[1] / xi2);
+        let dgx = -2.0 * x[0] / xi2 * gx * gx;
+        let dgy = -2.0 * x[1] / xi2 * gy * gy;
+        let ddgx = -2.0 / xi2 * gx * gx + 8.0 * x[0] * x[0] / (xi2 * xi2) * gx * gx * gx;
+        let ddgy = -2.0 / xi2 * gy * gy + 8.0 * x[1] * x[1] / (xi2 * xi2) * gy * gy * gy;
+        let (f, zc) = (self.force, x[2] + self.offset);
+        let (hxy, hxz, hyz) = (-zc * f * dgx * dgy, -f * dgx * gy, -f * gx * dgy);
+        [[-zc * f * ddgx * gy, hxy, hxz], [hxy, -zc * f * gx * ddgy, hyz], [hxz, hyz, 0.0]]
     }
 }

@@ -64,6 +64,57 @@ pub fn hinge_angle(xp: V3, xq: V3, xa: V3, xb: V3) -> (f64, [V3; 4]) {
     (theta, [gp, gq, ua, ub])
 }
 
+/// The gradient of the hinge angle in any number type: [`hinge_angle`]'s closed form,
+/// written once more over `T` so that dual numbers differentiate it.
+fn hinge_gradient_in<T: num_dual::DualNum + Copy>(x: [[T; 3]; 4]) -> [[T; 3]; 4] {
+    let sub = |a: [T; 3], b: [T; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [T; 3], b: [T; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross = |a: [T; 3], b: [T; 3]| {
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    };
+    let [xp, xq, xa, xb] = x;
+    let e = sub(xq, xp);
+    let n1 = cross(e, sub(xa, xp));
+    let n2 = cross(sub(xb, xp), e);
+    let le2 = dot(e, e);
+    let le = le2.sqrt();
+    let (fa, fb) = (le / dot(n1, n1), le / dot(n2, n2));
+    let ua = [n1[0] * fa, n1[1] * fa, n1[2] * fa];
+    let ub = [n2[0] * fb, n2[1] * fb, n2[2] * fb];
+    let aa = dot(sub(xa, xp), e) / le2;
+    let ab = dot(sub(xb, xp), e) / le2;
+    let one = T::one();
+    let gp = [0, 1, 2].map(|c| -(one - aa) * ua[c] - (one - ab) * ub[c]);
+    let gq = [0, 1, 2].map(|c| -aa * ua[c] - ab * ub[c]);
+    [gp, gq, ua, ub]
+}
+
+/// ∂²θ/∂(x_p, x_q, x_a, x_b)² of [`hinge_angle`], 12 × 12 (point-major), exact to rounding:
+/// forward-mode differentiation of the closed-form gradient, one direction per component.
+pub fn hinge_hessian(xp: V3, xq: V3, xa: V3, xb: V3) -> [[f64; 12]; 12] {
+    use num_dual::Dual64;
+    let pts = [xp, xq, xa, xb];
+    let mut h = [[0.0; 12]; 12];
+    for j in 0..12 {
+        let x = std::array::from_fn(|i| {
+            std::array::from_fn(|c| Dual64::new(pts[i][c], if 3 * i + c == j { 1.0 } else { 0.0 }))
+        });
+        let g = hinge_gradient_in(x);
+        for i in 0..12 {
+            h[i][j] = g[i / 3][i % 3].eps;
+        }
+    }
+    // Symmetric in exact arithmetic; average away the rounding.
+    for i in 0..12 {
+        for j in 0..i {
+            let s = 0.5 * (h[i][j] + h[j][i]);
+            h[i][j] = s;
+            h[j][i] = s;
+        }
+    }
+    h
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,6 +138,27 @@ mod tests {
     fn hinge_gradient_matches_finite_differences() {
         fd_check([[0.0, 0.0, 0.0], [1.0, 0.1, 0.0], [0.4, 0.9, 0.2], [0.6, -0.8, -0.3]]);
         fd_check([[0.1, 0.0, 0.3], [1.0, 0.2, -0.1], [0.2, 1.1, 0.5], [0.7, -0.9, 0.4]]);
+    }
+    #[test]
+    fn hinge_hessian_matches_finite_differences_of_the_gradient() {
+        for x in [
+            [[0.0, 0.0, 0.0], [1.0, 0.1, 0.0], [0.4, 0.9, 0.2], [0.6, -0.8, -0.3]],
+            [[0.1, 0.0, 0.3], [1.0, 0.2, -0.1], [0.2, 1.1, 0.5], [0.7, -0.9, 0.4]],
+        ] {
+            let h = hinge_hessian(x[0], x[1], x[2], x[3]);
+            let eps = 1e-6;
+            for j in 0..12 {
+                let (mut xp, mut xm) = (x, x);
+                xp[j / 3][j % 3] += eps;
+                xm[j / 3][j % 3] -= eps;
+                let gp = hinge_angle(xp[0], xp[1], xp[2], xp[3]).1;
+                let gm = hinge_angle(xm[0], xm[1], xm[2], xm[3]).1;
+                for i in 0..12 {
+                    let fd = (gp[i / 3][i % 3] - gm[i / 3][i % 3]) / (2.0 * eps);
+                    assert!((fd - h[i][j]).abs() < 1e-6 * (1.0 + fd.abs()), "({i},{j}): fd {fd} vs {}", h[i][j]);
+                }
+            }
+        }
     }
     #[test]
     fn sign_convention() {

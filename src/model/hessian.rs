@@ -10,8 +10,12 @@
 //! sheets ill-conditioned. Of the rest it keeps the tension part of the edge term
 //! (∂E/∂Δ_e > 0 times ∂²Δ_e = [[I, −I], [−I, I]]/ℓ₀) and the wall's normal term
 //! U''(s)∇s∇sᵀ (§II, r⁻⁸ rim), both PSD too. Held points get identity rows.
+//!
+//! The exact Hessian ([`HessianKind::Exact`], for Newton and the stability certificate)
+//! keeps all four terms, the unclipped density Hessians (κ_G makes the bending one
+//! indefinite), the full 3×3 wall Hessian and the push term's Hessian at the centre point.
 
-use super::geometry::{edge_strain, hinge_angle};
+use super::geometry::{edge_strain, hinge_angle, hinge_hessian};
 use super::material::Material;
 use super::operators::{apply, apply_t, Op};
 use super::Model;
@@ -25,6 +29,15 @@ type Patch = ([u32; MAX_PATCH], usize);
 /// A dense element matrix over a patch's 3·6 components.
 type Element = [[f64; 3 * MAX_PATCH]; 3 * MAX_PATCH];
 
+/// Which approximation of the energy's Hessian to assemble.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HessianKind {
+    /// Positive semi-definite: the Gram terms, tension edges and the wall's normal term.
+    GaussNewton,
+    /// The full second derivative of the energy.
+    Exact,
+}
+
 /// The fixed sparsity pattern (lower triangle of the 3N × 3N matrix) and each triangle's patch.
 #[derive(Debug, Clone)]
 pub struct HessianPattern {
@@ -34,7 +47,8 @@ pub struct HessianPattern {
     /// Per point: the points it couples to with index ≥ its own, sorted (itself first).
     upper: Vec<Vec<u32>>,
     patches: Vec<Patch>,
-    /// Projected (PSD) Hessians of the stretching and bending densities.
+    kind: HessianKind,
+    /// Hessians of the stretching and bending densities (projected to PSD for Gauss–Newton).
     s_hess: Matrix3<f64>,
     b_hess: Matrix3<f64>,
 }
@@ -56,8 +70,9 @@ fn patch_of(m: &Model, t: usize) -> Patch {
 }
 
 /// The Hessian of a quadratic density from its gradient function (exact: the gradient is
-/// linear), with negative eigenvalues clipped so the approximation stays PSD for any κ_G.
-fn density_hessian(grad: impl Fn([f64; 3]) -> [f64; 3]) -> Matrix3<f64> {
+/// linear); with `clip`, negative eigenvalues are clipped so the approximation stays PSD for
+/// any κ_G.
+fn density_hessian(grad: impl Fn([f64; 3]) -> [f64; 3], clip: bool) -> Matrix3<f64> {
     let g0 = grad([0.0; 3]);
     let mut h = Matrix3::zeros();
     for j in 0..3 {
@@ -69,6 +84,9 @@ fn density_hessian(grad: impl Fn([f64; 3]) -> [f64; 3]) -> Matrix3<f64> {
         }
     }
     let h = 0.5 * (h + h.transpose());
+    if !clip {
+        return h;
+    }
     let eig = SymmetricEigen::new(h);
     let d = Matrix3::from_diagonal(&eig.eigenvalues.map(|l| l.max(0.0)));
     eig.eigenvectors * d * eig.eigenvectors.transpose()
@@ -79,7 +97,7 @@ fn op_matrix(op: &Op) -> Matrix3<f64> {
 }
 
 impl HessianPattern {
-    pub fn new(m: &Model) -> HessianPattern {
+    pub fn new(m: &Model, kind: HessianKind) -> HessianPattern {
         let n = m.n_points;
         let patches: Vec<Patch> = (0..m.n_triangles()).map(|t| patch_of(m, t)).collect();
         let mut upper: Vec<Vec<u32>> = (0..n as u32).map(|v| vec![v]).collect();
@@ -112,19 +130,30 @@ impl HessianPattern {
             }
         }
         let mat: Material = m.material;
+        let clip = kind == HessianKind::GaussNewton;
         HessianPattern {
             dim,
             col_ptr,
             row_idx,
             upper,
             patches,
-            s_hess: density_hessian(|g| mat.stretching(g).1),
-            b_hess: density_hessian(|c| mat.bending(c).2),
+            kind,
+            s_hess: density_hessian(|g| mat.stretching(g).1, clip),
+            b_hess: density_hessian(|c| mat.bending(c).2, clip),
         }
+    }
+
+    pub fn kind(&self) -> HessianKind {
+        self.kind
     }
 
     pub fn nnz(&self) -> usize {
         self.row_idx.len()
+    }
+
+    /// The symbolic Cholesky analysis of this pattern, ready for numeric factorizations.
+    pub fn factor(&self) -> Result<crate::sparse::SparseFactor, String> {
+        crate::sparse::SparseFactor::new(self.dim, self.col_ptr.clone(), self.row_idx.clone())
     }
 
     /// Index into the value array of entry (row 3w+b, column 3v+a), w ≥ v.
@@ -152,6 +181,8 @@ impl HessianPattern {
         let mut jd = [[0.0; 3 * MAX_PATCH]; 3];
         let mut jt = [[0.0; 3 * MAX_PATCH]; 3];
         let mut delta = [0.0; 3];
+        let mut theta = [0.0; 3];
+        let exact = self.kind == HessianKind::Exact;
         for (kk, &e) in te.iter().enumerate() {
             let e = e as usize;
             let [p, q] = m.edges[e];
@@ -164,7 +195,8 @@ impl HessianPattern {
             }
             let [a, b] = m.wings[e];
             if b != NONE {
-                let (_, g) = hinge_angle(pt(p), pt(q), pt(a), pt(b));
+                let (th, g) = hinge_angle(pt(p), pt(q), pt(a), pt(b));
+                theta[kk] = th;
                 for (r, v) in [p, q, a, b].into_iter().enumerate() {
                     let l = local(v);
                     for c in 0..3 {
@@ -206,7 +238,7 @@ impl HessianPattern {
         }
         for (kk, &e) in te.iter().enumerate() {
             let sigma = m.area[t] * de[kk];
-            if sigma > 0.0 {
+            if sigma > 0.0 || (exact && sigma != 0.0) {
                 let e = e as usize;
                 let [p, q] = m.edges[e];
                 let w = sigma / m.rest_length[e];
@@ -216,6 +248,31 @@ impl HessianPattern {
                     out[3 * lq + c][3 * lq + c] += w;
                     out[3 * lp + c][3 * lq + c] -= w;
                     out[3 * lq + c][3 * lp + c] -= w;
+                }
+            }
+        }
+        if exact && m.bend_area[t] > 0.0 {
+            // Σ_e (∂E/∂θ_e) ∂²θ_e over the triangle's hinges.
+            let c = apply(&m.curvature_op[t], theta);
+            let dth = apply_t(&m.curvature_op[t], m.material.bending(c).2);
+            for (kk, &e) in te.iter().enumerate() {
+                let e = e as usize;
+                let [p, q] = m.edges[e];
+                let [a, b] = m.wings[e];
+                let tau = m.bend_area[t] * dth[kk];
+                if b == NONE || tau == 0.0 {
+                    continue;
+                }
+                let hh = hinge_hessian(pt(p), pt(q), pt(a), pt(b));
+                let loc = [p, q, a, b].map(local);
+                for (i, &li) in loc.iter().enumerate() {
+                    for (j, &lj) in loc.iter().enumerate() {
+                        for r in 0..3 {
+                            for cc in 0..3 {
+                                out[3 * li + r][3 * lj + cc] += tau * hh[3 * i + r][3 * j + cc];
+                            }
+                        }
+                    }
                 }
             }
         }
@@ -250,9 +307,21 @@ impl HessianPattern {
                 }
             }
         }
+        let exact = self.kind == HessianKind::Exact;
         if let Some(wall) = m.wall {
             for v in (0..m.n_points).filter(|&v| !m.held[v]) {
-                let h = wall.normal_hessian([x[3 * v], x[3 * v + 1], x[3 * v + 2]]);
+                let xv = [x[3 * v], x[3 * v + 1], x[3 * v + 2]];
+                let h = if exact { wall.hessian(xv) } else { wall.normal_hessian(xv) };
+                for a in 0..3 {
+                    for b in a..3 {
+                        val[self.slot(v, a, v, b)] += h[a][b];
+                    }
+                }
+            }
+        }
+        if let (true, Some((v, push))) = (exact, m.push) {
+            if !m.held[v] {
+                let h = push.hessian([x[3 * v], x[3 * v + 1], x[3 * v + 2]]);
                 for a in 0..3 {
                     for b in a..3 {
                         val[self.slot(v, a, v, b)] += h[a][b];
@@ -270,16 +339,6 @@ impl HessianPattern {
 
     /// y = H x for values `val` on this pattern (tests and diagnostics).
     pub fn multiply(&self, val: &[f64], x: &[f64]) -> Vec<f64> {
-        let mut y = vec![0.0; self.dim];
-        for c in 0..self.dim {
-            let span = self.col_ptr[c]..self.col_ptr[c + 1];
-            for (&r, &h) in self.row_idx[span.clone()].iter().zip(&val[span]) {
-                y[r] += h * x[c];
-                if r != c {
-                    y[c] += h * x[r];
-                }
-            }
-        }
-        y
+        crate::sparse::symmetric_multiply(&self.col_ptr, &self.row_idx, val, x)
     }
 }

@@ -1,0 +1,218 @@
+//! Newton's method on the exact Hessian (`model::hessian`, [`HessianKind::Exact`]), the
+//! static solve of shell codes such as libshell: each iteration assembles H at x, factors
+//! H + μ·diag|H| by sparse Cholesky for the smallest shift μ that makes it definite (raised
+//! ×10 on failure, lowered ×10 after each accepted step, never below MU_MIN, which keeps the
+//! exact zero mode of rotation about the axis from breaking the factorization), and takes the
+//! step d = −(H + μD)⁻¹g with the φ′ line search. Where H is indefinite the shift turns the
+//! step into a descent direction; leaving a saddle that the method converged to is the
+//! stability certificate's job (`certificate.rs`, `run --escape`).
+//!
+//! The factor lives on the host: a GPU backend pays one download of x and g and one upload
+//! of d per iteration. The symbolic analysis and all factor storage are reused.
+
+use super::line_search::LineSearch;
+use super::{FactorStats, Progress, Saved};
+use crate::backend::{Backend, Eval, Vector};
+use crate::model::hessian::{HessianKind, HessianPattern};
+use crate::sparse::SparseFactor;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Smallest and largest relative shift.
+const MU_MIN: f64 = 1e-12;
+const MU_MAX: f64 = 1e3;
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct NewtonScalars {
+    pub iteration: u64,
+    pub evaluations: u64,
+    /// The shift the next iteration tries first.
+    pub mu: f64,
+    pub stats: FactorStats,
+}
+
+pub struct NewtonState {
+    pub s: NewtonScalars,
+    pub x: Vector,
+    pub g: Vector,
+    pub d: Vector,
+    pub xt: Vector,
+    pub gt: Vector,
+    pattern: HessianPattern,
+    factor: SparseFactor,
+    max_move: f64,
+    fresh: bool,
+    last: Eval,
+    failure: Option<String>,
+}
+
+impl NewtonState {
+    pub fn new<B: Backend>(b: &mut B, x: Vector, max_move: f64) -> Result<NewtonState, String> {
+        let pattern = HessianPattern::new(b.model(), HessianKind::Exact);
+        let factor = pattern.factor()?;
+        let stats = FactorStats { nnz: pattern.nnz(), factor_nnz: factor.factor_nnz(), ..Default::default() };
+        Ok(NewtonState {
+            s: NewtonScalars { iteration: 0, evaluations: 0, mu: MU_MIN, stats },
+            x,
+            g: b.alloc(),
+            d: b.alloc(),
+            xt: b.alloc(),
+            gt: b.alloc(),
+            pattern,
+            factor,
+            max_move,
+            fresh: false,
+            last: Eval::default(),
+            failure: None,
+        })
+    }
+
+    /// Factor H + μD for the smallest admissible μ ≥ `mu`; returns the μ used.
+    fn factor_shifted(&mut self, h: &[f64], diag: &[f64], mut mu: f64) -> Option<f64> {
+        let t = Instant::now();
+        let mut shift = vec![0.0; diag.len()];
+        loop {
+            for (s, d) in shift.iter_mut().zip(diag) {
+                *s = mu * d;
+            }
+            if self.factor.factor(h, &shift) {
+                break;
+            }
+            self.s.stats.failed_factorizations += 1;
+            if mu >= MU_MAX {
+                self.s.stats.factor_seconds += t.elapsed().as_secs_f64();
+                return None;
+            }
+            mu = (mu * 10.0).min(MU_MAX);
+        }
+        self.s.stats.factorizations += 1;
+        self.s.stats.factor_seconds += t.elapsed().as_secs_f64();
+        self.s.stats.max_shift = self.s.stats.max_shift.max(mu);
+        self.s.stats.last_shift = mu;
+        Some(mu)
+    }
+
+    /// d ← −(H + μD)⁻¹ g with the current factorization.
+    fn direction<B: Backend>(&mut self, b: &mut B) {
+        let t = Instant::now();
+        let mut v = b.download(self.g);
+        self.factor.solve(&mut v);
+        v.iter_mut().for_each(|c| *c = -*c);
+        b.upload(self.d, &v);
+        self.s.stats.solves += 1;
+        self.s.stats.solve_seconds += t.elapsed().as_secs_f64();
+    }
+}
+
+impl<B: Backend> super::Solver<B> for NewtonState {
+    fn label(&self) -> String {
+        "newton".into()
+    }
+
+    fn steps(&mut self, b: &mut B, n: usize, tol: (f64, f64)) -> Progress {
+        let ls = LineSearch { c: 0.9, max_evals: 30 };
+        if !self.fresh {
+            self.last = b.evaluate(self.x, self.g);
+            self.s.evaluations += 1;
+            self.fresh = true;
+        }
+        let mut p = Progress::at(self.last);
+        (p.max_force, p.rms_force) = b.point_norms(self.g);
+        for _ in 0..n {
+            if p.max_force <= tol.0 && p.rms_force <= tol.1 {
+                p.converged = true;
+                break;
+            }
+            let t = Instant::now();
+            let xh = b.download(self.x);
+            let h = self.pattern.assemble(b.model(), &xh);
+            self.s.stats.assembly_seconds += t.elapsed().as_secs_f64();
+            if h.iter().any(|v| !v.is_finite()) {
+                self.failure = Some(format!("Newton: the Hessian has non-finite entries at iteration {}", self.s.iteration));
+                p.failed = true;
+                break;
+            }
+            let diag: Vec<f64> = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
+            let mut mu = self.s.mu;
+            let accepted = loop {
+                let Some(m) = self.factor_shifted(&h, &diag, mu) else {
+                    break None;
+                };
+                mu = m;
+                self.direction(b);
+                let slope0 = b.dot(self.g, self.d);
+                let (dmax, _) = b.point_norms(self.d);
+                #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must count as "not descent"
+                if dmax > 0.0 && slope0 < 0.0 {
+                    let alpha_max = (self.max_move / dmax).max(1.0);
+                    let alpha0 = 1.0f64.min(self.max_move / dmax);
+                    if let Some(acc) = ls.search(b, self.x, self.d, self.xt, self.gt, slope0, alpha0, alpha_max) {
+                        break Some(acc);
+                    }
+                }
+                // No acceptable step along this direction: lean towards the gradient.
+                if mu >= MU_MAX {
+                    break None;
+                }
+                mu = (mu * 100.0).min(MU_MAX);
+            };
+            let Some(acc) = accepted else {
+                self.failure = Some(format!(
+                    "Newton: no descent step at iteration {} (shift raised to {mu:.1e} × diag|H|)",
+                    self.s.iteration
+                ));
+                p.failed = true;
+                break;
+            };
+            self.s.evaluations += acc.evals as u64;
+            std::mem::swap(&mut self.x, &mut self.xt);
+            std::mem::swap(&mut self.g, &mut self.gt);
+            self.s.mu = (mu * 0.1).max(MU_MIN);
+            self.s.iteration += 1;
+            self.last = acc.eval;
+            p = Progress::at(acc.eval);
+            (p.max_force, p.rms_force) = b.point_norms(self.g);
+            p.steps += 1;
+        }
+        p.converged |= p.max_force <= tol.0 && p.rms_force <= tol.1;
+        p
+    }
+
+    /// One iteration per look: each costs an assembly and at least one factorization.
+    fn batch(&self) -> usize {
+        1
+    }
+    fn x(&self) -> Vector {
+        self.x
+    }
+    fn g(&self) -> Vector {
+        self.g
+    }
+    fn iterations(&self) -> u64 {
+        self.s.iteration
+    }
+    fn evaluations(&self) -> u64 {
+        self.s.evaluations
+    }
+    fn save(&self, b: &mut B) -> Saved {
+        Saved { vectors: vec![("x".into(), b.download(self.x))], scalars: serde_json::json!({ "newton": self.s }) }
+    }
+    fn restore(
+        &mut self,
+        b: &mut B,
+        vector: &dyn Fn(&str) -> Result<Vec<f64>, String>,
+        scalars: &serde_json::Value,
+    ) -> Result<(), String> {
+        self.s = super::scalars_of(scalars, "newton")?;
+        b.upload(self.x, &vector("x")?);
+        self.last = b.evaluate(self.x, self.g);
+        self.fresh = true;
+        Ok(())
+    }
+    fn factor_stats(&self) -> Option<FactorStats> {
+        Some(self.s.stats)
+    }
+    fn failure(&self) -> Option<String> {
+        self.failure.clone()
+    }
+}
