@@ -24,10 +24,9 @@ const REPORTED: usize = 6;
 const STEPS: usize = 40;
 /// First shift tried, relative to the diagonal.
 const SIGMA0: f64 = 1e-10;
-/// |λ| below this (relative to the diagonal) is marginal: the rounding level of the scaled
-/// Hessian assembled from per-triangle terms, with margin (see the README's certificate
-/// measurements).
-pub const MARGINAL: f64 = 1e-11;
+/// |λ| below this (relative to the diagonal) is marginal: about 100× the rounding level of
+/// the scaled Hessian, whose O(1) entries are sums of some twenty per-triangle terms.
+pub const MARGINAL: f64 = 1e-13;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -49,8 +48,8 @@ pub struct Certificate {
     pub marginal_tolerance: f64,
     /// The shift σ the factorization needed (λ_min > −σ).
     pub shift: f64,
-    /// The rotation about the axis, removed as the exact zero mode; its Rayleigh quotient
-    /// (≈ 0 where the state is axis-centred) says how exact it is.
+    /// The rotation about the axis, removed as the exact zero mode where it is a symmetry
+    /// (`rotation_generator`); its Rayleigh quotient (≈ 0) says how exact it is.
     pub rotation_mode: f64,
     pub lanczos_steps: usize,
     pub seconds: f64,
@@ -96,22 +95,12 @@ pub fn certify(m: &Model, x: &[f64]) -> Result<Certificate, String> {
         sigma *= 10.0;
     }
 
-    // The rotation generator e_z × x, in the scaled space.
-    let mut rot: Vec<f64> = (0..dim)
-        .map(|i| {
-            let v = i / 3;
-            let r = match i % 3 {
-                0 => -x[3 * v + 1],
-                1 => x[3 * v],
-                _ => 0.0,
-            };
-            if free[i] {
-                r * sq[i]
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    // The rotation generator e_z × x, in the scaled space (zero where rotation is not a
+    // symmetry of the scene: no exact zero mode to remove).
+    let mut rot: Vec<f64> = match m.rotation_generator(x) {
+        Some(r) => r.iter().zip(&sq).map(|(a, s)| a * s).collect(),
+        None => vec![0.0; dim],
+    };
     normalize(&mut rot);
     let unscaled = |v: &[f64]| -> Vec<f64> { v.iter().zip(&sq).map(|(a, s)| a / s).collect() };
     let rotation_mode = {

@@ -14,6 +14,8 @@ pub const EXIT_ERROR: i32 = 1;
 pub const EXIT_BAD_INPUT: i32 = 2;
 pub const EXIT_NOT_CONVERGED: i32 = 3;
 pub const EXIT_DIVERGED: i32 = 4;
+/// Converged, but the stability certificate says the state is a saddle.
+pub const EXIT_SADDLE: i32 = 5;
 
 #[derive(Parser)]
 #[command(
@@ -85,6 +87,14 @@ pub enum Command {
         /// thicker sheet: continuation in h) instead of the configured initial state.
         #[arg(long)]
         start: Option<PathBuf>,
+        /// When the certificate finds a saddle, step along its negative mode and re-minimize,
+        /// up to N times (default 3 for newton, 0 for the other methods).
+        #[arg(long)]
+        escape: Option<u32>,
+        /// Skip the stability certificate (lowest eigenvalues of the exact Hessian) of a
+        /// converged state.
+        #[arg(long)]
+        no_certify: bool,
     },
     /// Print the energy split and gradient norms of a scene's initial state or of a state file.
     Eval {
@@ -216,6 +226,8 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             dt0,
             max_step,
             start,
+            escape,
+            no_certify,
         } => {
             let (mut cfg, name) = load(config.as_deref())?;
             if let Some(n) = max_iters {
@@ -261,6 +273,8 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             opts.quiet = quiet;
             opts.dt0 = dt0;
             opts.max_step = max_step;
+            opts.certify = !no_certify;
+            opts.escapes = escape.unwrap_or(if opts.method == Method::Newton { 3 } else { 0 });
             if let Some(p) = &start {
                 opts.start = Some(
                     crate::io::state::read_positions(p, scene.resolved.n_points)
@@ -301,6 +315,16 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 s.reaction_force.map(|f| format!(", reaction force {f:.6e}")).unwrap_or_default()
             );
             println!("  ({}); outputs in {}", s.stop_reason, out.display());
+            if let Some(c) = &s.certificate {
+                println!(
+                    "  stability: {} — lowest eigenvalues of D^-1/2 H D^-1/2 {} (marginal below {:.0e}){}",
+                    serde_json::to_value(c.stability).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default(),
+                    c.lowest_eigenvalues.iter().take(3).map(|l| format!("{l:.3e}")).collect::<Vec<_>>().join(", "),
+                    c.marginal_tolerance,
+                    if s.escapes > 0 { format!("; left {} saddle(s) along their negative mode", s.escapes) } else { String::new() }
+                );
+            }
+            let saddle = s.certificate.as_ref().is_some_and(|c| c.stability == crate::certificate::Stability::Saddle);
             if s.status == Status::Converged {
                 crate::stability::after_run(&scene, &name, &opts, &res, perturb, seed, starts)
                     .map_err(|e| fail(EXIT_ERROR, e))?;
@@ -315,6 +339,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 }
             }
             Ok(match s.status {
+                Status::Converged if saddle => EXIT_SADDLE,
                 Status::Converged => EXIT_OK,
                 Status::NotConverged => EXIT_NOT_CONVERGED,
                 Status::Diverged => EXIT_DIVERGED,

@@ -60,6 +60,10 @@ pub struct FactorStats {
     pub max_shift: f64,
     #[serde(default)]
     pub last_shift: f64,
+    /// Newton iterations that stepped with the Gauss–Newton Hessian because the exact one
+    /// was indefinite.
+    #[serde(default)]
+    pub gauss_newton_steps: u64,
 }
 
 /// One minimization method. `B` is the backend its vectors live in.

@@ -1,11 +1,16 @@
 //! Newton's method on the exact Hessian (`model::hessian`, [`HessianKind::Exact`]), the
 //! static solve of shell codes such as libshell: each iteration assembles H at x, factors
-//! H + μ·diag|H| by sparse Cholesky for the smallest shift μ that makes it definite (raised
-//! ×10 on failure, lowered ×10 after each accepted step, never below MU_MIN, which keeps the
-//! exact zero mode of rotation about the axis from breaking the factorization), and takes the
-//! step d = −(H + μD)⁻¹g with the φ′ line search. Where H is indefinite the shift turns the
-//! step into a descent direction; leaving a saddle that the method converged to is the
-//! stability certificate's job (`certificate.rs`, `run --escape`).
+//! H + μ·diag|H| by sparse Cholesky with a tiny shift μ (MU_MIN, raised to at most
+//! MU_EXACT: it only keeps the exact zero mode of rotation about the axis from breaking the
+//! factorization) and takes the step d = −(H + μD)⁻¹g with the φ′ line search.
+//!
+//! Where H is indefinite (near the saddles of a buckling sheet) a shift large enough to make
+//! it definite would also damp every soft bending mode below it — measured: 101 creeping
+//! iterations on a 12-ring d-cone — so the iteration steps instead with the Gauss–Newton
+//! Hessian (PSD, the per-element projection of libshell's "projected Newton" in its cheap
+//! form), which the same factor structure serves. Near a minimum H is definite and the
+//! convergence quadratic. Leaving a saddle the method converged to is the stability
+//! certificate's job (`certificate.rs`, `run --escape`).
 //!
 //! The factor lives on the host: a GPU backend pays one download of x and g and one upload
 //! of d per iteration. The symbolic analysis and all factor storage are reused.
@@ -18,9 +23,15 @@ use crate::sparse::SparseFactor;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
-/// Smallest and largest relative shift.
+/// Relative shifts: the smallest, the largest for the exact Hessian (beyond it the
+/// Gauss–Newton Hessian steps), the Gauss–Newton one (as for L-BFGS's preconditioner) and
+/// the largest of all.
 const MU_MIN: f64 = 1e-12;
+const MU_EXACT: f64 = 1e-10;
+const MU_GN: f64 = 1e-8;
 const MU_MAX: f64 = 1e3;
+/// How much further than the per-trial move cap a Gauss–Newton step may be stretched.
+const GN_REACH: f64 = 16.0;
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct NewtonScalars {
@@ -67,8 +78,8 @@ impl NewtonState {
         })
     }
 
-    /// Factor H + μD for the smallest admissible μ ≥ `mu`; returns the μ used.
-    fn factor_shifted(&mut self, h: &[f64], diag: &[f64], mut mu: f64) -> Option<f64> {
+    /// Factor H + μD for the smallest μ ≥ `mu` (×10 steps, at most `limit`); the μ used.
+    fn factor_shifted(&mut self, h: &[f64], diag: &[f64], mut mu: f64, limit: f64) -> Option<f64> {
         let t = Instant::now();
         let mut shift = vec![0.0; diag.len()];
         loop {
@@ -79,11 +90,11 @@ impl NewtonState {
                 break;
             }
             self.s.stats.failed_factorizations += 1;
-            if mu >= MU_MAX {
+            if mu >= limit {
                 self.s.stats.factor_seconds += t.elapsed().as_secs_f64();
                 return None;
             }
-            mu = (mu * 10.0).min(MU_MAX);
+            mu = (mu * 10.0).min(limit);
         }
         self.s.stats.factorizations += 1;
         self.s.stats.factor_seconds += t.elapsed().as_secs_f64();
@@ -92,12 +103,18 @@ impl NewtonState {
         Some(mu)
     }
 
-    /// d ← −(H + μD)⁻¹ g with the current factorization.
-    fn direction<B: Backend>(&mut self, b: &mut B) {
+    /// d ← −(H + μD)⁻¹ g with the current factorization, without its component along the
+    /// rotation about the axis where that is an exact zero mode: (H + μD)⁻¹ amplifies the
+    /// rounding-level torque in g by 1/μ, and the step would spin the sheet.
+    fn direction<B: Backend>(&mut self, b: &mut B, rotation: Option<&[f64]>) {
         let t = Instant::now();
         let mut v = b.download(self.g);
         self.factor.solve(&mut v);
         v.iter_mut().for_each(|c| *c = -*c);
+        if let Some(r) = rotation {
+            let c: f64 = v.iter().zip(r).map(|(a, b)| a * b).sum();
+            v.iter_mut().zip(r).for_each(|(a, b)| *a -= c * b);
+        }
         b.upload(self.d, &v);
         self.s.stats.solves += 1;
         self.s.stats.solve_seconds += t.elapsed().as_secs_f64();
@@ -125,40 +142,55 @@ impl<B: Backend> super::Solver<B> for NewtonState {
             }
             let t = Instant::now();
             let xh = b.download(self.x);
-            let h = self.pattern.assemble(b.model(), &xh);
+            let mut h = self.pattern.assemble(b.model(), &xh);
             self.s.stats.assembly_seconds += t.elapsed().as_secs_f64();
             if h.iter().any(|v| !v.is_finite()) {
                 self.failure = Some(format!("Newton: the Hessian has non-finite entries at iteration {}", self.s.iteration));
                 p.failed = true;
                 break;
             }
-            let diag: Vec<f64> = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
-            let mut mu = self.s.mu;
+            let rotation = b.model().rotation_generator(&xh);
+            let mut diag: Vec<f64> = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
+            let mut mu = self.factor_shifted(&h, &diag, self.s.mu.clamp(MU_MIN, MU_EXACT), MU_EXACT);
+            let gauss_newton = mu.is_none();
+            if gauss_newton {
+                // Indefinite: step with the Gauss–Newton Hessian this iteration.
+                let t = Instant::now();
+                h = self.pattern.assemble_as(b.model(), &xh, HessianKind::GaussNewton);
+                self.s.stats.assembly_seconds += t.elapsed().as_secs_f64();
+                diag = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
+                self.s.stats.gauss_newton_steps += 1;
+                mu = self.factor_shifted(&h, &diag, MU_GN, MU_MAX);
+            }
+            let mut tried = mu.unwrap_or(MU_MAX);
             let accepted = loop {
-                let Some(m) = self.factor_shifted(&h, &diag, mu) else {
+                let Some(m) = mu else {
                     break None;
                 };
-                mu = m;
-                self.direction(b);
+                tried = m;
+                self.direction(b, rotation.as_deref());
                 let slope0 = b.dot(self.g, self.d);
                 let (dmax, _) = b.point_norms(self.d);
                 #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must count as "not descent"
                 if dmax > 0.0 && slope0 < 0.0 {
-                    let alpha_max = (self.max_move / dmax).max(1.0);
+                    // A Gauss–Newton step overestimates the curvature along the directions
+                    // that are softening, so let the line search stretch it further.
+                    let reach = if gauss_newton { GN_REACH } else { 1.0 };
+                    let alpha_max = (reach * self.max_move / dmax).max(1.0);
                     let alpha0 = 1.0f64.min(self.max_move / dmax);
                     if let Some(acc) = ls.search(b, self.x, self.d, self.xt, self.gt, slope0, alpha0, alpha_max) {
-                        break Some(acc);
+                        break Some((acc, m));
                     }
                 }
                 // No acceptable step along this direction: lean towards the gradient.
-                if mu >= MU_MAX {
+                if m >= MU_MAX {
                     break None;
                 }
-                mu = (mu * 100.0).min(MU_MAX);
+                mu = self.factor_shifted(&h, &diag, (m * 100.0).min(MU_MAX), MU_MAX);
             };
-            let Some(acc) = accepted else {
+            let Some((acc, mu)) = accepted else {
                 self.failure = Some(format!(
-                    "Newton: no descent step at iteration {} (shift raised to {mu:.1e} × diag|H|)",
+                    "Newton: no descent step at iteration {} (shift raised to {tried:.1e} × diag|H|)",
                     self.s.iteration
                 ));
                 p.failed = true;

@@ -48,9 +48,12 @@ pub struct HessianPattern {
     upper: Vec<Vec<u32>>,
     patches: Vec<Patch>,
     kind: HessianKind,
-    /// Hessians of the stretching and bending densities (projected to PSD for Gauss–Newton).
+    /// Hessians of the stretching and bending densities, projected to PSD (Gauss–Newton)
+    /// and exact.
     s_hess: Matrix3<f64>,
     b_hess: Matrix3<f64>,
+    s_exact: Matrix3<f64>,
+    b_exact: Matrix3<f64>,
 }
 
 fn patch_of(m: &Model, t: usize) -> Patch {
@@ -130,7 +133,6 @@ impl HessianPattern {
             }
         }
         let mat: Material = m.material;
-        let clip = kind == HessianKind::GaussNewton;
         HessianPattern {
             dim,
             col_ptr,
@@ -138,8 +140,10 @@ impl HessianPattern {
             upper,
             patches,
             kind,
-            s_hess: density_hessian(|g| mat.stretching(g).1, clip),
-            b_hess: density_hessian(|c| mat.bending(c).2, clip),
+            s_hess: density_hessian(|g| mat.stretching(g).1, true),
+            b_hess: density_hessian(|c| mat.bending(c).2, true),
+            s_exact: density_hessian(|g| mat.stretching(g).1, false),
+            b_exact: density_hessian(|c| mat.bending(c).2, false),
         }
     }
 
@@ -166,7 +170,7 @@ impl HessianPattern {
         self.col_ptr[c] + (3 - a) + 3 * (rank - 1) + b
     }
 
-    fn element(&self, m: &Model, x: &[f64], t: usize, out: &mut Element) {
+    fn element(&self, m: &Model, x: &[f64], t: usize, kind: HessianKind, out: &mut Element) {
         for row in out.iter_mut() {
             row.fill(0.0);
         }
@@ -182,7 +186,7 @@ impl HessianPattern {
         let mut jt = [[0.0; 3 * MAX_PATCH]; 3];
         let mut delta = [0.0; 3];
         let mut theta = [0.0; 3];
-        let exact = self.kind == HessianKind::Exact;
+        let exact = kind == HessianKind::Exact;
         for (kk, &e) in te.iter().enumerate() {
             let e = e as usize;
             let [p, q] = m.edges[e];
@@ -207,7 +211,8 @@ impl HessianPattern {
         }
         // Stretching: A_t Oᵀ S O, and the tension term of each edge.
         let o = op_matrix(&m.strain_op[t]);
-        let ws = m.area[t] * o.transpose() * self.s_hess * o;
+        let (s_hess, b_hess) = if exact { (self.s_exact, self.b_exact) } else { (self.s_hess, self.b_hess) };
+        let ws = m.area[t] * o.transpose() * s_hess * o;
         let gamma = apply(&m.strain_op[t], delta);
         let de = apply_t(&m.strain_op[t], m.material.stretching(gamma).1);
         let n = 3 * k;
@@ -233,7 +238,7 @@ impl HessianPattern {
         add_gram(&ws, &jd);
         if m.bend_area[t] > 0.0 {
             let kop = op_matrix(&m.curvature_op[t]);
-            let wb = m.bend_area[t] * kop.transpose() * self.b_hess * kop;
+            let wb = m.bend_area[t] * kop.transpose() * b_hess * kop;
             add_gram(&wb, &jt);
         }
         for (kk, &e) in te.iter().enumerate() {
@@ -278,14 +283,19 @@ impl HessianPattern {
         }
     }
 
-    /// The Gauss–Newton Hessian at positions x, as values on this pattern.
+    /// The Hessian of this pattern's kind at positions x, as values on this pattern.
     pub fn assemble(&self, m: &Model, x: &[f64]) -> Vec<f64> {
+        self.assemble_as(m, x, self.kind)
+    }
+
+    /// The Hessian of either kind (the pattern is the same for both).
+    pub fn assemble_as(&self, m: &Model, x: &[f64], kind: HessianKind) -> Vec<f64> {
         const CHUNK: usize = 2048;
         let mut val = vec![0.0; self.nnz()];
         let mut elems: Vec<Element> = vec![[[0.0; 3 * MAX_PATCH]; 3 * MAX_PATCH]; CHUNK];
         for start in (0..m.n_triangles()).step_by(CHUNK) {
             let end = (start + CHUNK).min(m.n_triangles());
-            elems[..end - start].par_iter_mut().enumerate().for_each(|(i, el)| self.element(m, x, start + i, el));
+            elems[..end - start].par_iter_mut().enumerate().for_each(|(i, el)| self.element(m, x, start + i, kind, el));
             for (i, el) in elems[..end - start].iter().enumerate() {
                 let (pv, k) = &self.patches[start + i];
                 for li in 0..*k {
@@ -307,7 +317,7 @@ impl HessianPattern {
                 }
             }
         }
-        let exact = self.kind == HessianKind::Exact;
+        let exact = kind == HessianKind::Exact;
         if let Some(wall) = m.wall {
             for v in (0..m.n_points).filter(|&v| !m.held[v]) {
                 let xv = [x[3 * v], x[3 * v + 1], x[3 * v + 2]];

@@ -145,6 +145,28 @@ impl Model {
         k
     }
 
+    /// The rotation about the container axis, e_z × x over the free points (unit length),
+    /// when it is an exact symmetry of the energy: every held point on the axis (the held
+    /// centre of deflection control, or none). A clamped boundary breaks it.
+    pub fn rotation_generator(&self, x: &[f64]) -> Option<Vec<f64>> {
+        let on_axis = |v: usize| x[3 * v].hypot(x[3 * v + 1]) <= 1e-12;
+        if (0..self.n_points).any(|v| self.held[v] && !on_axis(v)) {
+            return None;
+        }
+        let mut r: Vec<f64> = (0..x.len())
+            .map(|i| match (self.held[i / 3], i % 3) {
+                (true, _) | (_, 2) => 0.0,
+                (_, 0) => -x[i + 1],
+                _ => x[i - 1],
+            })
+            .collect();
+        let n = r.iter().map(|a| a * a).sum::<f64>().sqrt();
+        (n > 0.0).then(|| {
+            r.iter_mut().for_each(|a| *a /= n);
+            r
+        })
+    }
+
     pub fn n_free(&self) -> usize {
         self.held.iter().filter(|&&h| !h).count()
     }

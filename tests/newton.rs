@@ -1,0 +1,159 @@
+//! The exact Hessian term by term against finite differences of the gradient, Newton's
+//! method, and the stability certificate on states whose stability is known from theory.
+
+mod common;
+use common::*;
+use thinsheet::certificate::{certify, Stability};
+use thinsheet::minimize::{Method, PreconditionerKind};
+use thinsheet::model::hessian::{HessianKind, HessianPattern};
+use thinsheet::model::Model;
+use thinsheet::run::{run, RunOptions, Status};
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|a| a * a).sum::<f64>().sqrt()
+}
+
+/// The model with only the named terms switched on.
+fn only(m: &Model, term: &str) -> Model {
+    let mut m = m.clone();
+    let keep = |t: &str| term == t;
+    if !keep("stretching") {
+        m.material.stretch = 0.0;
+    }
+    if !keep("bending") {
+        m.material.kappa = 0.0;
+    }
+    if !keep("gaussian") {
+        m.material.kappa_g = 0.0;
+    }
+    if !keep("wall") {
+        m.wall = None;
+    }
+    if !keep("push") {
+        m.push = None;
+    }
+    m
+}
+
+/// |H v − (g(x+εv) − g(x−εv))/2ε| / |FD| for random v, over the free components.
+fn hessian_error(m: &Model, x: &[f64], seed: u64) -> f64 {
+    let p = HessianPattern::new(m, HessianKind::Exact);
+    let h = p.assemble(m, x);
+    let mut r = Lcg(seed);
+    let v: Vec<f64> = (0..x.len()).map(|i| if m.held[i / 3] { 0.0 } else { r.next() }).collect();
+    let scale = m.local_spacing().iter().cloned().fold(f64::INFINITY, f64::min);
+    let eps = 1e-5 * scale;
+    let shifted = |s: f64| {
+        let y: Vec<f64> = x.iter().zip(&v).map(|(a, b)| a + s * b).collect();
+        eval(m, &y).1
+    };
+    let (gp, gm) = (shifted(eps), shifted(-eps));
+    let fd: Vec<f64> = gp.iter().zip(&gm).map(|(a, b)| (a - b) / (2.0 * eps)).collect();
+    let hv = p.multiply(&h, &v);
+    let err: Vec<f64> = hv.iter().zip(&fd).enumerate().filter(|(i, _)| !m.held[i / 3]).map(|(_, (a, b))| a - b).collect();
+    let fdn: Vec<f64> = fd.iter().enumerate().filter(|(i, _)| !m.held[i / 3]).map(|(_, a)| *a).collect();
+    norm(&err) / norm(&fdn)
+}
+
+#[test]
+fn every_term_of_the_exact_hessian_matches_finite_differences() {
+    // Deformed states (a cone start jiggled by 0.2 spacings): every term has non-zero first
+    // derivatives, so the terms Gauss–Newton drops (∂E/∂Δ ∂²Δ, ∂E/∂θ ∂²θ, U' ∇²s) are
+    // tested too. The c-cone crosses its seam; the force-controlled d-cone has the push term
+    // and points near the rim.
+    let cases = [
+        ("d-cone", dcone(8, 0.03, ""), vec!["stretching", "bending", "gaussian", "wall"]),
+        ("c-cone", ccone(8, 0.02, 1e-4), vec!["stretching", "bending", "gaussian", "wall", "push"]),
+        ("d-cone, force", dcone_force(8, 0.02, 1e-4), vec!["stretching", "bending", "gaussian", "wall", "push"]),
+    ];
+    for (name, text, terms) in cases {
+        let s = scene(&text);
+        let x = jiggle(&s.model, &s.loaded(s.initial.clone()), 0.2, 3);
+        for term in terms {
+            let m = only(&s.model, term);
+            // Central differences: O(ε²) truncation plus rounding O(u/ε); 1e-5 spacings
+            // leaves both below 1e-6 of |Hv|.
+            let rel = hessian_error(&m, &x, 11);
+            assert!(rel < 1e-6, "{name}, {term}: |Hv − FD|/|FD| = {rel:e}");
+        }
+        let rel = hessian_error(&s.model, &x, 12);
+        assert!(rel < 1e-6, "{name}, all terms: {rel:e}");
+    }
+}
+
+/// A clamped plate held at a uniform biaxial Green strain −e: flat and exactly in
+/// equilibrium for any e, a minimum below the buckling strain and a saddle above it.
+fn compressed_plate(e: f64) -> String {
+    format!(
+        "[lattice]\nkind = \"disk\"\nrings = 12\nside = 1.0\n\
+         [material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.01\n\
+         [loading]\nmode = \"clamp-boundary\"\n[initial]\nshape = \"stretched\"\nstrain = [{e}, {e}, 0.0]\n"
+    )
+}
+
+#[test]
+fn the_certificate_tells_a_compressed_plate_below_buckling_from_one_above() {
+    // Buckling of a plate under biaxial compression N = Yh e/(1−ν): N_c = k D/a², D =
+    // Yh³/(12(1−ν²)), with k = 14.68 clamped and 4.20 simply supported (Timoshenko & Gere,
+    // circular plates). The hexagon (inscribed radius 0.87, circumscribed 1) has no bending in
+    // its boundary row, so its edge lies between the two: e_c ∈ [4.2/(12·1.3)·h², 14.68/
+    // (12·1.3)·h²/0.87²] = [2.7e-5, 1.25e-4] for h = 0.01. Well below and well above:
+    for (e, expect) in [(-5e-6, Stability::Minimum), (-1e-3, Stability::Saddle)] {
+        let s = scene(&compressed_plate(e));
+        let x = s.loaded(s.initial.clone());
+        let c = certify(&s.model, &x).unwrap();
+        assert_eq!(c.stability, expect, "strain {e}: lowest eigenvalues {:?}", c.lowest_eigenvalues);
+        if expect == Stability::Saddle {
+            assert!(c.negative_mode.is_some());
+        }
+    }
+}
+
+#[test]
+fn newton_escapes_the_flat_saddle_of_a_compressed_plate_to_a_buckled_minimum() {
+    let s = scene(&compressed_plate(-1e-3));
+    let dir = tempfile::tempdir().unwrap();
+    let mut o = RunOptions::new(dir.path().to_path_buf());
+    o.method = Method::Newton;
+    o.write = false;
+    let stay = run(&s, "plate", &o).unwrap();
+    assert_eq!(stay.summary.status, Status::Converged);
+    assert_eq!(stay.summary.certificate.as_ref().unwrap().stability, Stability::Saddle);
+    o.escapes = 3;
+    let r = run(&s, "plate", &o).unwrap();
+    assert_eq!(r.summary.status, Status::Converged, "{}", r.summary.stop_reason);
+    let c = r.summary.certificate.as_ref().unwrap();
+    assert_eq!(c.stability, Stability::Minimum, "{:?}", c.lowest_eigenvalues);
+    assert!(r.summary.escapes >= 1);
+    assert!(r.summary.energy_total < stay.summary.energy_total, "buckling must lower the energy");
+    let zmax = r.positions.chunks(3).map(|p| p[2].abs()).fold(0.0, f64::max);
+    assert!(zmax > 0.01, "the plate must buckle out of its plane (max |z| = {zmax})");
+}
+
+#[test]
+fn newton_reaches_the_gauss_newton_minimum_of_the_default_dcone_and_certifies_it() {
+    // configs/dcone.toml at R/h = 33 (axisymmetric) and 100 (buckled): the README's minima
+    // of L-BFGS + Gauss–Newton (4.970130·10⁻⁶ and 3.181973·10⁻⁷ Y R³), to the rounding of a
+    // sum of ~10⁴ terms converged to 10⁻⁶ κ/R; certified minima with the rotation about the
+    // axis a zero mode. Iterations: ≤ 30 at R/h = 33 (issue 10's target; measured 25 on
+    // 2026-12-15, a regression bound). At R/h = 100 the path from the cone start crosses a
+    // buckling instability and Newton took 159 iterations (README).
+    for (h, energy) in [(0.03, 4.970129792155e-6), (0.01, 3.181973228113e-7)] {
+        let text = thinsheet::config::DEFAULT_SCENE.replace("thickness = 0.03", &format!("thickness = {h}"));
+        let s = scene(&text);
+        let dir = tempfile::tempdir().unwrap();
+        let mut o = RunOptions::new(dir.path().to_path_buf());
+        o.write = false;
+        (o.method, o.preconditioner) = (Method::Newton, PreconditionerKind::Diagonal);
+        let nt = run(&s, "newton", &o).unwrap();
+        assert_eq!(nt.summary.status, Status::Converged, "h {h}: {}", nt.summary.stop_reason);
+        if h == 0.03 {
+            assert!(nt.summary.iterations <= 30, "h {h}: {} Newton iterations", nt.summary.iterations);
+        }
+        let rel = (nt.summary.energy_total - energy).abs() / energy;
+        assert!(rel < 1e-10, "h {h}: energy {} vs {energy}", nt.summary.energy_total);
+        let c = nt.summary.certificate.as_ref().unwrap();
+        assert_eq!(c.stability, Stability::Minimum, "h {h}: {:?}", c.lowest_eigenvalues);
+        assert!(c.rotation_mode.abs() < 1e-9, "the rotation about the axis is a zero mode: {}", c.rotation_mode);
+    }
+}
