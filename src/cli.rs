@@ -1,8 +1,8 @@
 //! Command-line interface: run, eval, lattice, analyze, theory, adapters, bench.
 
 use crate::backend::Precision;
-use crate::config::{ConfigError, SceneConfig, DEFAULT_SCENE_NAME};
 use crate::config::{solver_pair_ok, Method, PreconditionerKind};
+use crate::config::{ConfigError, SceneConfig, DEFAULT_SCENE_NAME};
 use crate::run::{BackendChoice, RunOptions, Status};
 use crate::scene::Scene;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -318,10 +318,17 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if let Some(c) = &s.certificate {
                 println!(
                     "  stability: {} — lowest eigenvalues of D^-1/2 H D^-1/2 {} (marginal below {:.0e}){}",
-                    serde_json::to_value(c.stability).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default(),
+                    serde_json::to_value(c.stability)
+                        .ok()
+                        .and_then(|v| v.as_str().map(String::from))
+                        .unwrap_or_default(),
                     c.lowest_eigenvalues.iter().take(3).map(|l| format!("{l:.3e}")).collect::<Vec<_>>().join(", "),
                     c.marginal_tolerance,
-                    if s.escapes > 0 { format!("; left {} saddle(s) along their negative mode", s.escapes) } else { String::new() }
+                    if s.escapes > 0 {
+                        format!("; left {} saddle(s) along their negative mode", s.escapes)
+                    } else {
+                        String::new()
+                    }
                 );
             }
             let saddle = s.certificate.as_ref().is_some_and(|c| c.stability == crate::certificate::Stability::Saddle);
@@ -425,9 +432,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             crate::analysis::rim::analyze_dir(&dir, &opts).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
             Ok(EXIT_OK)
         }
-        Command::Theory { which } => {
-            crate::analysis::theory_cli::run(which).map_err(|e| fail(EXIT_BAD_INPUT, e)).map(|_| EXIT_OK)
-        }
+        Command::Theory { which } => theory_command(which).map_err(|e| fail(EXIT_BAD_INPUT, e)).map(|_| EXIT_OK),
         Command::Adapters => {
             let list = crate::backend::gpu::list_adapters();
             if list.is_empty() {
@@ -478,4 +483,55 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             Ok(EXIT_OK)
         }
     }
+}
+
+/// `thinsheet theory ccone`: the linear c-cone solution of §IV / appendix B as a C_rr(r)
+/// profile near the rim (CSV), with its peak and FWHM.
+fn theory_command(t: Theory) -> Result<(), String> {
+    use crate::analysis::ccone_theory::{params_for, CconeParams, CconeSolution};
+    let Theory::Ccone { config, h, radius, young, poisson, half_angle_deg, force, out } = t;
+    let force = force.ok_or("--force: required (the pushing force F)")?;
+    let p = match &config {
+        Some(path) => {
+            let cfg = SceneConfig::from_file(path).map_err(|e| e.to_string())?;
+            params_for(&cfg, force).ok_or_else(|| {
+                format!("{}: field `lattice.kind`: must be \"cone\" for the c-cone solution", path.display())
+            })?
+        }
+        None => CconeParams {
+            thickness: h.ok_or("--h: required without --config (thickness in units of R)")?,
+            rim_radius: radius,
+            young,
+            poisson,
+            theta0: half_angle_deg.unwrap_or((10.0f64).atan().to_degrees()).to_radians(),
+            force,
+        },
+    };
+    let sol = CconeSolution::new(&p).map_err(|e| e.to_string())?;
+    let rc = sol.rim_distance();
+    let w = 8.0 * sol.decay_length();
+    let prof = sol.profile((rc - w).max(1e-9), rc + w, 801);
+    let mut csv = String::from("r,c_rr\n");
+    for (r, c) in &prof {
+        csv.push_str(&format!("{r:e},{c:e}\n"));
+    }
+    match &out {
+        Some(path) => {
+            crate::io::checkpoint::write_atomic(path, csv.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?
+        }
+        None => print!("{csv}"),
+    }
+    if let Some(pk) = sol.rim_peak() {
+        eprintln!(
+            "c-cone (h = {}, R = {}, θ₀ = {:.4}°, F = {:e}): C_rr peak {:.6e} at r = {:.6}, FWHM b = {:.6e}",
+            p.thickness,
+            p.rim_radius,
+            p.theta0.to_degrees(),
+            p.force,
+            pk.crr_peak,
+            pk.r_peak,
+            pk.fwhm
+        );
+    }
+    Ok(())
 }

@@ -172,7 +172,10 @@ pub fn run(scene: &Scene, scene_name: &str, opts: &RunOptions) -> Result<RunResu
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "kebab-case", tag = "kind", content = "detail")]
 pub enum StopReason {
-    Converged { force_tol: f64, rms_tol: f64 },
+    Converged {
+        force_tol: f64,
+        rms_tol: f64,
+    },
     IterationLimit(usize),
     EvaluationLimit(usize),
     TimeLimit(f64),
@@ -185,10 +188,9 @@ pub enum StopReason {
 impl std::fmt::Display for StopReason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            StopReason::Converged { force_tol, rms_tol } => write!(
-                f,
-                "converged: max force ≤ {force_tol:e} and RMS force ≤ {rms_tol:e} (× force scale)"
-            ),
+            StopReason::Converged { force_tol, rms_tol } => {
+                write!(f, "converged: max force ≤ {force_tol:e} and RMS force ≤ {rms_tol:e} (× force scale)")
+            }
             StopReason::IterationLimit(n) => write!(f, "iteration limit {n} reached"),
             StopReason::EvaluationLimit(n) => write!(f, "evaluation limit {n} reached"),
             StopReason::TimeLimit(s) => write!(f, "time limit {s} s reached"),
@@ -315,7 +317,10 @@ pub fn run_with<B: Backend>(
                 start = b.download(m.x());
                 crate::certificate::step_along(&mut start, mode, &spacing, &model.held, 0.5);
                 if !opts.quiet {
-                    eprintln!("saddle (lowest eigenvalue {:.3e}): escaping along its mode", certificate.as_ref().map(|c| c.lowest_eigenvalues[0]).unwrap_or(0.0));
+                    eprintln!(
+                        "saddle (lowest eigenvalue {:.3e}): escaping along its mode",
+                        certificate.as_ref().map(|c| c.lowest_eigenvalues[0]).unwrap_or(0.0)
+                    );
                 }
             }
             _ => break (m, p, stop, certificate),

@@ -8,8 +8,8 @@ use thinsheet::backend::gpu::{GpuBackend, GpuOptions, Precision, PrecisionExt};
 use thinsheet::backend::{Backend, Vector};
 use thinsheet::config::SceneConfig;
 use thinsheet::minimize::fire::{reference_steps, FireBatch, FireParams, FireState};
-use thinsheet::minimize::PreconditionerKind;
 use thinsheet::minimize::Method;
+use thinsheet::minimize::PreconditionerKind;
 use thinsheet::run::{run_with, RunOptions, Status};
 use thinsheet::scene::Scene;
 

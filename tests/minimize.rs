@@ -3,8 +3,8 @@
 
 mod common;
 use common::*;
-use thinsheet::minimize::PreconditionerKind;
 use thinsheet::minimize::Method;
+use thinsheet::minimize::PreconditionerKind;
 use thinsheet::run::{run, RunOptions, Status};
 
 use thinsheet::minimize::ALL_SOLVERS as SOLVERS;

@@ -50,7 +50,8 @@ fn hessian_error(m: &Model, x: &[f64], seed: u64) -> f64 {
     let (gp, gm) = (shifted(eps), shifted(-eps));
     let fd: Vec<f64> = gp.iter().zip(&gm).map(|(a, b)| (a - b) / (2.0 * eps)).collect();
     let hv = p.multiply(&h, &v);
-    let err: Vec<f64> = hv.iter().zip(&fd).enumerate().filter(|(i, _)| !m.held[i / 3]).map(|(_, (a, b))| a - b).collect();
+    let err: Vec<f64> =
+        hv.iter().zip(&fd).enumerate().filter(|(i, _)| !m.held[i / 3]).map(|(_, (a, b))| a - b).collect();
     let fdn: Vec<f64> = fd.iter().enumerate().filter(|(i, _)| !m.held[i / 3]).map(|(_, a)| *a).collect();
     norm(&err) / norm(&fdn)
 }

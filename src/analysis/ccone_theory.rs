@@ -74,6 +74,7 @@
 //! `b4 = B4 e^{−ζ_c/√2}`, all of order `|J| r_c²/ζ_c² · √ζ_c`; no exponential is ever
 //! formed except `e^{−|ζ−ζ_c|/√2}`-type decays (≤ 1 on the physical side of each branch).
 
+use crate::config::{LatticeKind, SceneConfig};
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
 
 use super::kelvin::{ber_bei_scaled, ker_kei_scaled, KelvinPair};
@@ -561,4 +562,19 @@ impl std::ops::Sub for Cx {
     fn sub(self, o: Cx) -> Cx {
         Cx::new(self.re - o.re, self.im - o.im)
     }
+}
+
+/// Parameters of the analytic solution for a c-cone scene and force F.
+pub fn params_for(cfg: &SceneConfig, force: f64) -> Option<CconeParams> {
+    if cfg.lattice.kind != LatticeKind::Cone {
+        return None;
+    }
+    Some(CconeParams {
+        thickness: cfg.material.thickness,
+        rim_radius: cfg.container.as_ref()?.radius,
+        young: cfg.material.young,
+        poisson: cfg.material.poisson,
+        theta0: cfg.lattice.half_angle_deg?.to_radians(),
+        force,
+    })
 }

@@ -6,7 +6,6 @@ pub mod figures;
 pub mod kelvin;
 pub mod plots;
 pub mod rim;
-pub mod theory_cli;
 
 use crate::backend::cpu_eval::triangle_tensors;
 use crate::scene::Scene;

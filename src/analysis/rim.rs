@@ -270,7 +270,7 @@ pub fn report(
     };
     let c = scene.model.center;
     let analytic = pushing
-        .and_then(|f| super::theory_cli::params_for(cfg, f))
+        .and_then(|f| super::ccone_theory::params_for(cfg, f))
         .and_then(|p| super::ccone_theory::CconeSolution::new(&p).ok())
         .and_then(|s| s.rim_peak());
     let rep = RimReport {
@@ -405,7 +405,7 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
     // Figures: the profile (with the analytic c-cone curve), shape views, convergence.
     let analytic = js["pushing_force"]
         .as_f64()
-        .and_then(|f| super::theory_cli::params_for(&cfg, f))
+        .and_then(|f| super::ccone_theory::params_for(&cfg, f))
         .and_then(|p| super::ccone_theory::CconeSolution::new(&p).ok())
         .map(|s| {
             let (lo, hi) = (profile.first().unwrap()[0], profile.last().unwrap()[0]);

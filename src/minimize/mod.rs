@@ -86,8 +86,12 @@ pub trait Solver<B: Backend> {
     fn save(&self, b: &mut B) -> Saved;
     /// Continue from a checkpoint's content (`vector` looks a stored vector up by name), so
     /// that the run proceeds bit for bit as if uninterrupted.
-    fn restore(&mut self, b: &mut B, vector: &dyn Fn(&str) -> Result<Vec<f64>, String>, scalars: &serde_json::Value)
-        -> Result<(), String>;
+    fn restore(
+        &mut self,
+        b: &mut B,
+        vector: &dyn Fn(&str) -> Result<Vec<f64>, String>,
+        scalars: &serde_json::Value,
+    ) -> Result<(), String>;
     /// Cost of its sparse factorizations, if it has any.
     fn factor_stats(&self) -> Option<FactorStats> {
         None
@@ -141,9 +145,9 @@ pub fn build<'a, B: Backend + 'a>(b: &mut B, s: Setup) -> Result<Box<dyn Solver<
         Method::Cg => Box::new(cg::CgState::new(b, s.x, s.w, s.max_move)),
         Method::Lbfgs => {
             let pre = match s.preconditioner {
-                PreconditionerKind::GaussNewton => {
-                    precond::Preconditioner::GaussNewton(Box::new(precond::GaussNewton::new(b.model(), s.refresh_iters)?))
-                }
+                PreconditionerKind::GaussNewton => precond::Preconditioner::GaussNewton(Box::new(
+                    precond::GaussNewton::new(b.model(), s.refresh_iters)?,
+                )),
                 PreconditionerKind::Diagonal => precond::Preconditioner::Diagonal(s.w),
             };
             Box::new(lbfgs::LbfgsState::new(b, s.x, pre, LBFGS_MEMORY, s.max_move))

@@ -145,7 +145,8 @@ impl<B: Backend> super::Solver<B> for NewtonState {
             let mut h = self.pattern.assemble(b.model(), &xh);
             self.s.stats.assembly_seconds += t.elapsed().as_secs_f64();
             if h.iter().any(|v| !v.is_finite()) {
-                self.failure = Some(format!("Newton: the Hessian has non-finite entries at iteration {}", self.s.iteration));
+                self.failure =
+                    Some(format!("Newton: the Hessian has non-finite entries at iteration {}", self.s.iteration));
                 p.failed = true;
                 break;
             }

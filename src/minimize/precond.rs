@@ -38,7 +38,15 @@ impl GaussNewton {
         let pattern = HessianPattern::new(m, HessianKind::GaussNewton);
         let factor = pattern.factor()?;
         let stats = FactorStats { nnz: pattern.nnz(), factor_nnz: factor.factor_nnz(), ..Default::default() };
-        Ok(GaussNewton { pattern, factor, refresh: refresh.max(1), at_iteration: None, at_x: Vec::new(), stats, failure: None })
+        Ok(GaussNewton {
+            pattern,
+            factor,
+            refresh: refresh.max(1),
+            at_iteration: None,
+            at_x: Vec::new(),
+            stats,
+            failure: None,
+        })
     }
 
     /// Assemble H at x and factor H + μ·diag(H) for the smallest μ ≥ SHIFT that works.

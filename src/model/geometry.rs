@@ -69,9 +69,8 @@ pub fn hinge_angle(xp: V3, xq: V3, xa: V3, xb: V3) -> (f64, [V3; 4]) {
 fn hinge_gradient_in<T: num_dual::DualNum + Copy>(x: [[T; 3]; 4]) -> [[T; 3]; 4] {
     let sub = |a: [T; 3], b: [T; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
     let dot = |a: [T; 3], b: [T; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let cross = |a: [T; 3], b: [T; 3]| {
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    };
+    let cross =
+        |a: [T; 3], b: [T; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
     let [xp, xq, xa, xb] = x;
     let e = sub(xq, xp);
     let n1 = cross(e, sub(xa, xp));
