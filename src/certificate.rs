@@ -12,6 +12,7 @@
 
 use crate::model::hessian::{HessianKind, HessianPattern};
 use crate::model::Model;
+use crate::sparse::SparseFactor;
 use nalgebra::{DMatrix, SymmetricEigen};
 use rand::Rng;
 use rand::SeedableRng;
@@ -71,13 +72,25 @@ fn normalize(v: &mut [f64]) -> f64 {
 
 /// Certify the state x of model m.
 pub fn certify(m: &Model, x: &[f64]) -> Result<Certificate, String> {
-    let t = Instant::now();
     let pattern = HessianPattern::new(m, HessianKind::Exact);
     let h = pattern.assemble(m, x);
+    let mut factor = pattern.factor()?;
+    certify_with(m, x, &h, &pattern, &mut factor)
+}
+
+/// The same with the exact Hessian `h` at x already assembled on `pattern`, and a factor
+/// of that pattern to reuse (Newton's, when it looks for a way off a saddle).
+pub fn certify_with(
+    m: &Model,
+    x: &[f64],
+    h: &[f64],
+    pattern: &HessianPattern,
+    factor: &mut SparseFactor,
+) -> Result<Certificate, String> {
+    let t = Instant::now();
     if h.iter().any(|v| !v.is_finite()) {
         return Err("the Hessian has non-finite entries".into());
     }
-    let mut factor = pattern.factor()?;
     let dim = pattern.dim;
     let diag: Vec<f64> = factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
     let free: Vec<bool> = (0..dim).map(|i| !m.held[i / 3]).collect();
@@ -86,7 +99,7 @@ pub fn certify(m: &Model, x: &[f64]) -> Result<Certificate, String> {
     let mut sigma = SIGMA0;
     loop {
         let shift: Vec<f64> = diag.iter().map(|d| sigma * d).collect();
-        if factor.factor(&h, &shift) {
+        if factor.factor(h, &shift) {
             break;
         }
         if sigma >= 1.0 {
@@ -105,7 +118,7 @@ pub fn certify(m: &Model, x: &[f64]) -> Result<Certificate, String> {
     let unscaled = |v: &[f64]| -> Vec<f64> { v.iter().zip(&sq).map(|(a, s)| a / s).collect() };
     let rotation_mode = {
         let r = unscaled(&rot);
-        dot(&r, &pattern.multiply(&h, &r))
+        dot(&r, &pattern.multiply(h, &r))
     };
     let project = |v: &mut [f64]| {
         let c = dot(v, &rot);

@@ -69,6 +69,23 @@ impl SparseFactor {
         self.col_ptr[..self.dim].iter().copied()
     }
 
+    /// Refuse, before any numeric work, a factor that would not fit in the memory available
+    /// now (the symbolic analysis knows its size exactly).
+    pub fn check_memory(&self, what: &str) -> Result<(), String> {
+        let need = self.factor_bytes();
+        let avail = crate::config::available_memory_bytes();
+        if need > avail {
+            return Err(format!(
+                "{what}: the sparse Cholesky factor needs {} MiB ({} nonzeros in L), more than the {} MiB of memory available; \
+                 use a coarser lattice or a method without a factor (fire, cg, lbfgs with the diagonal preconditioner)",
+                need >> 20,
+                self.factor_nnz(),
+                avail >> 20
+            ));
+        }
+        Ok(())
+    }
+
     /// Factor A + diag(shift); false (and nothing usable) when it is not numerically
     /// definite.
     pub fn factor(&mut self, values: &[f64], shift: &[f64]) -> bool {

@@ -64,6 +64,9 @@ pub struct FactorStats {
     /// was indefinite.
     #[serde(default)]
     pub gauss_newton_steps: u64,
+    /// Newton steps along the negative mode of a nearby saddle.
+    #[serde(default)]
+    pub negative_curvature_steps: u64,
 }
 
 /// One minimization method. `B` is the backend its vectors live in.

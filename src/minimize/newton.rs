@@ -32,6 +32,9 @@ const MU_GN: f64 = 1e-8;
 const MU_MAX: f64 = 1e3;
 /// How much further than the per-trial move cap a Gauss–Newton step may be stretched.
 const GN_REACH: f64 = 16.0;
+/// Below this many force tolerances an indefinite H means a saddle is near: look for its
+/// negative mode and move along it instead of creeping past with Gauss–Newton steps.
+const SADDLE_FORCE: f64 = 1e4;
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct NewtonScalars {
@@ -121,6 +124,31 @@ impl NewtonState {
     }
 }
 
+impl NewtonState {
+    /// Near a stationary point where the exact Hessian is indefinite: the lowest mode by the
+    /// certificate's shift-invert Lanczos on this solver's factor, and a line search along it
+    /// (signed downhill), which runs on until φ′ turns positive — off the saddle. None where
+    /// H is not indefinite after all or no step is found.
+    fn negative_curvature_step<B: Backend>(&mut self, b: &mut B, xh: &[f64], h: &[f64]) -> Option<super::line_search::Accepted> {
+        let cert = crate::certificate::certify_with(b.model(), xh, h, &self.pattern, &mut self.factor).ok()?;
+        self.s.stats.factorizations += 1;
+        let mode = cert.negative_mode?;
+        self.s.stats.negative_curvature_steps += 1;
+        b.upload(self.d, &mode);
+        let mut slope0 = b.dot(self.g, self.d);
+        if slope0 > 0.0 {
+            b.axpby(0.0, self.d, -1.0, self.d);
+            slope0 = -slope0;
+        }
+        // Flat along the mode to rounding: start it downhill with a tiny slope so that the
+        // search, driven by the growing |φ′|, can begin.
+        let slope0 = slope0.min(-f64::MIN_POSITIVE);
+        let ls = LineSearch { c: 0.9, max_evals: 30 };
+        // The mode has max point norm 1: trials from 0.1 to 30 caps.
+        ls.search(b, self.x, self.d, self.xt, self.gt, slope0, 0.1 * self.max_move, 30.0 * self.max_move)
+    }
+}
+
 impl<B: Backend> super::Solver<B> for NewtonState {
     fn label(&self) -> String {
         "newton".into()
@@ -152,8 +180,22 @@ impl<B: Backend> super::Solver<B> for NewtonState {
             }
             let rotation = b.model().rotation_generator(&xh);
             let mut diag: Vec<f64> = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
+            let near_saddle = |f: f64| f <= SADDLE_FORCE * tol.0;
             let mut mu = self.factor_shifted(&h, &diag, self.s.mu.clamp(MU_MIN, MU_EXACT), MU_EXACT);
             let gauss_newton = mu.is_none();
+            if gauss_newton && near_saddle(p.max_force) {
+                if let Some(acc) = self.negative_curvature_step(b, &xh, &h) {
+                    self.s.evaluations += acc.evals as u64;
+                    std::mem::swap(&mut self.x, &mut self.xt);
+                    std::mem::swap(&mut self.g, &mut self.gt);
+                    self.s.iteration += 1;
+                    self.last = acc.eval;
+                    p = Progress::at(acc.eval);
+                    (p.max_force, p.rms_force) = b.point_norms(self.g);
+                    p.steps += 1;
+                    continue;
+                }
+            }
             if gauss_newton {
                 // Indefinite: step with the Gauss–Newton Hessian this iteration.
                 let t = Instant::now();

@@ -157,7 +157,12 @@ impl HessianPattern {
 
     /// The symbolic Cholesky analysis of this pattern, ready for numeric factorizations.
     pub fn factor(&self) -> Result<crate::sparse::SparseFactor, String> {
-        crate::sparse::SparseFactor::new(self.dim, self.col_ptr.clone(), self.row_idx.clone())
+        let f = crate::sparse::SparseFactor::new(self.dim, self.col_ptr.clone(), self.row_idx.clone())?;
+        f.check_memory(match self.kind {
+            HessianKind::GaussNewton => "Gauss–Newton preconditioner",
+            HessianKind::Exact => "exact Hessian",
+        })?;
+        Ok(f)
     }
 
     /// Index into the value array of entry (row 3w+b, column 3v+a), w ≥ v.
