@@ -104,6 +104,10 @@ pub enum Command {
         state: Option<PathBuf>,
         #[arg(long)]
         json: bool,
+        /// Also certify the state: lowest eigenvalues of the exact Hessian (minimum, saddle
+        /// or marginal).
+        #[arg(long)]
+        certify: bool,
     },
     /// Write a scene's lattice (initial state, rest coordinates, fields) as .vtu.
     Lattice {
@@ -352,7 +356,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 Status::Diverged => EXIT_DIVERGED,
             })
         }
-        Command::Eval { config, state, json } => {
+        Command::Eval { config, state, json, certify } => {
             let (cfg, name) = load(Some(&config))?;
             let scene = Scene::build(&cfg);
             let x = match &state {
@@ -362,7 +366,14 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 }
             };
             let (e, mx, rms, _) = crate::run::evaluate_state(&scene, &x);
+            let certificate = if certify {
+                let x = scene.loaded(x.clone());
+                Some(crate::certificate::certify(&scene.model, &x).map_err(|e| fail(EXIT_ERROR, format!("certificate: {e}")))?)
+            } else {
+                None
+            };
             let report = serde_json::json!({
+                "certificate": certificate,
                 "scene": name,
                 "state": state.as_ref().map(|p| p.display().to_string()).unwrap_or("initial".into()),
                 "n_points": scene.resolved.n_points,
@@ -397,6 +408,12 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                     scene.resolved.density_ratio_center,
                     scene.resolved.density_ratio_rim.map(|r| format!("{r:.2}")).unwrap_or("-".into())
                 );
+                if let Some(c) = &certificate {
+                    println!(
+                        "  stability: {:?} — lowest eigenvalues of D^-1/2 H D^-1/2 {:?}",
+                        c.stability, c.lowest_eigenvalues
+                    );
+                }
             }
             Ok(EXIT_OK)
         }

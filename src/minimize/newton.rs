@@ -2,7 +2,10 @@
 //! static solve of shell codes such as libshell: each iteration assembles H at x, factors
 //! H + μ·diag|H| by sparse Cholesky with a tiny shift μ (MU_MIN, raised to at most
 //! MU_EXACT: it only keeps the exact zero mode of rotation about the axis from breaking the
-//! factorization) and takes the step d = −(H + μD)⁻¹g with the φ′ line search.
+//! factorization) and takes the step d = −(H + μD)⁻¹g with the φ′ line search. MU_EXACT is
+//! the certificate's marginal level: the soft bending modes of a thin sheet have scaled
+//! eigenvalues far below 10⁻¹⁰, and a larger shift let Newton settle at a saddle whose
+//! negative eigenvalue it hid (measured on the paper sheet).
 //!
 //! Where H is indefinite (near the saddles of a buckling sheet) a shift large enough to make
 //! it definite would also damp every soft bending mode below it — measured: 101 creeping
@@ -26,8 +29,8 @@ use std::time::Instant;
 /// Relative shifts: the smallest, the largest for the exact Hessian (beyond it the
 /// Gauss–Newton Hessian steps), the Gauss–Newton one (as for L-BFGS's preconditioner) and
 /// the largest of all.
-const MU_MIN: f64 = 1e-12;
-const MU_EXACT: f64 = 1e-10;
+const MU_MIN: f64 = 1e-15;
+const MU_EXACT: f64 = 1e-13;
 const MU_GN: f64 = 1e-8;
 const MU_MAX: f64 = 1e3;
 /// How much further than the per-trial move cap a Gauss–Newton step may be stretched.

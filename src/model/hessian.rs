@@ -157,11 +157,30 @@ impl HessianPattern {
 
     /// The symbolic Cholesky analysis of this pattern, ready for numeric factorizations.
     pub fn factor(&self) -> Result<crate::sparse::SparseFactor, String> {
-        let f = crate::sparse::SparseFactor::new(self.dim, self.col_ptr.clone(), self.row_idx.clone())?;
-        f.check_memory(match self.kind {
+        let what = match self.kind {
             HessianKind::GaussNewton => "Gauss–Newton preconditioner",
             HessianKind::Exact => "exact Hessian",
-        })?;
+        };
+        // The symbolic analysis itself needs memory of the order of the factor (measured: a
+        // 1,000,519-point sheet passed 20 GB within two minutes of it), so estimate first:
+        // nnz(L) ≈ 25·n·log₂n, fitted to the 67,951-point paper sheet (89.3 M nonzeros for
+        // n = 203,853), as fill grows for a planar mesh under a good ordering; 8 bytes each,
+        // ×2.5 for the analysis's own structures and the matrix copies.
+        let n = self.dim as f64;
+        let estimate = 2.5 * 8.0 * 25.0 * n * n.log2().max(1.0);
+        let avail = crate::config::available_memory_bytes() as f64;
+        if estimate > avail {
+            return Err(format!(
+                "{what}: a sparse Cholesky factor of this {}-point lattice needs an estimated {:.1} GiB, more than the \
+                 {:.1} GiB of memory available; use a coarser lattice or a method without a factor (fire, cg, \
+                 lbfgs with the diagonal preconditioner)",
+                self.dim / 3,
+                estimate / (1u64 << 30) as f64,
+                avail / (1u64 << 30) as f64
+            ));
+        }
+        let f = crate::sparse::SparseFactor::new(self.dim, self.col_ptr.clone(), self.row_idx.clone())?;
+        f.check_memory(what)?;
         Ok(f)
     }
 
