@@ -61,8 +61,7 @@ impl CgState {
             b.axpby(-1.0, self.z, 0.0, self.d);
             self.fresh = true;
         }
-        let mut p = Progress::at(self.last);
-        (p.max_force, p.rms_force) = b.point_norms(self.g);
+        let mut p = Progress::measured(b, self.last, self.g);
         for _ in 0..n {
             if p.max_force <= tol.0 && p.rms_force <= tol.1 {
                 p.converged = true;
@@ -100,8 +99,7 @@ impl CgState {
             self.s.gz = gz_new;
             self.s.iteration += 1;
             self.last = acc.eval;
-            p = Progress::at(acc.eval);
-            (p.max_force, p.rms_force) = b.point_norms(self.g);
+            p = Progress::measured(b, acc.eval, self.g);
             p.steps += 1;
         }
         p.converged |= p.max_force <= tol.0 && p.rms_force <= tol.1;

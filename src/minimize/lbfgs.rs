@@ -84,8 +84,7 @@ impl LbfgsState {
             self.s.evaluations += 1;
             self.fresh = true;
         }
-        let mut p = Progress::at(self.last);
-        (p.max_force, p.rms_force) = b.point_norms(self.g);
+        let mut p = Progress::measured(b, self.last, self.g);
         for _ in 0..n {
             if p.max_force <= tol.0 && p.rms_force <= tol.1 {
                 p.converged = true;
@@ -149,8 +148,7 @@ impl LbfgsState {
             }
             self.s.iteration += 1;
             self.last = acc.eval;
-            p = Progress::at(acc.eval);
-            (p.max_force, p.rms_force) = b.point_norms(self.g);
+            p = Progress::measured(b, acc.eval, self.g);
             p.steps += 1;
         }
         p.converged |= p.max_force <= tol.0 && p.rms_force <= tol.1;

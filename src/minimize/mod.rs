@@ -32,6 +32,11 @@ impl Progress {
     pub fn at(eval: Eval) -> Progress {
         Progress { eval, ..Default::default() }
     }
+    /// At a point evaluated as `eval`, with the force norms of its gradient `g`.
+    pub fn measured<B: Backend>(b: &mut B, eval: Eval, g: Vector) -> Progress {
+        let (max_force, rms_force) = b.point_norms(g);
+        Progress { eval, max_force, rms_force, ..Default::default() }
+    }
 }
 
 /// What a solver stores in a checkpoint: named host copies of its vectors and its scalars.

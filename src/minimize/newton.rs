@@ -164,8 +164,7 @@ impl<B: Backend> super::Solver<B> for NewtonState {
             self.s.evaluations += 1;
             self.fresh = true;
         }
-        let mut p = Progress::at(self.last);
-        (p.max_force, p.rms_force) = b.point_norms(self.g);
+        let mut p = Progress::measured(b, self.last, self.g);
         for _ in 0..n {
             if p.max_force <= tol.0 && p.rms_force <= tol.1 {
                 p.converged = true;
@@ -193,8 +192,7 @@ impl<B: Backend> super::Solver<B> for NewtonState {
                     std::mem::swap(&mut self.g, &mut self.gt);
                     self.s.iteration += 1;
                     self.last = acc.eval;
-                    p = Progress::at(acc.eval);
-                    (p.max_force, p.rms_force) = b.point_norms(self.g);
+                    p = Progress::measured(b, acc.eval, self.g);
                     p.steps += 1;
                     continue;
                 }
@@ -248,8 +246,7 @@ impl<B: Backend> super::Solver<B> for NewtonState {
             self.s.mu = (mu * 0.1).max(MU_MIN);
             self.s.iteration += 1;
             self.last = acc.eval;
-            p = Progress::at(acc.eval);
-            (p.max_force, p.rms_force) = b.point_norms(self.g);
+            p = Progress::measured(b, acc.eval, self.g);
             p.steps += 1;
         }
         p.converged |= p.max_force <= tol.0 && p.rms_force <= tol.1;
