@@ -13,7 +13,7 @@ pub fn dcone_scene(rings: usize, thickness: f64) -> Scene {
         "[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 1.5\n[material]\nyoung = 1.0\npoisson = 0.3\nthickness = {thickness}\n\
          [container]\nradius = 1.0\n[loading]\nmode = \"deflection\"\ndeflection = 0.1\n[initial]\nshape = \"cone\"\ndepth = 0.1\nperturb = 0.01\n"
     );
-    Scene::build(&SceneConfig::from_toml(&text, "bench").expect("bench scene"))
+    Scene::build(&SceneConfig::from_toml(&text, "bench").expect("bench scene")).expect("bench scene builds")
 }
 
 /// Evaluations per second of the CPU backend.
@@ -58,7 +58,7 @@ pub fn convergence_table(thicknesses: &[f64]) {
         let mut cfg = SceneConfig::default_scene();
         cfg.material.thickness = h;
         cfg.solver.max_iters = 400_000;
-        let scene = Scene::build(&cfg);
+        let scene = Scene::build(&cfg).expect("the default scene builds at any thickness");
         for (m, pre) in crate::minimize::ALL_SOLVERS {
             let mut o = RunOptions::new(Default::default());
             o.write = false;

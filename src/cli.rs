@@ -235,7 +235,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if refresh_iters == Some(0) {
                 return Err(fail(EXIT_BAD_INPUT, "--refresh-iters: must be ≥ 1"));
             }
-            let scene = Scene::build(&cfg);
+            let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
             let mut opts = RunOptions::for_scene(out.clone(), &cfg.solver);
             opts.method = method.unwrap_or(opts.method);
             opts.preconditioner = preconditioner.unwrap_or(opts.preconditioner);
@@ -316,7 +316,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
         }
         Command::Eval { config, state, json } => {
             let (cfg, name) = load(Some(&config))?;
-            let scene = Scene::build(&cfg);
+            let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
             let x = match &state {
                 None => scene.initial.clone(),
                 Some(p) => {
@@ -324,6 +324,19 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 }
             };
             let (e, mx, rms, _) = crate::run::evaluate_state(&scene, &x);
+            let finite = e.energy.total().is_finite() && mx.is_finite() && rms.is_finite() && e.reaction.is_finite();
+            if !finite && state.is_none() {
+                // Validation should make this unreachable; refuse rather than print NaN.
+                return Err(ConfigError {
+                    file: name.clone(),
+                    field: "initial".into(),
+                    rule: format!(
+                        "the initial state's energy or gradient is not finite (energy {:e}, max |∇E| {mx:e}); check [initial] against [lattice] and [container]",
+                        e.energy.total()
+                    ),
+                }
+                .into());
+            }
             let report = serde_json::json!({
                 "scene": name,
                 "state": state.as_ref().map(|p| p.display().to_string()).unwrap_or("initial".into()),
@@ -360,11 +373,18 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                     scene.resolved.density_ratio_rim.map(|r| format!("{r:.2}")).unwrap_or("-".into())
                 );
             }
+            if !finite {
+                let p = state.as_ref().map(|p| p.display().to_string()).unwrap_or_default();
+                return Err(fail(
+                    EXIT_DIVERGED,
+                    format!("{p}: the energy or its gradient is not finite at this state"),
+                ));
+            }
             Ok(EXIT_OK)
         }
         Command::Lattice { config, out } => {
             let (cfg, name) = load(Some(&config))?;
-            let scene = Scene::build(&cfg);
+            let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
             let extra = crate::analysis::cell_fields(&scene, &scene.initial);
             crate::io::state::write_state(&out, &scene.lattice, &scene.model, &scene.initial, None, &extra)
                 .map_err(|e| fail(EXIT_ERROR, e.to_string()))?;

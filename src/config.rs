@@ -29,6 +29,49 @@ impl fmt::Display for ConfigError {
 }
 impl std::error::Error for ConfigError {}
 
+/// A rule broken by what a scene builds from its config (the mapped lattice, the model's
+/// operators, the resolved "auto" values): the field and the rule. The caller, who knows
+/// which file the config came from, turns it into a [`ConfigError`] with [`SceneError::in_file`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    pub field: String,
+    pub rule: String,
+}
+
+impl SceneError {
+    pub fn new(field: &str, rule: impl Into<String>) -> SceneError {
+        SceneError { field: field.to_string(), rule: rule.into() }
+    }
+    pub fn in_file(self, file: &str) -> ConfigError {
+        ConfigError { file: file.to_string(), field: self.field, rule: self.rule }
+    }
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "field `{}`: {}", self.field, self.rule)
+    }
+}
+impl std::error::Error for SceneError {}
+
+/// Lengths (units of R) must lie in [MIN_LENGTH, MAX_LENGTH]: wide enough for any sheet worth
+/// relaxing, narrow enough that squares, cubes and ninth powers of them stay finite in f64.
+pub const MIN_LENGTH: f64 = 1e-9;
+pub const MAX_LENGTH: f64 = 1e6;
+/// Moduli, forces and tolerances must lie in [MIN_MAGNITUDE, MAX_MAGNITUDE].
+pub const MIN_MAGNITUDE: f64 = 1e-30;
+pub const MAX_MAGNITUDE: f64 = 1e30;
+/// A density region narrower than this fraction of the side is narrower than one lattice
+/// spacing of the finest allowed lattice (`MAX_RINGS` rings), and the map check could not
+/// resolve it.
+pub const MIN_REGION_WIDTH: f64 = 1e-5;
+/// A region may stretch the local spacing at most this many times (∂r̃/∂r ≤ 1 + s/w²).
+pub const MAX_REGION_STRETCH: f64 = 1e3;
+pub const MAX_RINGS: usize = 100_000;
+/// Smallest deflection ε: the automatic wall constant scales as ε, and below this it would
+/// vanish in f64 for thin sheets.
+pub const MIN_DEFLECTION: f64 = 1e-9;
+
 /// A number, or the word "auto" meaning "derive it as documented for this field".
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 #[serde(untagged)]
@@ -367,22 +410,36 @@ impl SceneConfig {
     }
 
     /// Every rule that does not need the built lattice. Density-map folding and the rim
-    /// position are checked here too, since they only need the radial map.
+    /// position are checked here too, since they only need the radial map; the mapped
+    /// lattice itself is checked by [`crate::lattice::Lattice::build`].
     pub fn validate(&self, file: &str) -> Result<(), ConfigError> {
         let err = |field: &str, rule: String| ConfigError { file: file.to_string(), field: field.to_string(), rule };
         let pos = |field: &str, v: f64| -> Result<(), ConfigError> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(err(field, format!("must be a finite number > 0 (got {v})")))
+                Err(err(field, format!("must be a finite number > 0 (got {})", num(v))))
             }
         };
+        // A finite number > 0 within [lo, hi].
+        let within = |field: &str, v: f64, lo: f64, hi: f64, what: &str| -> Result<(), ConfigError> {
+            pos(field, v)?;
+            if v < lo || v > hi {
+                return Err(err(field, format!("must lie in [{lo:e}, {hi:e}]{what} (got {})", num(v))));
+            }
+            Ok(())
+        };
+        let length = |field: &str, v: f64| within(field, v, MIN_LENGTH, MAX_LENGTH, " (a length, in units of R)");
+        let magnitude = |field: &str, v: f64| within(field, v, MIN_MAGNITUDE, MAX_MAGNITUDE, "");
         let l = &self.lattice;
         if l.rings < 1 {
             return Err(err("lattice.rings", "must be ≥ 1 (got 0)".into()));
         }
-        if l.rings > 100_000 {
-            return Err(err("lattice.rings", format!("must be ≤ 100000 (got {})", l.rings)));
+        if l.rings > MAX_RINGS {
+            return Err(err(
+                "lattice.rings",
+                format!("must be ≤ {MAX_RINGS} (got {}, which would need {} points)", l.rings, n_points_for(l.rings)),
+            ));
         }
         let need = self.n_points() as u64 * BYTES_PER_POINT;
         let avail = available_memory_bytes();
@@ -398,13 +455,13 @@ impl SceneConfig {
                 ),
             ));
         }
-        pos("lattice.side", l.side)?;
+        length("lattice.side", l.side)?;
         match (l.kind, l.half_angle_deg) {
             (LatticeKind::Cone, None) => {
                 return Err(err("lattice.half_angle_deg", "is required when kind = \"cone\"".into()))
             }
-            (LatticeKind::Cone, Some(a)) if !(a > 0.0 && a < 90.0) => {
-                return Err(err("lattice.half_angle_deg", format!("must lie in (0, 90) degrees (got {a})")))
+            (LatticeKind::Cone, Some(a)) if !(1.0..90.0).contains(&a) => {
+                return Err(err("lattice.half_angle_deg", format!("must lie in [1, 90) degrees (got {})", num(a))))
             }
             (LatticeKind::Disk, Some(_)) => {
                 return Err(err("lattice.half_angle_deg", "is only allowed when kind = \"cone\"".into()))
@@ -413,55 +470,101 @@ impl SceneConfig {
         }
         for (i, d) in l.density.iter().enumerate() {
             let f = |k: &str| format!("lattice.density[{i}].{k}");
-            if !d.r.is_finite() || d.r < 0.0 {
-                return Err(err(&f("r"), format!("must be a finite number ≥ 0 (got {})", d.r)));
+            if !(d.r.is_finite() && d.r >= 0.0 && d.r <= MAX_LENGTH) {
+                return Err(err(&f("r"), format!("must be a finite number in [0, {MAX_LENGTH:e}] (got {})", num(d.r))));
             }
-            pos(&f("w"), d.w)?;
-            if !d.s.is_finite() {
-                return Err(err(&f("s"), format!("must be finite (got {})", d.s)));
+            length(&f("w"), d.w)?;
+            if d.w < MIN_REGION_WIDTH * l.side {
+                return Err(err(
+                    &f("w"),
+                    format!(
+                        "must be ≥ {MIN_REGION_WIDTH:e} × lattice.side = {:e}: a narrower region is finer than one spacing of the finest lattice (got {})",
+                        MIN_REGION_WIDTH * l.side,
+                        num(d.w)
+                    ),
+                ));
+            }
+            if !(d.s.is_finite() && d.s.abs() <= MAX_LENGTH) {
+                return Err(err(
+                    &f("s"),
+                    format!("must be a finite number with |s| ≤ {MAX_LENGTH:e} (got {})", num(d.s)),
+                ));
+            }
+            let peak = d.s / (d.w * d.w);
+            if peak > MAX_REGION_STRETCH {
+                return Err(err(
+                    &f("s"),
+                    format!(
+                        "stretches the spacing up to 1 + s/w² = {:.4e} times; s/w² must be ≤ {MAX_REGION_STRETCH:e} (got s = {}, w = {})",
+                        1.0 + peak,
+                        num(d.s),
+                        num(d.w)
+                    ),
+                ));
             }
         }
         let map = crate::lattice::density::RadialMap::new(&l.density);
-        if let Err(fold) = map.uniform_radius_for(l.side) {
-            return Err(err(
-                &format!("lattice.density[{}]", fold.region),
-                format!(
-                    "folds the lattice: the radial map r̃(r) = r + Σg stops increasing at r = {:.4} (∂r̃/∂r = {:.3} ≤ 0) before reaching the side {}; make this region's |s|/w² smaller",
-                    fold.r, fold.slope, l.side
-                ),
-            ));
+        match map.uniform_radius_for(l.side) {
+            Ok(_) => {}
+            Err(crate::lattice::density::MapError::Fold(fold)) => {
+                return Err(err(
+                    &format!("lattice.density[{}]", fold.region),
+                    format!(
+                        "folds the lattice: the radial map r̃(r) = r + Σg stops increasing at r = {:.4} (∂r̃/∂r = {:.3} ≤ 0) before reaching the side {}; make this region's |s|/w² smaller",
+                        fold.r, fold.slope, l.side
+                    ),
+                ))
+            }
+            Err(crate::lattice::density::MapError::Unresolved { steps }) => {
+                return Err(err(
+                    "lattice.density",
+                    format!(
+                        "the radial map does not reach lattice.side = {} within {steps} scan steps; make the regions wider or their |s| smaller",
+                        l.side
+                    ),
+                ))
+            }
         }
 
         let m = &self.material;
-        pos("material.young", m.young)?;
-        pos("material.thickness", m.thickness)?;
+        magnitude("material.young", m.young)?;
+        length("material.thickness", m.thickness)?;
         if !(m.poisson > -1.0 && m.poisson < 0.5) {
-            return Err(err("material.poisson", format!("must lie in (−1, 0.5) (got {})", m.poisson)));
+            return Err(err("material.poisson", format!("must lie in (−1, 0.5) (got {})", num(m.poisson))));
         }
         if let AutoOr::Value(k) = m.gaussian_rigidity {
-            if !k.is_finite() {
-                return Err(err("material.gaussian_rigidity", format!("must be finite or \"auto\" (got {k})")));
+            // ½κ(Tr C)² + κ_G Det C is positive for every curvature only for −2κ ≤ κ_G ≤ 0.
+            let kappa = crate::model::Material::new(m.young, m.poisson, m.thickness, None).kappa;
+            if !(k.is_finite() && k >= -2.0 * kappa && k <= 0.0) {
+                return Err(err(
+                    "material.gaussian_rigidity",
+                    format!(
+                        "must be \"auto\" or lie in [−2κ, 0] = [{:e}, 0] (κ = {kappa:e}), where the bending energy is bounded below (got {})",
+                        -2.0 * kappa,
+                        num(k)
+                    ),
+                ));
             }
         }
 
         if let Some(c) = &self.container {
-            pos("container.radius", c.radius)?;
+            length("container.radius", c.radius)?;
             if let AutoOr::Value(w) = c.wall {
-                pos("container.wall", w)?;
+                within("container.wall", w, f64::MIN_POSITIVE, MAX_MAGNITUDE, "")?;
             }
             // The rim must lie inside the sheet: the inscribed circle of the hexagon has
             // radius side·√3/2.
             let inscribed = l.side * 3f64.sqrt() / 2.0;
-            let reach = match (l.kind, l.half_angle_deg) {
-                (LatticeKind::Cone, Some(a)) => inscribed * a.to_radians().sin(),
-                _ => inscribed,
+            let (reach, how) = match (l.kind, l.half_angle_deg) {
+                (LatticeKind::Cone, Some(a)) => (inscribed * a.to_radians().sin(), "lattice.side·√3/2·sin θ₀"),
+                _ => (inscribed, "lattice.side·√3/2"),
             };
             if c.radius >= reach {
                 return Err(err(
                     "container.radius",
                     format!(
-                        "the rim (R = {}) lies outside the sheet: it must be < {reach:.4}, the sheet's inscribed radius in space",
-                        c.radius
+                        "the rim (R = {}) lies outside the sheet: it must be < {reach:.4} = {how}, the sheet's inscribed radius in space (lattice.side = {})",
+                        c.radius, l.side
                     ),
                 ));
             }
@@ -471,11 +574,11 @@ impl SceneConfig {
         match ld.mode {
             LoadingMode::Force => match ld.force {
                 None => return Err(err("loading.force", "is required when mode = \"force\"".into())),
-                Some(f) => pos("loading.force", f)?,
+                Some(f) => magnitude("loading.force", f)?,
             },
             LoadingMode::Deflection => match ld.deflection {
                 None => return Err(err("loading.deflection", "is required when mode = \"deflection\"".into())),
-                Some(e) => pos("loading.deflection", e)?,
+                Some(e) => within("loading.deflection", e, MIN_DEFLECTION, 1.0, " (ε = η/R)")?,
             },
             _ => {}
         }
@@ -489,46 +592,66 @@ impl SceneConfig {
             return Err(err("container", "is required when loading.mode is \"force\" or \"deflection\"".into()));
         }
         if let AutoOr::Value(x) = ld.xi {
-            pos("loading.xi", x)?;
+            length("loading.xi", x)?;
         }
 
         let ini = &self.initial;
         if let AutoOr::Value(g) = ini.gap {
-            if !(g.is_finite() && g >= 0.0) {
-                return Err(err("initial.gap", format!("must be a finite number ≥ 0 (got {g})")));
+            if !(g.is_finite() && (0.0..=MAX_LENGTH).contains(&g)) {
+                return Err(err(
+                    "initial.gap",
+                    format!("must be a finite number in [0, {MAX_LENGTH:e}] (got {})", num(g)),
+                ));
+            }
+            if g == 0.0 && self.container.is_some() {
+                return Err(err(
+                    "initial.gap",
+                    "must be > 0 when there is a container: the rim wall potential is infinite on the ring (got 0)"
+                        .into(),
+                ));
             }
         }
         if !(ini.perturb.is_finite() && (0.0..0.5).contains(&ini.perturb)) {
-            return Err(err("initial.perturb", format!("must lie in [0, 0.5) local spacings (got {})", ini.perturb)));
+            return Err(err(
+                "initial.perturb",
+                format!("must lie in [0, 0.5) local spacings (got {})", num(ini.perturb)),
+            ));
         }
         if let Some(f) = ini.fold {
             if !(ini.shape == InitialShape::Cone && l.kind == LatticeKind::Disk) {
                 return Err(err("initial.fold", "applies only to shape = \"cone\" on a disk lattice".into()));
             }
             if !(f.is_finite() && (0.0..=1.0).contains(&f)) {
-                return Err(err("initial.fold", format!("must lie in [0, 1] (got {f})")));
+                return Err(err("initial.fold", format!("must lie in [0, 1] (got {})", num(f))));
             }
         }
         if !(ini.fold_width.is_finite() && ini.fold_width > 0.0 && ini.fold_width <= std::f64::consts::PI) {
-            return Err(err("initial.fold_width", format!("must lie in (0, π] rad (got {})", ini.fold_width)));
+            return Err(err("initial.fold_width", format!("must lie in (0, π] rad (got {})", num(ini.fold_width))));
         }
         match ini.shape {
             InitialShape::Cone if l.kind == LatticeKind::Disk => match ini.depth {
                 None => return Err(err("initial.depth", "is required when shape = \"cone\" on a disk lattice".into())),
                 Some(d) => {
-                    if !d.is_finite() || d < 0.0 {
-                        return Err(err("initial.depth", format!("must be a finite number ≥ 0 (got {d})")));
+                    if !(d.is_finite() && (0.0..=MAX_LENGTH).contains(&d)) {
+                        return Err(err(
+                            "initial.depth",
+                            format!("must be a finite number in [0, {MAX_LENGTH:e}] (got {})", num(d)),
+                        ));
                     }
                 }
             },
             InitialShape::Cylinder | InitialShape::Sphere => match ini.radius {
                 None => return Err(err("initial.radius", "is required for this shape".into())),
                 Some(r) => {
-                    pos("initial.radius", r)?;
+                    length("initial.radius", r)?;
                     if r <= l.side {
                         return Err(err(
                             "initial.radius",
-                            format!("must exceed the sheet's side {} so the wrap does not overlap (got {r})", l.side),
+                            format!(
+                                "must exceed the sheet's side {} so the wrap does not overlap (got {})",
+                                num(r),
+                                l.side
+                            ),
                         ));
                     }
                 }
@@ -551,10 +674,10 @@ impl SceneConfig {
         }
 
         let s = &self.solver;
-        pos("solver.force_tol", s.force_tol)?;
-        pos("solver.rms_tol", s.rms_tol)?;
+        within("solver.force_tol", s.force_tol, f64::MIN_POSITIVE, MAX_MAGNITUDE, "")?;
+        within("solver.rms_tol", s.rms_tol, f64::MIN_POSITIVE, MAX_MAGNITUDE, "")?;
         if let AutoOr::Value(v) = s.force_scale {
-            pos("solver.force_scale", v)?;
+            magnitude("solver.force_scale", v)?;
         }
         if s.max_iters == 0 {
             return Err(err("solver.max_iters", "must be ≥ 1".into()));
@@ -570,13 +693,31 @@ impl SceneConfig {
             ));
         }
         if !(s.max_seconds.is_finite() && s.max_seconds >= 0.0) {
-            return Err(err("solver.max_seconds", "must be ≥ 0".into()));
+            return Err(err("solver.max_seconds", format!("must be a finite number ≥ 0 (got {})", num(s.max_seconds))));
         }
         if !(s.checkpoint_seconds.is_finite() && s.checkpoint_seconds > 0.0) {
-            return Err(err("solver.checkpoint_seconds", "must be > 0".into()));
+            return Err(err(
+                "solver.checkpoint_seconds",
+                format!("must be a finite number > 0 (got {})", num(s.checkpoint_seconds)),
+            ));
         }
         Ok(())
     }
+}
+
+/// A number for a message: plain where that is short, else in exponent form.
+pub fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// Number of lattice points of `rings` hexagonal rings: 3n(n+1)+1 (saturating).
+pub fn n_points_for(rings: usize) -> u128 {
+    let n = rings as u128;
+    3 * n * (n + 1) + 1
 }
 
 /// MemAvailable from /proc/meminfo, or a large number where it cannot be read.

@@ -1,7 +1,7 @@
 //! A scene: config → lattice → model (with its external terms) → initial state.
 //! Every "auto" of the config is resolved here, once, and recorded in [`Resolved`].
 
-use crate::config::{AutoOr, InitialShape, LatticeKind, LoadingMode, SceneConfig};
+use crate::config::{AutoOr, InitialShape, LatticeKind, LoadingMode, SceneConfig, SceneError};
 use crate::lattice::Lattice;
 use crate::model::{Material, Model, Push, Wall};
 use rand::{Rng, SeedableRng};
@@ -45,16 +45,30 @@ pub struct Scene {
 }
 
 impl Scene {
-    pub fn build(config: &SceneConfig) -> Scene {
+    /// Build a scene from a config that passed [`SceneConfig::validate`] (every config
+    /// read by [`SceneConfig::from_toml`] did; the `unwrap`s below on optional fields rely on
+    /// it). What validation cannot see without building — the mapped lattice, the model's
+    /// operators, the resolved "auto" values and the initial state — is checked here and
+    /// refused with the field to blame.
+    pub fn build(config: &SceneConfig) -> Result<Scene, SceneError> {
         let cfg = config.clone();
-        let lat = Lattice::build(&cfg.lattice);
+        let lat = Lattice::build(&cfg.lattice)?;
         let m = &cfg.material;
         let kg = match m.gaussian_rigidity {
             AutoOr::Auto => None,
             AutoOr::Value(v) => Some(v),
         };
         let material = Material::new(m.young, m.poisson, m.thickness, kg);
-        let mut model = Model::from_lattice(&lat, material, cfg.lattice.boundary_bending);
+        if !(material.kappa.is_finite() && material.kappa > 0.0 && material.kappa_g.is_finite()) {
+            return Err(SceneError::new(
+                "material",
+                format!(
+                    "gives a bending rigidity κ = {:e} (κ_G = {:e}); it must be finite and > 0 (young, thickness)",
+                    material.kappa, material.kappa_g
+                ),
+            ));
+        }
+        let mut model = Model::from_lattice(&lat, material, cfg.lattice.boundary_bending)?;
         let spacing = model.local_spacing();
         let spacing_center = spacing[lat.center];
         let sin0 = lat.half_angle.map(|t| t.sin()).unwrap_or(1.0);
@@ -83,6 +97,7 @@ impl Scene {
         };
 
         let ld = &cfg.loading;
+        // validate: mode = "force" has `force`, mode = "deflection" has `deflection`.
         let force_ref = match ld.mode {
             LoadingMode::Force => ld.force.unwrap(),
             LoadingMode::Deflection => {
@@ -96,6 +111,7 @@ impl Scene {
             let cp = match c.wall {
                 AutoOr::Value(v) => v,
                 AutoOr::Auto => {
+                    // Both are Some when there is a container.
                     let s = radial_gap.unwrap();
                     let n_contact = 2.0 * std::f64::consts::PI * c.radius / spacing_rim.unwrap();
                     force_ref * s.powi(9) / (8.0 * n_contact)
@@ -113,6 +129,7 @@ impl Scene {
                 };
                 xi = Some(x);
                 offset = Some(spacing_center);
+                // validate: mode = "force" has `force`.
                 model.push = Some((lat.center, Push { force: ld.force.unwrap(), xi: x, offset: spacing_center }));
             }
             LoadingMode::Deflection => model.held[lat.center] = true,
@@ -126,12 +143,25 @@ impl Scene {
         let force_scale = match cfg.solver.force_scale {
             AutoOr::Value(v) => v,
             AutoOr::Auto => match ld.mode {
-                LoadingMode::Force => ld.force.unwrap(),
+                LoadingMode::Force => ld.force.unwrap(), // validated, as above
                 _ => material.kappa / cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0),
             },
         };
 
         let initial = initial_positions(&cfg, &lat, gap, &model.held, &spacing);
+        check_resolved(spacing_center, wall_cp, xi, gap, force_scale, &spacing)?;
+        if let Some(v) = initial.chunks(3).position(|p| p.iter().any(|c| !c.is_finite())) {
+            return Err(SceneError::new(
+                "initial",
+                format!("puts point {v} at a non-finite position {:?}", &initial[3 * v..3 * v + 3]),
+            ));
+        }
+        if model.diagonal_stiffness().iter().any(|k| !(k.is_finite() && *k > 0.0)) {
+            return Err(SceneError::new(
+                "material",
+                "gives a point a stiffness that is not a finite number > 0 (young, thickness against the spacing)",
+            ));
+        }
         let resolved = Resolved {
             n_points: lat.n_points(),
             n_triangles: model.n_triangles(),
@@ -150,8 +180,51 @@ impl Scene {
             density_ratio_rim: rim_r.map(|r| lat.density_ratio_at(r)),
             rim_material_radius: rim_r,
         };
-        Scene { config: cfg, lattice: lat, model, initial, resolved }
+        let ratios = [Some(resolved.density_ratio_center), resolved.density_ratio_rim];
+        if ratios.iter().flatten().any(|r| !(r.is_finite() && *r > 0.0)) {
+            return Err(SceneError::new(
+                "lattice.density",
+                format!("gives a local density ratio that is not a finite number > 0 ({ratios:?})"),
+            ));
+        }
+        Ok(Scene { config: cfg, lattice: lat, model, initial, resolved })
     }
+}
+
+/// The resolved "auto" values must be finite (and > 0 where they are scales).
+fn check_resolved(
+    spacing_center: f64,
+    wall_cp: Option<f64>,
+    xi: Option<f64>,
+    gap: f64,
+    force_scale: f64,
+    spacing: &[f64],
+) -> Result<(), SceneError> {
+    let scale = |v: f64| v.is_finite() && v > 0.0;
+    if !scale(spacing_center) || !spacing.iter().all(|&s| scale(s)) {
+        return Err(SceneError::new("lattice", "gives a local spacing that is not a finite number > 0"));
+    }
+    if let Some(cp) = wall_cp.filter(|&c| !scale(c)) {
+        return Err(SceneError::new(
+            "container.wall",
+            format!(
+                "resolves to a wall constant C_p = {cp:e}, which is not a finite number > 0 (C_p ∝ the force estimate from loading.force or loading.deflection and material); give it a value"
+            ),
+        ));
+    }
+    if let Some(x) = xi.filter(|&x| !scale(x)) {
+        return Err(SceneError::new("loading.xi", format!("resolves to ξ = {x:e}, not a finite number > 0")));
+    }
+    if !gap.is_finite() {
+        return Err(SceneError::new("initial.gap", format!("resolves to a gap of {gap}, not finite")));
+    }
+    if !scale(force_scale) {
+        return Err(SceneError::new(
+            "solver.force_scale",
+            format!("resolves to {force_scale:e}, not a finite number > 0 (κ/R with κ from young and thickness); give it a value"),
+        ));
+    }
+    Ok(())
 }
 
 impl Scene {
@@ -160,6 +233,7 @@ impl Scene {
     /// `eval` reports the configured initial state itself.
     pub fn loaded(&self, mut x: Vec<f64>) -> Vec<f64> {
         if self.config.loading.mode == LoadingMode::Deflection {
+            // validate: mode = "deflection" has `deflection`.
             let c = self.lattice.center;
             let rim = self.config.container.as_ref().map(|c| c.radius).unwrap_or(1.0);
             x[3 * c] = 0.0;
@@ -185,6 +259,8 @@ fn initial_positions(cfg: &SceneConfig, lat: &Lattice, gap: f64, held: &[bool], 
                 [rho * psi.cos(), rho * psi.sin(), (rim - rho) / t0.tan() - gap]
             }
             (InitialShape::Cone, None) => {
+                // validate: shape = "cone" on a disk lattice has `depth`, "stretched" has
+                // `strain`, "cylinder" and "sphere" have `radius`.
                 let d = ini.depth.unwrap();
                 let fold = ini.fold.map_or(0.0, |f| {
                     let phi = p[1].atan2(p[0]);

@@ -51,7 +51,7 @@ fn ccone_rim_peak_approaches_the_analytic_solution_under_refinement() {
 fn paper_thickness_ccone_converges_axisymmetric_near_the_analytic_peak() {
     // configs/ccone.toml: h = R/866, 14,911 points, L-BFGS + Gauss–Newton from its [solver].
     let cfg = SceneConfig::from_file(std::path::Path::new("configs/ccone.toml")).unwrap();
-    let s = thinsheet::scene::Scene::build(&cfg);
+    let s = thinsheet::scene::Scene::build(&cfg).unwrap();
     let mut o = RunOptions::for_scene(Default::default(), &cfg.solver);
     o.write = false;
     assert_eq!((o.method, o.preconditioner), (Method::Lbfgs, PreconditionerKind::GaussNewton));

@@ -12,7 +12,7 @@ fn every_shipped_config_is_valid_and_builds() {
         let p = entry.unwrap().path();
         if p.extension().map(|e| e == "toml").unwrap_or(false) {
             let cfg = SceneConfig::from_file(&p).unwrap_or_else(|e| panic!("{e}"));
-            let s = Scene::build(&cfg);
+            let s = Scene::build(&cfg).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             assert_eq!(s.resolved.n_points, cfg.n_points());
             n += 1;
         }
@@ -26,7 +26,7 @@ fn every_shipped_config_is_valid_and_builds() {
 }
 
 fn converge(path: &str) -> thinsheet::run::RunResult {
-    let s = Scene::build(&SceneConfig::from_file(std::path::Path::new(path)).unwrap());
+    let s = Scene::build(&SceneConfig::from_file(std::path::Path::new(path)).unwrap()).unwrap();
     let mut o = RunOptions::new(Default::default());
     o.write = false;
     o.method = Method::Lbfgs;
@@ -43,4 +43,21 @@ fn plate_cylinder_and_force_controlled_dcone_converge() {
     assert!(cyl.summary.energy.bending() > 10.0 * cyl.summary.energy.stretching);
     let d = converge("configs/dcone-force.toml");
     assert!((d.summary.deflection - 0.1).abs() < 0.005, "dcone-force settles at ε = {}", d.summary.deflection);
+}
+
+#[test]
+fn shipped_lattices_keep_well_inside_the_shape_bounds() {
+    // Lattice::build refuses triangles of quality < MIN_TRIANGLE_QUALITY and edge-length
+    // ratios > MAX_SPACING_RATIO; the shipped scenes stay at least ten times inside both.
+    for entry in std::fs::read_dir("configs").unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().map(|e| e == "toml").unwrap_or(false) {
+            let cfg = SceneConfig::from_file(&p).unwrap();
+            let st = thinsheet::lattice::Lattice::build(&cfg.lattice).unwrap().shape_stats();
+            let ratio = st.max_edge / st.min_edge;
+            println!("{}: worst quality {:.3}, edge ratio {:.2}", p.display(), st.min_quality, ratio);
+            assert!(st.min_quality >= 10.0 * thinsheet::lattice::MIN_TRIANGLE_QUALITY, "{}", p.display());
+            assert!(ratio <= thinsheet::lattice::MAX_SPACING_RATIO / 10.0, "{}", p.display());
+        }
+    }
 }

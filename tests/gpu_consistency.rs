@@ -11,6 +11,7 @@ use thinsheet::scene::Scene;
 
 fn scene(text: &str) -> Scene {
     Scene::build(&SceneConfig::from_toml(text, "test.toml").unwrap_or_else(|e| panic!("{e}")))
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn open(s: &Scene, opts: GpuOptions) -> GpuBackend {

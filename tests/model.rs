@@ -274,7 +274,7 @@ fn paper_lattice_has_67951_points_and_the_reported_density_ratios() {
     // The shipped scene starts from a folded cone; its lattice at rest must be stress-free.
     cfg.initial.shape = thinsheet::config::InitialShape::Flat;
     (cfg.initial.fold, cfg.initial.perturb) = (None, 0.0);
-    let s = thinsheet::scene::Scene::build(&cfg);
+    let s = thinsheet::scene::Scene::build(&cfg).unwrap();
     assert_eq!(s.resolved.n_points, 67_951);
     let (e, _) = eval(&s.model, &s.initial);
     assert!(e.energy.elastic().abs() < 1e-25, "flat start elastic energy {:e}", e.energy.elastic());

@@ -387,7 +387,7 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
     let cfg: SceneConfig =
         serde_json::from_value(js["config"].clone()).map_err(|e| format!("{}: field `config`: {e}", sp.display()))?;
     cfg.validate(&sp.display().to_string()).map_err(|e| e.to_string())?;
-    let scene = Scene::build(&cfg);
+    let scene = Scene::build(&cfg).map_err(|e| e.in_file(&sp.display().to_string()).to_string())?;
     let x = crate::io::state::read_positions(&dir.join("state.vtu"), scene.resolved.n_points)?;
     let (mut rep, profile) =
         report(&scene, &x, opts.settings, js["pushing_force"].as_f64(), js["reaction_force"].as_f64())?;

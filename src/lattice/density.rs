@@ -17,6 +17,19 @@ pub struct Fold {
     pub region: usize,
 }
 
+/// Why no uniform radius maps to a target radius.
+#[derive(Debug, Clone, Copy)]
+pub enum MapError {
+    /// The map stops increasing on the way (a fold would turn triangles inside out).
+    Fold(Fold),
+    /// The scan needed more than `steps` steps (regions far too narrow for the target).
+    Unresolved { steps: usize },
+}
+
+/// Most scan steps [`RadialMap::uniform_radius_for`] takes before giving up: regions of
+/// width ≥ 1e-5 × target need at most 2·10⁶ steps to reach it (about 0.1 s).
+pub const MAX_SCAN_STEPS: usize = 5_000_000;
+
 impl RadialMap {
     pub fn new(regions: &[DensityRegion]) -> Self {
         RadialMap { regions: regions.to_vec() }
@@ -44,29 +57,45 @@ impl RadialMap {
     }
 
     /// The uniform radius r with r̃(r) = target, checking on the way that the map is strictly
-    /// increasing (a fold would turn triangles inside out).
-    pub fn uniform_radius_for(&self, target: f64) -> Result<f64, Fold> {
+    /// increasing (a fold would turn triangles inside out). The scan is bounded: at most
+    /// [`MAX_SCAN_STEPS`] steps, and a non-finite map or slope counts as a fold.
+    pub fn uniform_radius_for(&self, target: f64) -> Result<f64, MapError> {
+        if !(target.is_finite() && target > 0.0) {
+            return Err(MapError::Unresolved { steps: 0 });
+        }
         // Scan in steps fine against every region's width, then bisect.
         let wmin = self.regions.iter().map(|g| g.w).fold(target, f64::min);
         let step = (wmin / 20.0).min(target / 200.0);
+        if step.is_nan() || step <= 0.0 {
+            return Err(MapError::Unresolved { steps: 0 });
+        }
         let mut r = 0.0;
+        let mut steps = 0usize;
         loop {
             let s = self.slope(r);
-            if s <= 0.0 {
-                return Err(self.fold_at(r, s));
+            if !(s > 0.0 && s.is_finite()) {
+                return Err(MapError::Fold(self.fold_at(r, s)));
             }
-            if self.map(r + step) >= target {
+            let next = self.map(r + step);
+            if next.is_nan() {
+                return Err(MapError::Fold(self.fold_at(r, s)));
+            }
+            if next >= target {
                 break;
             }
             r += step;
+            steps += 1;
             if r > 1e3 * target {
-                return Err(self.fold_at(r, s));
+                return Err(MapError::Fold(self.fold_at(r, s)));
+            }
+            if steps >= MAX_SCAN_STEPS {
+                return Err(MapError::Unresolved { steps });
             }
         }
         // The slope stays positive on [r, r+step]: check the end, then bisect.
         let s_end = self.slope(r + step);
-        if s_end <= 0.0 {
-            return Err(self.fold_at(r + step, s_end));
+        if !(s_end > 0.0 && s_end.is_finite()) {
+            return Err(MapError::Fold(self.fold_at(r + step, s_end)));
         }
         let (mut lo, mut hi) = (r, r + step);
         for _ in 0..200 {
@@ -124,7 +153,9 @@ mod tests {
     fn fold_is_detected_with_region() {
         let m =
             RadialMap::new(&[DensityRegion { r: 0.2, w: 0.1, s: -0.001 }, DensityRegion { r: 1.0, w: 0.1, s: -0.02 }]);
-        let f = m.uniform_radius_for(1.77).unwrap_err();
-        assert_eq!(f.region, 1);
+        match m.uniform_radius_for(1.77) {
+            Err(MapError::Fold(f)) => assert_eq!(f.region, 1),
+            other => panic!("expected a fold, got {other:?}"),
+        }
     }
 }

@@ -5,9 +5,28 @@ pub mod density;
 pub mod hexagon;
 pub mod topology;
 
-use crate::config::{LatticeConfig, LatticeKind};
-use density::RadialMap;
+use crate::config::{LatticeConfig, LatticeKind, SceneError};
+use density::{MapError, RadialMap};
 pub use topology::{Topology, NONE};
+
+/// Worst triangle shape a lattice may have: 4√3·A/(ℓ₁²+ℓ₂²+ℓ₃²), 1 for an equilateral
+/// triangle, about 2/aspect for a thin one (the shipped scenes stay above 0.33).
+pub const MIN_TRIANGLE_QUALITY: f64 = 1e-3;
+/// Largest ratio of the longest to the shortest rest edge (the shipped scenes stay below 7).
+pub const MAX_SPACING_RATIO: f64 = 1e3;
+
+/// Shape figures of a mapped lattice, from [`Lattice::shape_stats`].
+#[derive(Debug, Clone, Copy)]
+pub struct ShapeStats {
+    /// Worst triangle quality and the triangle that has it.
+    pub min_quality: f64,
+    pub worst_triangle: usize,
+    /// Smallest signed rest area and its triangle.
+    pub min_area: f64,
+    pub min_area_triangle: usize,
+    pub min_edge: f64,
+    pub max_edge: f64,
+}
 
 #[derive(Debug, Clone)]
 pub struct Lattice {
@@ -30,18 +49,38 @@ pub struct Lattice {
 }
 
 impl Lattice {
-    /// Build from a validated lattice config (the map was checked not to fold).
-    pub fn build(cfg: &LatticeConfig) -> Lattice {
+    /// Build from a lattice config and check the mapped lattice: every point finite, no
+    /// folded or degenerate triangle, spacings within [`MAX_SPACING_RATIO`] of each other.
+    /// The config should have passed [`crate::config::SceneConfig::validate`] (which bounds
+    /// `rings` before anything is allocated); what it cannot see is refused here.
+    pub fn build(cfg: &LatticeConfig) -> Result<Lattice, SceneError> {
         let hex = hexagon::hexagon(cfg.rings);
         let map = RadialMap::new(&cfg.density);
-        let corner = map.uniform_radius_for(cfg.side).expect("validated map");
+        let corner = match map.uniform_radius_for(cfg.side) {
+            Ok(c) => c,
+            Err(MapError::Fold(f)) => {
+                return Err(SceneError::new(
+                    &format!("lattice.density[{}]", f.region),
+                    format!("folds the lattice at r = {:.4} (∂r̃/∂r = {:.3} ≤ 0)", f.r, f.slope),
+                ))
+            }
+            Err(MapError::Unresolved { steps }) => {
+                return Err(SceneError::new(
+                    "lattice.density",
+                    format!("the radial map does not reach lattice.side = {} within {steps} scan steps", cfg.side),
+                ))
+            }
+        };
         let a = corner / cfg.rings as f64;
         let identity = cfg.density.is_empty();
-        let (period, half_angle) = match cfg.kind {
-            LatticeKind::Disk => (None, None),
-            LatticeKind::Cone => {
-                let t0 = cfg.half_angle_deg.expect("validated").to_radians();
+        let (period, half_angle) = match (cfg.kind, cfg.half_angle_deg) {
+            (LatticeKind::Disk, _) => (None, None),
+            (LatticeKind::Cone, Some(deg)) => {
+                let t0 = deg.to_radians();
                 (Some(std::f64::consts::TAU * t0.sin()), Some(t0))
+            }
+            (LatticeKind::Cone, None) => {
+                return Err(SceneError::new("lattice.half_angle_deg", "is required when kind = \"cone\""))
             }
         };
         let rest: Vec<[f64; 2]> = hex
@@ -65,7 +104,7 @@ impl Lattice {
             })
             .collect();
         let topo = Topology::build(rest.len(), &hex.triangles);
-        Lattice {
+        let lat = Lattice {
             rest,
             triangles: hex.triangles,
             topo,
@@ -76,7 +115,107 @@ impl Lattice {
             rings: cfg.rings,
             map,
             center: 0,
+        };
+        lat.check(cfg)?;
+        Ok(lat)
+    }
+
+    /// The field a bad mapped lattice is blamed on: the density map if there is one, else
+    /// the cone's angle, else the side.
+    fn culprit(cfg: &LatticeConfig) -> &'static str {
+        match (cfg.density.is_empty(), cfg.kind) {
+            (false, _) => "lattice.density",
+            (true, LatticeKind::Cone) => "lattice.half_angle_deg",
+            (true, LatticeKind::Disk) => "lattice.side",
         }
+    }
+
+    fn check(&self, cfg: &LatticeConfig) -> Result<(), SceneError> {
+        let field = Self::culprit(cfg);
+        if !self.uniform_spacing.is_finite() || self.uniform_spacing <= 0.0 {
+            return Err(SceneError::new(
+                field,
+                format!("gives a uniform spacing of {} before the map (side {})", self.uniform_spacing, cfg.side),
+            ));
+        }
+        if let Some(v) = self.rest.iter().position(|p| !(p[0].is_finite() && p[1].is_finite())) {
+            return Err(SceneError::new(
+                field,
+                format!("maps point {v} (ring {}) to a non-finite position {:?}", self.ring[v], self.rest[v]),
+            ));
+        }
+        let st = self.shape_stats();
+        if st.min_area.is_nan() || st.min_area <= 0.0 {
+            let t = st.min_area_triangle;
+            return Err(SceneError::new(
+                field,
+                format!(
+                    "folds the lattice: triangle {t} (ring {}) is inverted or flat in material coordinates (signed area {:e})",
+                    self.ring[self.triangles[t][0] as usize],
+                    st.min_area
+                ),
+            ));
+        }
+        if st.min_quality.is_nan() || st.min_quality < MIN_TRIANGLE_QUALITY {
+            let t = st.worst_triangle;
+            return Err(SceneError::new(
+                field,
+                format!(
+                    "squashes triangle {t} (ring {}) to a shape quality of {:.3e} (1 is equilateral; must be ≥ {MIN_TRIANGLE_QUALITY:e})",
+                    self.ring[self.triangles[t][0] as usize],
+                    st.min_quality
+                ),
+            ));
+        }
+        let ratio = st.max_edge / st.min_edge;
+        if !(st.min_edge > 0.0 && ratio <= MAX_SPACING_RATIO) {
+            return Err(SceneError::new(
+                field,
+                format!(
+                    "spreads the rest edge lengths over [{:e}, {:e}], a ratio of {ratio:.3e}; it must stay ≤ {MAX_SPACING_RATIO:e}",
+                    st.min_edge, st.max_edge
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Worst triangle quality, smallest signed area and the edge length range of the rest
+    /// lattice.
+    pub fn shape_stats(&self) -> ShapeStats {
+        let mut st = ShapeStats {
+            min_quality: f64::INFINITY,
+            worst_triangle: 0,
+            min_area: f64::INFINITY,
+            min_area_triangle: 0,
+            min_edge: f64::INFINITY,
+            max_edge: 0.0,
+        };
+        // NaN counts as the worst value of each figure.
+        let low = |x: f64| if x.is_nan() { f64::NEG_INFINITY } else { x };
+        for (t, tri) in self.triangles.iter().enumerate() {
+            let c = self.patch_coords(tri);
+            let area = 0.5 * ((c[1][0] - c[0][0]) * (c[2][1] - c[0][1]) - (c[1][1] - c[0][1]) * (c[2][0] - c[0][0]));
+            let mut l2 = 0.0;
+            for k in 0..3 {
+                let (p, q) = (c[k], c[(k + 1) % 3]);
+                let e2 = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
+                l2 += e2;
+                let e = e2.sqrt();
+                st.min_edge = st.min_edge.min(if e.is_nan() { 0.0 } else { e });
+                st.max_edge = st.max_edge.max(if e.is_nan() { f64::INFINITY } else { e });
+            }
+            let q = low(4.0 * 3f64.sqrt() * area / l2);
+            if q < st.min_quality {
+                st.min_quality = q;
+                st.worst_triangle = t;
+            }
+            if low(area) < st.min_area {
+                st.min_area = low(area);
+                st.min_area_triangle = t;
+            }
+        }
+        st
     }
 
     pub fn n_points(&self) -> usize {

@@ -7,7 +7,7 @@ pub mod hessian;
 pub mod material;
 pub mod operators;
 
-use crate::config::BoundaryBending;
+use crate::config::{BoundaryBending, SceneError};
 use crate::lattice::{Lattice, NONE};
 pub use external::{Push, Wall};
 pub use material::Material;
@@ -44,7 +44,18 @@ pub struct Model {
 
 impl Model {
     /// Operators and connectivity from a lattice; external terms are set by the scene.
-    pub fn from_lattice(lat: &Lattice, material: Material, rule: BoundaryBending) -> Model {
+    /// A triangle that is not counter-clockwise, or whose strain or curvature fit is
+    /// singular, is refused (it is blamed on the lattice fields that shape it).
+    pub fn from_lattice(lat: &Lattice, material: Material, rule: BoundaryBending) -> Result<Model, SceneError> {
+        let bad = |t: usize, what: &str| {
+            SceneError::new(
+                "lattice",
+                format!(
+                    "triangle {t} (ring {}) {what}; change lattice.side, lattice.rings or lattice.density",
+                    lat.ring[lat.triangles[t][0] as usize]
+                ),
+            )
+        };
         let topo = &lat.topo;
         let nt = lat.triangles.len();
         let mut area = Vec::with_capacity(nt);
@@ -65,16 +76,19 @@ impl Model {
             let c = lat.patch_coords(&verts);
             let tri_c = [c[0], c[1], c[2]];
             let a = 0.5 * ((c[1][0] - c[0][0]) * (c[2][1] - c[0][1]) - (c[1][1] - c[0][1]) * (c[2][0] - c[0][0]));
-            assert!(a > 0.0, "triangle {t} is not counter-clockwise in material coordinates");
+            if !(a > 0.0 && a.is_finite()) {
+                return Err(bad(t, &format!("is not counter-clockwise in material coordinates (signed area {a:e})")));
+            }
             area.push(a);
-            strain_op.push(operators::strain_operator(&tri_c));
+            strain_op.push(operators::strain_operator(&tri_c).ok_or_else(|| bad(t, "has a singular strain operator"))?);
             let mut patch = [c[0], c[1], c[2], c[3], c[4], c[5]];
             for k in 0..3 {
                 if missing[k] {
                     patch[3 + k] = operators::reflect(c[k], c[(k + 1) % 3], c[(k + 2) % 3]);
                 }
             }
-            let mut k_op = operators::curvature_operator(&patch);
+            let mut k_op = operators::curvature_operator(&patch)
+                .ok_or_else(|| bad(t, "has a singular curvature fit (its patch)"))?;
             for k in 0..3 {
                 if missing[k] {
                     for row in 0..3 {
@@ -86,7 +100,7 @@ impl Model {
             bend_area.push(if any_missing && rule == BoundaryBending::None { 0.0 } else { a });
             curvature_op.push(k_op);
         }
-        Model {
+        Ok(Model {
             n_points: lat.n_points(),
             edges: topo.edges.clone(),
             wings: topo.opposite.clone(),
@@ -104,7 +118,7 @@ impl Model {
             push: None,
             held: vec![false; lat.n_points()],
             center: lat.center,
-        }
+        })
     }
 
     pub fn n_edges(&self) -> usize {

@@ -15,8 +15,9 @@ use nalgebra::{Matrix3, Matrix6, Vector6};
 
 pub type Op = [f64; 9];
 
-/// O_t: inverse of the map γ ↦ Δ_k = (e_k·γ·e_k)/|e_k| (which S·G⁻¹ inverts, appendix A).
-pub fn strain_operator(c: &[[f64; 2]; 3]) -> Op {
+/// O_t: inverse of the map γ ↦ Δ_k = (e_k·γ·e_k)/|e_k| (which S·G⁻¹ inverts, appendix A);
+/// None for a degenerate rest triangle.
+pub fn strain_operator(c: &[[f64; 2]; 3]) -> Option<Op> {
     let mut l = Matrix3::zeros();
     for k in 0..3 {
         let p = c[(k + 1) % 3];
@@ -27,14 +28,14 @@ pub fn strain_operator(c: &[[f64; 2]; 3]) -> Op {
         l[(k, 1)] = e[1] * e[1] / len;
         l[(k, 2)] = 2.0 * e[0] * e[1] / len;
     }
-    let o = l.try_inverse().expect("degenerate rest triangle");
+    let o = l.try_inverse()?;
     let mut out = [0.0; 9];
     for i in 0..3 {
         for k in 0..3 {
             out[3 * i + k] = o[(i, k)];
         }
     }
-    out
+    out.iter().all(|v| v.is_finite()).then_some(out)
 }
 
 /// The appendix's S·G⁻¹ literally (triangle frame: A = (0,0), B = (x_B, y_B), C = (x_C, 0);
@@ -48,8 +49,9 @@ pub fn paper_sg_inverse(xb: f64, yb: f64, xc: f64) -> Matrix3<f64> {
 }
 
 /// K_t from the six patch points (triangle v0..v2, then the opposite points D0..D2 across
-/// local edges 0..2, unwrapped rest coordinates). Returns the operator and the distances d_k.
-pub fn curvature_operator(patch: &[[f64; 2]; 6]) -> Op {
+/// local edges 0..2, unwrapped rest coordinates); None for a degenerate patch (six points on
+/// one conic, or non-finite coordinates).
+pub fn curvature_operator(patch: &[[f64; 2]; 6]) -> Option<Op> {
     let cx = (patch[0][0] + patch[1][0] + patch[2][0]) / 3.0;
     let cy = (patch[0][1] + patch[1][1] + patch[2][1]) / 3.0;
     // Scale coordinates by the triangle size so the 6×6 fit stays well conditioned.
@@ -61,7 +63,7 @@ pub fn curvature_operator(patch: &[[f64; 2]; 6]) -> Op {
         let row = Vector6::new(1.0, x, y, x * x, x * y, y * y);
         m.set_row(i, &row.transpose());
     }
-    let minv = m.try_inverse().expect("degenerate curvature patch");
+    let minv = m.try_inverse()?;
     let mut out = [0.0; 9];
     for k in 0..3 {
         let p = patch[(k + 1) % 3];
@@ -75,7 +77,7 @@ pub fn curvature_operator(patch: &[[f64; 2]; 6]) -> Op {
         out[3 + k] = 2.0 * minv[(5, 3 + k)] * dist / s2; // C_yy
         out[6 + k] = minv[(4, 3 + k)] * dist / s2; // C_xy
     }
-    out
+    out.iter().all(|v| v.is_finite()).then_some(out)
 }
 
 /// Mirror image of `v` across the line p–q (a flat ghost neighbour).
@@ -116,7 +118,7 @@ mod tests {
         // but (A, B, C) with B above the x axis is clockwise; use (A, C, B), CCW, whose
         // local edges are 0: C→B (= d2), 1: B→A (= d1), 2: A→C (= d3).
         let (xb, yb, xc) = (0.3, 0.8, 1.1);
-        let ours = strain_operator(&[[0.0, 0.0], [xc, 0.0], [xb, yb]]);
+        let ours = strain_operator(&[[0.0, 0.0], [xc, 0.0], [xb, yb]]).unwrap();
         let paper = paper_sg_inverse(xb, yb, xc);
         // paper columns: d1, d2, d3 -> ours: column 1, 0, 2.
         let map = [1usize, 0, 2];
@@ -130,7 +132,7 @@ mod tests {
     fn curvature_fit_recovers_a_paraboloid() {
         // Heights z = ½(A x² + 2B xy + C y²) above a flat patch, fed as d·θ with θ = z/d.
         let patch = [[0.0, 0.0], [1.0, 0.0], [0.5, 0.9], [1.2, 0.8], [-0.3, 0.7], [0.4, -0.85]];
-        let op = curvature_operator(&patch);
+        let op = curvature_operator(&patch).unwrap();
         let (a, b, c) = (0.3, -0.2, 0.5);
         let z = |p: [f64; 2]| 0.5 * (a * p[0] * p[0] + 2.0 * b * p[0] * p[1] + c * p[1] * p[1]);
         // Remove the plane through the triangle points so those have z = 0.

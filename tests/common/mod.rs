@@ -18,6 +18,7 @@ pub fn run_command(cfg: &std::path::Path, out: &std::path::Path) -> std::process
 
 pub fn scene(text: &str) -> Scene {
     Scene::build(&SceneConfig::from_toml(text, "test.toml").unwrap_or_else(|e| panic!("{e}")))
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A small uniform d-cone (deflection control) of `rings` rings and thickness h.

@@ -38,7 +38,7 @@ pub fn dcone_scene(rings: usize) -> crate::scene::Scene {
         "name = \"bench\"\n[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 1.5\n[material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.01\n[container]\nradius = 1.0\nwall = \"auto\"\n[loading]\nmode = \"deflection\"\ndeflection = 0.1\n[initial]\nshape = \"cone\"\ndepth = 0.1\nperturb = 0.01\nseed = 1\n"
     );
     let cfg = crate::config::SceneConfig::from_toml(&text, "bench").expect("bench scene");
-    crate::scene::Scene::build(&cfg)
+    crate::scene::Scene::build(&cfg).expect("bench scene builds")
 }
 
 impl GpuBackend {
