@@ -237,14 +237,35 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             }
             let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
             let mut opts = RunOptions::for_scene(out.clone(), &cfg.solver);
+            let (method_flag, preconditioner_flag) = (method, preconditioner);
             opts.method = method.unwrap_or(opts.method);
             opts.preconditioner = preconditioner.unwrap_or(opts.preconditioner);
             opts.refresh_iters = refresh_iters.map(|n| n as u64).unwrap_or(opts.refresh_iters);
             let (method, preconditioner) = (opts.method, opts.preconditioner);
             if preconditioner == PreconditionerKind::GaussNewton && method != Method::Lbfgs {
+                // Name where each half of the combination came from.
+                let from_method = match (method_flag, cfg.solver.method) {
+                    (Some(_), _) => "--method",
+                    (None, Some(_)) => "solver.method",
+                    (None, None) => "the default",
+                };
+                if preconditioner_flag.is_none() {
+                    return Err(ConfigError {
+                        file: name.clone(),
+                        field: "solver.preconditioner".into(),
+                        rule: format!(
+                            "\"gauss-newton\" needs method lbfgs, but the method is {} ({from_method}): set solver.method = \"lbfgs\" or pass --method lbfgs",
+                            method.name()
+                        ),
+                    }
+                    .into());
+                }
                 return Err(fail(
                     EXIT_BAD_INPUT,
-                    format!("--preconditioner gauss-newton needs --method lbfgs (method is {})", method.name()),
+                    format!(
+                        "--preconditioner gauss-newton needs --method lbfgs (method is {}, {from_method})",
+                        method.name()
+                    ),
                 ));
             }
             opts.backend = match backend {
