@@ -52,17 +52,26 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
     h
 }
 
-/// Write `bytes` to `path` atomically.
+/// Write `bytes` to `path` atomically: to `.NAME.PID.tmp` beside it, fsync, rename over
+/// `path`, fsync of the directory. If any step fails (disk full, file-size limit,
+/// permissions) the temporary file is removed and `path` keeps its previous content; the
+/// error says so.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    {
+    let written = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        let kept = if path.exists() { "the previous file is left unchanged" } else { "nothing was written" };
+        return Err(std::io::Error::new(e.kind(), format!("{e} ({kept})")));
     }
-    std::fs::rename(&tmp, path)?;
     if let Ok(d) = std::fs::File::open(dir) {
         let _ = d.sync_all();
     }
@@ -106,9 +115,14 @@ impl Checkpoint {
         let header: Header =
             serde_json::from_slice(&body[hs..hs + hl]).map_err(|e| err(format!("has an unreadable header: {e}")))?;
         let data = &body[hs + hl..];
-        let need = 8 * header.n_values * header.vectors.len();
-        if data.len() != need {
-            return Err(err(format!("is damaged ({} data bytes, expected {need})", data.len())));
+        let need = header.n_values.checked_mul(header.vectors.len()).and_then(|n| n.checked_mul(8));
+        if need != Some(data.len()) {
+            return Err(err(format!(
+                "is damaged ({} data bytes for {} vectors of {} values)",
+                data.len(),
+                header.vectors.len(),
+                header.n_values
+            )));
         }
         let vectors = data
             .chunks(8 * header.n_values.max(1))
