@@ -1,5 +1,6 @@
-//! Files: VTK XML state files, checkpoints, summaries.
+//! Files: VTK XML state files, checkpoints, summaries, the output directory's lock.
 
 pub mod checkpoint;
+pub mod lock;
 pub mod state;
 pub mod vtu;
