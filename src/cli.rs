@@ -251,8 +251,9 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if refresh_iters == Some(0) {
                 return Err(fail(EXIT_BAD_INPUT, "--refresh-iters: must be ≥ 1"));
             }
-            let scene = Scene::build(&cfg);
+            let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
             let mut opts = RunOptions::for_scene(out.clone(), &cfg.solver);
+            let (method_flag, preconditioner_flag) = (method, preconditioner);
             opts.method = method.unwrap_or(opts.method);
             opts.preconditioner = match (preconditioner, method) {
                 (Some(p), _) => p,
@@ -264,9 +265,29 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             opts.refresh_iters = refresh_iters.map(|n| n as u64).unwrap_or(opts.refresh_iters);
             let (method, preconditioner) = (opts.method, opts.preconditioner);
             if !solver_pair_ok(method, preconditioner) {
+                // Name where each half of the combination came from.
+                let from_method = match (method_flag, cfg.solver.method) {
+                    (Some(_), _) => "--method",
+                    (None, Some(_)) => "solver.method",
+                    (None, None) => "the default",
+                };
+                if preconditioner_flag.is_none() {
+                    return Err(ConfigError {
+                        file: name.clone(),
+                        field: "solver.preconditioner".into(),
+                        rule: format!(
+                            "\"gauss-newton\" needs method lbfgs, but the method is {} ({from_method}): set solver.method = \"lbfgs\" or pass --method lbfgs",
+                            method.name()
+                        ),
+                    }
+                    .into());
+                }
                 return Err(fail(
                     EXIT_BAD_INPUT,
-                    format!("--preconditioner gauss-newton needs --method lbfgs (method is {})", method.name()),
+                    format!(
+                        "--preconditioner gauss-newton needs --method lbfgs (method is {}, {from_method})",
+                        method.name()
+                    ),
                 ));
             }
             opts.backend = match backend {
@@ -358,7 +379,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
         }
         Command::Eval { config, state, json, certify } => {
             let (cfg, name) = load(Some(&config))?;
-            let scene = Scene::build(&cfg);
+            let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
             let x = match &state {
                 None => scene.initial.clone(),
                 Some(p) => {
@@ -366,6 +387,19 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 }
             };
             let (e, mx, rms, _) = crate::run::evaluate_state(&scene, &x);
+            let finite = e.energy.total().is_finite() && mx.is_finite() && rms.is_finite() && e.reaction.is_finite();
+            if !finite && state.is_none() {
+                // Validation should make this unreachable; refuse rather than print NaN.
+                return Err(ConfigError {
+                    file: name.clone(),
+                    field: "initial".into(),
+                    rule: format!(
+                        "the initial state's energy or gradient is not finite (energy {:e}, max |∇E| {mx:e}); check [initial] against [lattice] and [container]",
+                        e.energy.total()
+                    ),
+                }
+                .into());
+            }
             let certificate = if certify {
                 let x = scene.loaded(x.clone());
                 Some(crate::certificate::certify(&scene.model, &x).map_err(|e| fail(EXIT_ERROR, format!("certificate: {e}")))?)
@@ -415,11 +449,18 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                     );
                 }
             }
+            if !finite {
+                let p = state.as_ref().map(|p| p.display().to_string()).unwrap_or_default();
+                return Err(fail(
+                    EXIT_DIVERGED,
+                    format!("{p}: the energy or its gradient is not finite at this state"),
+                ));
+            }
             Ok(EXIT_OK)
         }
         Command::Lattice { config, out } => {
             let (cfg, name) = load(Some(&config))?;
-            let scene = Scene::build(&cfg);
+            let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
             let extra = crate::analysis::cell_fields(&scene, &scene.initial);
             crate::io::state::write_state(&out, &scene.lattice, &scene.model, &scene.initial, None, &extra)
                 .map_err(|e| fail(EXIT_ERROR, e.to_string()))?;

@@ -75,7 +75,7 @@ fn a_run_stopped_and_resumed_reaches_the_uninterrupted_state() {
         // Stop mid-way, and for Gauss–Newton between two refactorizations (every 10), so the
         // resumed run must rebuild the factor from the checkpointed positions.
         cfg.solver.max_iters = (full.summary.iterations as usize / 2).min(150) / 10 * 10 + 7;
-        let short = thinsheet::scene::Scene::build(&cfg);
+        let short = thinsheet::scene::Scene::build(&cfg).unwrap();
         let mut o = RunOptions::new(dir.path().to_path_buf());
         (o.method, o.preconditioner) = method;
         let first = run(&short, "test", &o).unwrap();

@@ -1,6 +1,7 @@
-//! Files: VTK XML state files, checkpoints, summaries.
+//! Files: VTK XML state files, checkpoints, summaries, the output directory's lock.
 
 pub mod checkpoint;
 pub mod history;
+pub mod lock;
 pub mod state;
 pub mod vtu;
