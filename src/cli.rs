@@ -406,8 +406,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             } else {
                 None
             };
-            let report = serde_json::json!({
-                "certificate": certificate,
+            let mut report = serde_json::json!({
                 "scene": name,
                 "state": state.as_ref().map(|p| p.display().to_string()).unwrap_or("initial".into()),
                 "n_points": scene.resolved.n_points,
@@ -426,6 +425,9 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 "reaction_force": e.reaction,
                 "resolved": scene.resolved,
             });
+            if let Some(c) = &certificate {
+                report["certificate"] = serde_json::to_value(c).map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
+            }
             if json {
                 println!("{}", serde_json::to_string_pretty(&report).unwrap());
             } else {
