@@ -306,6 +306,9 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                         .map_err(|e| fail(EXIT_BAD_INPUT, e))?,
                 );
             }
+            // One run per output directory, held until this arm returns (the run, the
+            // stability checks and the analysis all write in it).
+            let _lock = crate::io::lock::DirLock::acquire(&out).map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
             if !quiet {
                 eprintln!(
                     "thinsheet run: {name}: {} points, {} triangles, method {} ({} preconditioner), backend {:?}",

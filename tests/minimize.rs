@@ -1,5 +1,6 @@
 //! Minimizers and end-to-end runs: agreement of FIRE, CG and L-BFGS, a known minimum,
-//! checkpoint/resume, damaged checkpoints, divergence detection.
+//! checkpoint/resume, damaged checkpoints, divergence detection. Runs killed with SIGKILL
+//! and resumed, and more damaged checkpoints: tests/run_directory.rs.
 
 mod common;
 use common::*;
@@ -119,27 +120,6 @@ fn damaged_or_foreign_checkpoints_give_clear_errors() {
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("damaged") && !err.contains("panicked"), "{err}");
-}
-
-#[test]
-fn sigkill_at_any_moment_leaves_a_valid_checkpoint() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out");
-    let text = format!("{}\n[solver]\ncheckpoint_iters = 20\n", dcone(12, 0.03, ""));
-    let cfg = write_scene(dir.path(), &text);
-    for delay_ms in [300u64, 700, 1100] {
-        let mut child = run_command(&cfg, &out).args(["--resume"]).stdout(std::process::Stdio::null()).spawn().unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
-        child.kill().unwrap(); // SIGKILL
-        child.wait().unwrap();
-        let ck = out.join("checkpoint.bin");
-        if ck.exists() {
-            thinsheet::io::checkpoint::Checkpoint::read(&ck).expect("checkpoint torn by SIGKILL");
-        }
-    }
-    // And the run can be finished from there.
-    let st = run_command(&cfg, &out).args(["--resume"]).status().unwrap();
-    assert_eq!(st.code(), Some(0));
 }
 
 #[test]
