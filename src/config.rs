@@ -65,6 +65,12 @@ pub fn solver_pair_ok(method: Method, pre: PreconditionerKind) -> bool {
     pre != PreconditionerKind::GaussNewton || method == Method::Lbfgs
 }
 
+/// The bending rigidity κ = Yh³/(12(1−ν²)) (§II, after equation (2)): the one place it is
+/// computed, for the model and for the checks of `[material]`.
+pub fn bending_rigidity(young: f64, poisson: f64, thickness: f64) -> f64 {
+    young * thickness.powi(3) / (12.0 * (1.0 - poisson * poisson))
+}
+
 /// A bad input: which file, which field, which rule.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConfigError {
@@ -585,7 +591,7 @@ impl SceneConfig {
         }
         if let AutoOr::Value(k) = m.gaussian_rigidity {
             // ½κ(Tr C)² + κ_G Det C is positive for every curvature only for −2κ ≤ κ_G ≤ 0.
-            let kappa = crate::model::Material::new(m.young, m.poisson, m.thickness, None).kappa;
+            let kappa = bending_rigidity(m.young, m.poisson, m.thickness);
             if !(k.is_finite() && k >= -2.0 * kappa && k <= 0.0) {
                 return Err(err(
                     "material.gaussian_rigidity",

@@ -19,7 +19,7 @@ pub struct Material {
 
 impl Material {
     pub fn new(young: f64, poisson: f64, thickness: f64, kappa_g: Option<f64>) -> Material {
-        let kappa = young * thickness.powi(3) / (12.0 * (1.0 - poisson * poisson));
+        let kappa = crate::config::bending_rigidity(young, poisson, thickness);
         Material {
             young,
             poisson,
