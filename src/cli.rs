@@ -134,6 +134,47 @@ pub enum Command {
         #[arg(long, value_enum, default_value = "height")]
         color: crate::analysis::rim::ColorField,
     },
+    /// Run a study (a parameter sweep of a scene): every case in its own run directory,
+    /// then results.csv/json and the paper's figures. Exit 0 when every case converged to a
+    /// minimum, 3 when some did not (each is a row of the table with its state).
+    Sweep {
+        /// Study file (TOML, see studies/); not with --collect.
+        study: Option<PathBuf>,
+        /// Output directory (default sweeps/NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Cases to run at once on this machine; each gets cores/jobs threads.
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Continue a sweep in OUT: skip finished cases, resume the others from their checkpoints.
+        #[arg(long)]
+        resume: bool,
+        /// Only the final line.
+        #[arg(long)]
+        quiet: bool,
+        /// Submit the unfinished cases as a SLURM job array instead of running them here.
+        #[arg(long)]
+        slurm: bool,
+        /// SLURM partition (--slurm).
+        #[arg(long, requires = "slurm")]
+        partition: Option<String>,
+        /// Wall-time limit per task, as sbatch takes it (--slurm).
+        #[arg(long, requires = "slurm")]
+        time: Option<String>,
+        /// CPUs per task (--slurm); the case runs with as many threads.
+        #[arg(long, requires = "slurm")]
+        cpus_per_task: Option<usize>,
+        /// Further sbatch argument, passed as it is (repeatable; --slurm).
+        #[arg(long = "sbatch-arg", requires = "slurm", allow_hyphen_values = true)]
+        sbatch_arg: Vec<String>,
+        /// Build the results table and figures of the sweep in DIR as it stands (e.g. after
+        /// its SLURM tasks ended); runs nothing.
+        #[arg(long, conflicts_with_all = ["study", "slurm", "resume"])]
+        collect: Option<PathBuf>,
+    },
+    /// Draw the paper's figures 3–7 (and the d-cone force law) from a sweep's results table,
+    /// with power-law fits and their standard errors (DIR/figures/, DIR/fits.json).
+    Figures { dir: PathBuf },
     /// Analytic solutions.
     Theory {
         #[command(subcommand)]
@@ -493,6 +534,69 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 crate::analysis::rim::RimSettings { sector_width, separation, sectors, ..Default::default() };
             let opts = crate::analysis::rim::AnalyzeOptions { settings, compare, color, quiet: false };
             crate::analysis::rim::analyze_dir(&dir, &opts).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
+            Ok(EXIT_OK)
+        }
+        Command::Sweep {
+            study,
+            out,
+            jobs,
+            resume,
+            quiet,
+            slurm,
+            partition,
+            time,
+            cpus_per_task,
+            sbatch_arg,
+            collect,
+        } => {
+            use crate::study::{Mode, Outcome};
+            let swept = |e: crate::study::sweep::SweepError| fail(e.code, e.message);
+            let outcome = match (collect, study) {
+                (Some(dir), _) => crate::study::collect(&dir, quiet).map_err(swept)?,
+                (None, None) => return Err(fail(EXIT_BAD_INPUT, "sweep: give a study file, or --collect DIR")),
+                (None, Some(file)) => {
+                    if jobs == 0 {
+                        return Err(fail(EXIT_BAD_INPUT, "--jobs: must be ≥ 1"));
+                    }
+                    let study = crate::study::spec::Study::from_file(&file)?;
+                    let out = out.unwrap_or_else(|| crate::study::default_out(&study));
+                    let mode = if slurm {
+                        Mode::Slurm(crate::study::slurm::SlurmOptions {
+                            partition,
+                            time,
+                            cpus_per_task,
+                            sbatch_args: sbatch_arg,
+                        })
+                    } else {
+                        Mode::Local { jobs }
+                    };
+                    crate::study::sweep(&study, &out, mode, resume, quiet).map_err(swept)?
+                }
+            };
+            match outcome {
+                Outcome::Submitted { out, job_id, cases } => {
+                    println!(
+                        "submitted job array {job_id} ({cases} tasks, one per unfinished case); when they have ended: thinsheet sweep --collect {}",
+                        out.display()
+                    );
+                    Ok(EXIT_OK)
+                }
+                Outcome::Finished { out, tally } => {
+                    println!("{}: {}", out.display(), tally.describe());
+                    Ok(if tally.all_converged() { EXIT_OK } else { EXIT_NOT_CONVERGED })
+                }
+            }
+        }
+        Command::Figures { dir } => {
+            let rep = crate::study::figures::draw(&dir).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
+            println!(
+                "{}: drew {} from {} converged cases ({} left out){}",
+                dir.join(crate::study::figures::FIGURES_DIR).display(),
+                if rep.drawn.is_empty() { "nothing".to_string() } else { rep.drawn.join(", ") },
+                rep.cases_used,
+                rep.cases_left_out,
+                if rep.not_drawn.is_empty() { String::new() } else { format!("; not drawn: {}", rep.not_drawn.join("; ")) }
+            );
             Ok(EXIT_OK)
         }
         Command::Theory { which } => theory_command(which).map_err(|e| fail(EXIT_BAD_INPUT, e)).map(|_| EXIT_OK),

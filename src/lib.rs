@@ -18,3 +18,4 @@ pub mod run;
 pub mod scene;
 pub mod sparse;
 pub mod stability;
+pub mod study;

@@ -49,6 +49,8 @@ pub enum Style {
     Points,
     /// A polyline with a marker at each point.
     LinePoints,
+    /// A dashed polyline (reference curves: a slope quoted by a paper, a theory).
+    Dashed,
 }
 
 /// One labelled data set of a [`Chart`].
@@ -60,12 +62,30 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Line, markers or both.
     pub style: Style,
+    /// Half-widths of vertical error bars, one per point (y ± e), or empty for none.
+    pub errors: Vec<f64>,
+    /// Palette colour index; None: the series' own index (fits and references drawn in
+    /// the colour of the data they belong to set it).
+    pub color: Option<usize>,
 }
 
 impl Series {
     /// A series from a label, its points and a style.
     pub fn new(label: impl Into<String>, points: Vec<(f64, f64)>, style: Style) -> Self {
-        Self { label: label.into(), points, style }
+        Self { label: label.into(), points, style, errors: Vec::new(), color: None }
+    }
+
+    /// The same series drawn in the palette colour of series `k`.
+    pub fn colored(mut self, k: usize) -> Self {
+        self.color = Some(k);
+        self
+    }
+
+    /// The same series with vertical error bars y ± `errors[i]` (non-finite or negative
+    /// half-widths draw no bar; on a log axis a bar reaching y ≤ 0 is cut at the axis).
+    pub fn with_errors(mut self, errors: Vec<f64>) -> Self {
+        self.errors = errors;
+        self
     }
 }
 
@@ -487,8 +507,11 @@ struct PreparedSeries {
     runs: Vec<Vec<(f64, f64)>>,
     color: RGBColor,
     line: bool,
+    dashed: bool,
     /// Marker outline in pixels around the point, if markers are drawn.
     marker: Option<Vec<(i32, i32)>>,
+    /// Error bars: (x, low, y, high).
+    bars: Vec<(f64, f64, f64, f64)>,
 }
 
 struct ChartDrawing<'a> {
@@ -522,10 +545,23 @@ fn prepare(chart: &Chart) -> Prepared {
         .enumerate()
         .map(|(i, s)| {
             let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
-            for &(px, py) in &s.points {
+            let mut bars = Vec::new();
+            for (k, &(px, py)) in s.points.iter().enumerate() {
                 if drawable(px, chart.log_x) && drawable(py, chart.log_y) {
                     grow(&mut x, px);
                     grow(&mut y, py);
+                    if let Some(&e) = s.errors.get(k).filter(|e| e.is_finite() && **e > 0.0) {
+                        // A bar that reaches y ≤ 0 on a log axis is cut at the axis (NaN
+                        // low end), and does not stretch the axis.
+                        let lo = if chart.log_y && py - e <= 0.0 { f64::NAN } else { py - e };
+                        if drawable(py + e, chart.log_y) {
+                            if lo.is_finite() {
+                                grow(&mut y, lo);
+                            }
+                            grow(&mut y, py + e);
+                            bars.push((px, lo, py, py + e));
+                        }
+                    }
                     if let Some(run) = runs.last_mut() {
                         run.push((px, py));
                     }
@@ -536,9 +572,11 @@ fn prepare(chart: &Chart) -> Prepared {
             runs.retain(|r| !r.is_empty());
             PreparedSeries {
                 runs,
-                color: PALETTE[i % PALETTE.len()],
+                color: PALETTE[s.color.unwrap_or(i) % PALETTE.len()],
                 line: s.style != Style::Points,
-                marker: (s.style != Style::Line).then(|| marker_shape(i % 4)),
+                dashed: s.style == Style::Dashed,
+                marker: matches!(s.style, Style::Points | Style::LinePoints).then(|| marker_shape(i % 4)),
+                bars,
             }
         })
         .collect();
@@ -594,6 +632,7 @@ impl ChartDrawing<'_> {
 
     fn draw_in<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, x: Axis, y: Axis) -> Result<(), String> {
         let chart = self.chart;
+        let y_floor = y.lo;
         let body = titled(root, &chart.title)?;
         let x_fmt = x.formatter();
         let y_fmt = y.formatter();
@@ -640,9 +679,18 @@ impl ChartDrawing<'_> {
             let (line, fill) = (s.color.stroke_width(2), s.color.filled());
             if s.line {
                 for run in &s.runs {
-                    ctx.draw_series(LineSeries::new(run.iter().copied(), line)).map_err(draw_err)?;
+                    if s.dashed {
+                        ctx.draw_series(DashedLineSeries::new(run.iter().copied(), 9, 6, line)).map_err(draw_err)?;
+                    } else {
+                        ctx.draw_series(LineSeries::new(run.iter().copied(), line)).map_err(draw_err)?;
+                    }
                 }
             }
+            let floor = y_floor;
+            ctx.draw_series(s.bars.iter().map(|&(bx, lo, y, hi)| {
+                ErrorBar::new_vertical(bx, if lo.is_finite() { lo } else { floor }, y, hi, s.color.stroke_width(1), 8)
+            }))
+            .map_err(draw_err)?;
             if let Some(marker) = &s.marker {
                 ctx.draw_series(
                     s.runs.iter().flatten().map(|&c| EmptyElement::at(c) + Polygon::new(marker.clone(), fill)),
@@ -736,7 +784,12 @@ impl ChartDrawing<'_> {
             let s = &self.prepared.series[i];
             let cy = y + LEGEND_PAD + row * k as i32 + row / 2;
             let x0 = x + LEGEND_PAD;
-            if s.line {
+            if s.line && s.dashed {
+                for d in [0, 12, 24] {
+                    root.draw(&PathElement::new(vec![(x0 + d, cy), (x0 + d + 7, cy)], s.color.stroke_width(2)))
+                        .map_err(draw_err)?;
+                }
+            } else if s.line {
                 root.draw(&PathElement::new(vec![(x0, cy), (x0 + LEGEND_SAMPLE, cy)], s.color.stroke_width(2)))
                     .map_err(draw_err)?;
             }

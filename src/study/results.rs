@@ -1,0 +1,273 @@
+//! One results table per study: `results.csv` and `results.json`, a row per case with its
+//! parameters, its state (never dropped: pending, failed and diverged cases are rows too),
+//! the run's summary (convergence, energies, cost, stability) and its rim observables —
+//! the paper's single sector at 5π/6 from the buckled region (rim.json) and the mean and
+//! spread over `[analysis] sectors` sectors (§II's "better approach"; the spread is the
+//! sector uncertainty drawn as error bars by `thinsheet figures`).
+
+use super::spec::Study;
+use super::sweep::{case_path, case_state, CaseState};
+use crate::analysis::rim::{report, RimSettings};
+use crate::config::SceneConfig;
+use crate::io::checkpoint::write_atomic;
+use crate::scene::Scene;
+use serde_json::{json, Map, Value};
+use std::path::Path;
+
+pub const RESULTS_CSV: &str = "results.csv";
+pub const RESULTS_JSON: &str = "results.json";
+/// Per-case cache of the multi-sector rim values (recomputed when state.vtu is newer).
+pub const SECTORS_FILE: &str = "sectors.json";
+
+/// A row: column names and values in table order.
+pub type Row = Vec<(String, Value)>;
+
+/// Count of cases per state, for the sweep's last line and exit status.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct Tally {
+    pub converged: usize,
+    pub saddle: usize,
+    pub not_converged: usize,
+    pub diverged: usize,
+    pub failed: usize,
+    pub pending: usize,
+}
+
+impl Tally {
+    pub fn all_converged(&self) -> bool {
+        self.saddle + self.not_converged + self.diverged + self.failed + self.pending == 0
+    }
+    pub fn describe(&self) -> String {
+        format!(
+            "{} converged, {} saddle, {} not converged, {} diverged, {} failed, {} pending",
+            self.converged, self.saddle, self.not_converged, self.diverged, self.failed, self.pending
+        )
+    }
+}
+
+/// Build the table from OUT's case directories and write results.csv and results.json.
+pub fn collect(study: &Study, out: &Path) -> Result<(Vec<Row>, Tally), String> {
+    let mut rows = Vec::with_capacity(study.cases.len());
+    let mut tally = Tally::default();
+    for case in &study.cases {
+        let dir = case_path(out, case);
+        let (state, reason) = case_state(&dir);
+        match state {
+            CaseState::Converged => tally.converged += 1,
+            CaseState::Saddle => tally.saddle += 1,
+            CaseState::NotConverged => tally.not_converged += 1,
+            CaseState::Diverged => tally.diverged += 1,
+            CaseState::Failed => tally.failed += 1,
+            CaseState::Pending => tally.pending += 1,
+        }
+        let mut row: Row = vec![("case".into(), json!(case.index)), ("dir".into(), json!(case.dir))];
+        for p in &case.params {
+            row.push((p.name.clone(), toml_to_json(&p.value)));
+        }
+        row.push(("state".into(), serde_json::to_value(state).unwrap()));
+        let summary = read_json(&dir.join("summary.json"));
+        let rim = read_json(&dir.join("rim.json"));
+        let sectors = match (&summary, state) {
+            (Some(s), CaseState::Converged | CaseState::Saddle | CaseState::NotConverged) => {
+                sector_values(&dir, s, study.analysis.sectors)
+            }
+            _ => Err("no relaxed state".into()),
+        };
+        let note = match (&reason, &sectors) {
+            (Some(r), Err(e)) if state.finished() && state != CaseState::Diverged => format!("{r}; sectors: {e}"),
+            (Some(r), _) => r.clone(),
+            (None, _) => String::new(),
+        };
+        row.push(("note".into(), json!(note)));
+        summary_columns(&mut row, summary.as_ref());
+        rim_columns(&mut row, rim.as_ref());
+        sector_columns(&mut row, sectors.ok().as_ref(), study.analysis.sectors);
+        rows.push(row);
+    }
+    write_csv(&out.join(RESULTS_CSV), &rows)?;
+    let js: Vec<Value> = rows.iter().map(|r| Value::Object(r.iter().cloned().collect::<Map<_, _>>())).collect();
+    let p = out.join(RESULTS_JSON);
+    write_atomic(&p, serde_json::to_string_pretty(&js).unwrap().as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
+    Ok((rows, tally))
+}
+
+fn read_json(p: &Path) -> Option<Value> {
+    std::fs::read_to_string(p).ok().and_then(|t| serde_json::from_str(&t).ok())
+}
+
+fn toml_to_json(v: &toml::Value) -> Value {
+    match v {
+        toml::Value::Integer(i) => json!(i),
+        toml::Value::Float(f) => json!(f),
+        toml::Value::String(s) => json!(s),
+        toml::Value::Boolean(b) => json!(b),
+        other => json!(other.to_string()),
+    }
+}
+
+/// Columns from summary.json (null where the case has none).
+fn summary_columns(row: &mut Row, s: Option<&Value>) {
+    let null = Value::Null;
+    let s = s.unwrap_or(&null);
+    let cfg = &s["config"];
+    let radius = cfg["container"]["radius"].as_f64().unwrap_or(1.0);
+    let h = cfg["material"]["thickness"].as_f64();
+    let young = cfg["material"]["young"].as_f64();
+    let force = s["pushing_force"].as_f64().or(s["reaction_force"].as_f64());
+    let eig = s["certificate"]["lowest_eigenvalues"].get(0).cloned().unwrap_or(Value::Null);
+    let cols: Vec<(&str, Value)> = vec![
+        ("scene_kind", cfg["lattice"]["kind"].clone()),
+        ("loading", cfg["loading"]["mode"].clone()),
+        ("n_points", s["resolved"]["n_points"].clone()),
+        ("thickness", json!(h)),
+        ("radius_over_thickness", json!(h.map(|h| radius / h))),
+        ("young", json!(young)),
+        ("poisson", cfg["material"]["poisson"].clone()),
+        ("radius", json!(radius)),
+        ("deflection", s["deflection"].clone()),
+        ("force", json!(force)),
+        ("pushing_force", s["pushing_force"].clone()),
+        ("reaction_force", s["reaction_force"].clone()),
+        ("method", s["method"].clone()),
+        ("converged", s["converged"].clone()),
+        ("stop", s["stop"]["kind"].clone()),
+        ("iterations", s["iterations"].clone()),
+        ("evaluations", s["evaluations"].clone()),
+        ("wall_seconds", s["wall_seconds"].clone()),
+        ("peak_memory_bytes", s["peak_memory_bytes"].clone()),
+        ("energy_total", s["energy_total"].clone()),
+        ("energy_stretching", s["energy"]["stretching"].clone()),
+        ("energy_bending_mean", s["energy"]["bending_mean"].clone()),
+        ("energy_bending_gauss", s["energy"]["bending_gauss"].clone()),
+        ("energy_rim", s["energy"]["rim"].clone()),
+        ("energy_push", s["energy"]["push"].clone()),
+        ("max_force", s["max_force"].clone()),
+        ("rms_force", s["rms_force"].clone()),
+        ("force_scale", s["force_scale"].clone()),
+        ("stability", s["certificate"]["stability"].clone()),
+        ("lowest_eigenvalue", eig),
+        ("escapes", s["escapes"].clone()),
+    ];
+    row.extend(cols.into_iter().map(|(k, v)| (k.to_string(), v)));
+}
+
+/// Columns from rim.json: the paper's sector (5π/6 from the buckled region).
+fn rim_columns(row: &mut Row, r: Option<&Value>) {
+    let null = Value::Null;
+    let r = r.unwrap_or(&null);
+    let cols: Vec<(&str, Value)> = vec![
+        ("ratio", r["ratio"].clone()),
+        ("c_rr_rim", r["c_rr_rim"].clone()),
+        ("c_tt_rim", r["c_tt_rim"].clone()),
+        ("width_b", r["width_b"].clone()),
+        ("depth_d", r["depth_d"].clone()),
+        ("peak_radius", r["peak_radius"].clone()),
+        ("lifted_regions", r["lifted_regions"].clone()),
+        ("buckled_center", r["buckled_region"]["center"].clone()),
+        ("buckled_width", r["buckled_region"]["width"].clone()),
+        ("analytic_c_rr_peak", r["analytic_c_rr_peak"].clone()),
+        ("peak_ratio_to_analytic", r["peak_ratio_to_analytic"].clone()),
+    ];
+    row.extend(cols.into_iter().map(|(k, v)| (k.to_string(), v)));
+}
+
+/// The multi-sector rim values of a case.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct SectorValues {
+    pub sectors: usize,
+    pub ratios: Vec<f64>,
+    pub c_rr_rim: f64,
+    pub c_tt_rim: f64,
+    pub width_b: f64,
+}
+
+fn sector_columns(row: &mut Row, s: Option<&SectorValues>, asked: usize) {
+    let stats = s.map(|s| mean_spread(&s.ratios));
+    let cols: Vec<(&str, Value)> = vec![
+        ("sectors", json!(s.map(|s| s.sectors).unwrap_or(asked))),
+        ("sector_ratio_mean", json!(stats.map(|m| m.0))),
+        ("sector_ratio_std", json!(stats.map(|m| m.1))),
+        ("sector_ratio_min", json!(s.map(|s| s.ratios.iter().cloned().fold(f64::INFINITY, f64::min)))),
+        ("sector_ratio_max", json!(s.map(|s| s.ratios.iter().cloned().fold(f64::NEG_INFINITY, f64::max)))),
+        ("sector_c_rr_rim", json!(s.map(|s| s.c_rr_rim))),
+        ("sector_c_tt_rim", json!(s.map(|s| s.c_tt_rim))),
+        ("sector_width_b", json!(s.map(|s| s.width_b))),
+    ];
+    row.extend(cols.into_iter().map(|(k, v)| (k.to_string(), v)));
+}
+
+/// Mean and sample standard deviation (0 for one value).
+pub fn mean_spread(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 { v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+    (m, var.sqrt())
+}
+
+/// The rim values over `k` sectors, from the case's state.vtu (cached in sectors.json).
+fn sector_values(dir: &Path, summary: &Value, k: usize) -> Result<SectorValues, String> {
+    let state = dir.join("state.vtu");
+    let cache = dir.join(SECTORS_FILE);
+    let fresh = |c: &Path| -> Option<SectorValues> {
+        let (tc, ts) = (std::fs::metadata(c).ok()?.modified().ok()?, std::fs::metadata(&state).ok()?.modified().ok()?);
+        let v: SectorValues = serde_json::from_str(&std::fs::read_to_string(c).ok()?).ok()?;
+        (tc >= ts && v.sectors == k).then_some(v)
+    };
+    if let Some(v) = fresh(&cache) {
+        return Ok(v);
+    }
+    let cfg: SceneConfig = serde_json::from_value(summary["config"].clone()).map_err(|e| format!("summary.json config: {e}"))?;
+    let scene = Scene::build(&cfg).map_err(|e| e.to_string())?;
+    let x = crate::io::state::read_positions(&state, scene.resolved.n_points)?;
+    let settings = RimSettings { sectors: k, ..Default::default() };
+    let (rep, _) =
+        report(&scene, &x, settings, summary["pushing_force"].as_f64(), summary["reaction_force"].as_f64())?;
+    let v = SectorValues {
+        sectors: rep.sector_ratios.len(),
+        ratios: rep.sector_ratios,
+        c_rr_rim: rep.c_rr_rim,
+        c_tt_rim: rep.c_tt_rim,
+        width_b: rep.width_b,
+    };
+    // A cache that cannot be written costs only the recomputation next time.
+    let _ = write_atomic(&cache, serde_json::to_string_pretty(&v).unwrap().as_bytes());
+    Ok(v)
+}
+
+fn write_csv(path: &Path, rows: &[Row]) -> Result<(), String> {
+    let Some(first) = rows.first() else { return Ok(()) };
+    let mut out = first.iter().map(|(k, _)| csv_field(k)).collect::<Vec<_>>().join(",");
+    out.push('\n');
+    for r in rows {
+        let cells: Vec<String> = r
+            .iter()
+            .map(|(_, v)| match v {
+                Value::Null => String::new(),
+                Value::String(s) => csv_field(s),
+                Value::Number(n) => n.to_string(),
+                other => csv_field(&other.to_string()),
+            })
+            .collect();
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    write_atomic(path, out.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// RFC 4180 quoting where a cell needs it.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Read results.json back (for `thinsheet figures`).
+pub fn read_rows(out: &Path) -> Result<Vec<Map<String, Value>>, String> {
+    let p = out.join(RESULTS_JSON);
+    let text = std::fs::read_to_string(&p).map_err(|e| format!("{}: cannot be read: {e}", p.display()))?;
+    let v: Vec<Map<String, Value>> =
+        serde_json::from_str(&text).map_err(|e| format!("{}: not a results table: {e}", p.display()))?;
+    Ok(v)
+}

@@ -1,0 +1,504 @@
+//! Study files: a base scene and the parameters to vary, expanded into cases.
+//!
+//! ```toml
+//! name = "fig3"
+//! scene = "../configs/dcone-paper.toml"   # relative to the study file
+//! combine = "product"                      # or "zip": the i-th values of every parameter
+//!
+//! [[vary]]
+//! field = "r_over_h"                       # R/h: sets material.thickness = R / value
+//! range = { from = 433, to = 3464, count = 6, spacing = "log" }
+//!
+//! [[vary]]
+//! field = "loading.deflection"             # any dotted field of the scene
+//! values = [0.10, 0.15]
+//!
+//! [run]                                    # how every case is run (`thinsheet run` flags)
+//! method = "lbfgs"
+//! preconditioner = "gauss-newton"
+//!
+//! [analysis]
+//! sectors = 8                              # rim values in 8 sectors: mean and spread
+//! ```
+//!
+//! Everything is checked before any case runs: unknown keys, empty lists, fields that are not
+//! fields of the scene, values out of the scene's ranges (each value on its own, then each
+//! case's whole scene), so that a mistake costs seconds, not a night of a cluster.
+
+use crate::config::{num, ConfigError, Method, PreconditionerKind, SceneConfig};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Parameters that are not scene fields but set one: `r_over_h` sets `material.thickness`.
+pub const DERIVED: &[(&str, &str)] = &[("r_over_h", "material.thickness")];
+/// Most cases a study may expand to: a guard against a product that explodes by mistake.
+pub const MAX_CASES: usize = 10_000;
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StudyFile {
+    name: Option<String>,
+    scene: PathBuf,
+    #[serde(default)]
+    combine: Combine,
+    vary: Vec<Vary>,
+    #[serde(default)]
+    run: RunSettings,
+    #[serde(default)]
+    analysis: AnalysisSettings,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Combine {
+    /// Every combination of the parameters' values.
+    #[default]
+    Product,
+    /// The i-th value of every parameter together (all lists of one length).
+    Zip,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Vary {
+    field: String,
+    values: Option<Vec<toml::Value>>,
+    range: Option<Range>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Range {
+    from: f64,
+    to: f64,
+    count: usize,
+    #[serde(default)]
+    spacing: Spacing,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum Spacing {
+    #[default]
+    Linear,
+    Log,
+}
+
+/// How each case is run: the `thinsheet run` flags every case gets.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSettings {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method: Option<Method>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preconditioner: Option<PreconditionerKind>,
+    /// "cpu" (default) or "gpu".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub backend: Option<String>,
+    /// "f64" (default) or "f32" (GPU only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub precision: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_iters: Option<usize>,
+    /// Certify each converged state (default true): the table's `stability` column.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certify: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub escape: Option<u32>,
+}
+
+impl RunSettings {
+    /// The `thinsheet run` arguments after `SCENE --out DIR`.
+    pub fn args(&self) -> Vec<String> {
+        let mut a = Vec::new();
+        let mut flag = |k: &str, v: String| {
+            a.push(k.to_string());
+            a.push(v);
+        };
+        if let Some(m) = self.method {
+            flag("--method", m.name().into());
+        }
+        if let Some(p) = self.preconditioner {
+            flag("--preconditioner", p.name().into());
+        }
+        if let Some(b) = &self.backend {
+            flag("--backend", b.clone());
+        }
+        if let Some(p) = &self.precision {
+            flag("--precision", p.clone());
+        }
+        if let Some(n) = self.max_iters {
+            flag("--max-iters", n.to_string());
+        }
+        if let Some(n) = self.escape {
+            flag("--escape", n.to_string());
+        }
+        if self.certify == Some(false) {
+            a.push("--no-certify".into());
+        }
+        a
+    }
+}
+
+/// What the results table computes beyond each run's own analysis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisSettings {
+    /// Rim values in this many evenly spaced sectors (skipping the buckled region): their
+    /// mean and spread go into the table beside the paper's single 5π/6 sector.
+    #[serde(default = "default_sectors")]
+    pub sectors: usize,
+}
+fn default_sectors() -> usize {
+    8
+}
+impl Default for AnalysisSettings {
+    fn default() -> Self {
+        AnalysisSettings { sectors: default_sectors() }
+    }
+}
+
+/// One value of one parameter, as the study names it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Param {
+    /// As written in the study (`r_over_h`, `loading.deflection`).
+    pub name: String,
+    pub value: toml::Value,
+}
+
+/// One case: its parameters and the whole scene they make.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Case {
+    pub index: usize,
+    /// Directory name under OUT/cases/: the index and the parameters.
+    pub dir: String,
+    pub params: Vec<Param>,
+    /// The case's scene as TOML (written to OUT/cases/DIR/scene.toml).
+    pub scene: String,
+}
+
+/// A study file read, checked and expanded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Study {
+    pub name: String,
+    /// The study file, as given.
+    pub file: String,
+    /// The base scene, resolved against the study file's directory.
+    pub scene_file: String,
+    pub combine: Combine,
+    /// Names of the varied parameters, in the study's order (the table's first columns).
+    pub parameters: Vec<String>,
+    pub run: RunSettings,
+    pub analysis: AnalysisSettings,
+    pub cases: Vec<Case>,
+}
+
+impl Study {
+    pub fn from_file(path: &Path) -> Result<Study, ConfigError> {
+        let file = path.display().to_string();
+        let err = |field: &str, rule: String| ConfigError { file: file.clone(), field: field.into(), rule };
+        let text = std::fs::read_to_string(path).map_err(|e| err("(file)", format!("cannot be read: {e}")))?;
+        let de = toml::Deserializer::new(&text);
+        let spec: StudyFile = serde_path_to_error::deserialize(de).map_err(|e| {
+            let field = e.path().to_string();
+            err(if field == "." { "(top level)" } else { &field }, e.into_inner().message().to_string())
+        })?;
+        let base_path = path.parent().unwrap_or(Path::new(".")).join(&spec.scene);
+        let base_text = std::fs::read_to_string(&base_path)
+            .map_err(|e| err("scene", format!("{}: cannot be read: {e}", base_path.display())))?;
+        let base_name = base_path.display().to_string();
+        // The base scene must be valid on its own: its errors name its own file.
+        let base_cfg = SceneConfig::from_toml(&base_text, &base_name)?;
+        let base: toml::Table = base_text.parse().map_err(|e| err("scene", format!("{base_name}: {e}")))?;
+        check_run(&spec.run, &err)?;
+        if spec.analysis.sectors == 0 || spec.analysis.sectors > 360 {
+            return Err(err("analysis.sectors", format!("must lie in [1, 360] (got {})", spec.analysis.sectors)));
+        }
+        if spec.vary.is_empty() {
+            return Err(err("vary", "must name at least one parameter ([[vary]] field = ..., values = [...])".into()));
+        }
+        let radius = base_cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0);
+        let mut lists: Vec<(String, Vec<toml::Value>)> = Vec::new();
+        for (i, v) in spec.vary.iter().enumerate() {
+            let at = |f: &str| format!("vary[{i}].{f}");
+            if lists.iter().any(|(n, _)| *n == v.field) {
+                return Err(err(&at("field"), format!("`{}` is varied twice", v.field)));
+            }
+            let target = scene_path(&v.field);
+            let integer = lookup(&base, &target).is_some_and(|x| x.is_integer());
+            let values = match (&v.values, &v.range) {
+                (Some(_), Some(_)) => return Err(err(&at("values"), "give `values` or `range`, not both".into())),
+                (None, None) => return Err(err(&at("values"), "missing: give `values = [...]` or `range = {...}`".into())),
+                (Some(list), None) => list.clone(),
+                (None, Some(r)) => range_values(r, integer).map_err(|rule| err(&at("range"), rule))?,
+            };
+            if values.is_empty() {
+                return Err(err(&at("values"), "is empty: a parameter needs at least one value".into()));
+            }
+            for (k, a) in values.iter().enumerate() {
+                if values[..k].contains(a) {
+                    return Err(err(&at(&format!("values[{k}]")), format!("repeats the value {a}")));
+                }
+            }
+            // Each value alone on the base scene: a bad value is blamed on its own index.
+            for (k, value) in values.iter().enumerate() {
+                let one = [Param { name: v.field.clone(), value: value.clone() }];
+                apply(&base, &one, radius)
+                    .and_then(|t| validate_case(&t, &base_name))
+                    .map_err(|rule| err(&at(&format!("values[{k}]")), format!("{} = {value}: {rule}", v.field)))?;
+            }
+            lists.push((v.field.clone(), values));
+        }
+        let combos = combine(&lists, spec.combine).map_err(|rule| err("combine", rule))?;
+        let mut cases = Vec::with_capacity(combos.len());
+        for (index, params) in combos.into_iter().enumerate() {
+            let table = apply(&base, &params, radius).map_err(|rule| err("vary", rule))?;
+            let scene = validate_case(&table, &base_name).map_err(|rule| {
+                err("vary", format!("case {index} ({}) gives a scene that breaks a rule: {rule}", describe(&params)))
+            })?;
+            cases.push(Case { index, dir: case_dir(index, &params), params, scene });
+        }
+        let name = spec.name.clone().unwrap_or_else(|| {
+            path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "study".into())
+        });
+        Ok(Study {
+            name,
+            file,
+            scene_file: base_name,
+            combine: spec.combine,
+            parameters: lists.into_iter().map(|(n, _)| n).collect(),
+            run: spec.run,
+            analysis: spec.analysis,
+            cases,
+        })
+    }
+}
+
+/// `field = value, ...` of a case, for messages and logs.
+pub fn describe(params: &[Param]) -> String {
+    params.iter().map(|p| format!("{} = {}", p.name, p.value)).collect::<Vec<_>>().join(", ")
+}
+
+fn check_run(run: &RunSettings, err: &dyn Fn(&str, String) -> ConfigError) -> Result<(), ConfigError> {
+    if let Some(b) = &run.backend {
+        if b != "cpu" && b != "gpu" {
+            return Err(err("run.backend", format!("must be \"cpu\" or \"gpu\" (got \"{b}\")")));
+        }
+    }
+    if let Some(p) = &run.precision {
+        if p != "f32" && p != "f64" {
+            return Err(err("run.precision", format!("must be \"f32\" or \"f64\" (got \"{p}\")")));
+        }
+    }
+    if run.max_iters == Some(0) {
+        return Err(err("run.max_iters", "must be ≥ 1".into()));
+    }
+    if let (Some(m), Some(p)) = (run.method, run.preconditioner) {
+        if !crate::config::solver_pair_ok(m, p) {
+            return Err(err("run.preconditioner", format!("\"{}\" needs method lbfgs (got {})", p.name(), m.name())));
+        }
+    }
+    Ok(())
+}
+
+/// The scene field a study parameter sets.
+fn scene_path(name: &str) -> String {
+    DERIVED.iter().find(|(d, _)| *d == name).map(|(_, f)| f.to_string()).unwrap_or_else(|| name.to_string())
+}
+
+fn lookup<'a>(t: &'a toml::Table, path: &str) -> Option<&'a toml::Value> {
+    let mut parts = path.split('.');
+    let mut cur = t.get(parts.next()?)?;
+    for p in parts {
+        cur = cur.as_table()?.get(p)?;
+    }
+    Some(cur)
+}
+
+fn range_values(r: &Range, integer: bool) -> Result<Vec<toml::Value>, String> {
+    if !(r.from.is_finite() && r.to.is_finite()) {
+        return Err("`from` and `to` must be finite".into());
+    }
+    if r.count == 0 || r.count > MAX_CASES {
+        return Err(format!("`count` must lie in [1, {MAX_CASES}] (got {})", r.count));
+    }
+    if r.spacing == Spacing::Log && !(r.from > 0.0 && r.to > 0.0) {
+        return Err(format!("spacing \"log\" needs `from` and `to` > 0 (got {} and {})", num(r.from), num(r.to)));
+    }
+    let t = |k: usize| if r.count == 1 { 0.0 } else { k as f64 / (r.count - 1) as f64 };
+    let values: Vec<f64> = (0..r.count)
+        .map(|k| match r.spacing {
+            Spacing::Linear => r.from + (r.to - r.from) * t(k),
+            Spacing::Log => (r.from.ln() + (r.to.ln() - r.from.ln()) * t(k)).exp(),
+        })
+        .collect();
+    Ok(values
+        .into_iter()
+        .map(|v| if integer { toml::Value::Integer(v.round() as i64) } else { toml::Value::Float(tidy(v)) })
+        .collect())
+}
+
+/// A range value with 12 significant digits: `433.00000000000006` would otherwise name a
+/// directory and a table cell.
+fn tidy(v: f64) -> f64 {
+    if v == 0.0 {
+        return 0.0;
+    }
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+fn combine(lists: &[(String, Vec<toml::Value>)], how: Combine) -> Result<Vec<Vec<Param>>, String> {
+    match how {
+        Combine::Zip => {
+            let n = lists[0].1.len();
+            if let Some((name, l)) = lists.iter().find(|(_, l)| l.len() != n) {
+                return Err(format!(
+                    "\"zip\" needs lists of one length: `{}` has {n} values, `{name}` has {}",
+                    lists[0].0,
+                    l.len()
+                ));
+            }
+            Ok((0..n)
+                .map(|i| lists.iter().map(|(name, l)| Param { name: name.clone(), value: l[i].clone() }).collect())
+                .collect())
+        }
+        Combine::Product => {
+            let total = lists.iter().try_fold(1usize, |a, (_, l)| a.checked_mul(l.len()).filter(|&n| n <= MAX_CASES));
+            if total.is_none() {
+                return Err(format!("the product of the lists has more than {MAX_CASES} cases"));
+            }
+            let mut out: Vec<Vec<Param>> = vec![Vec::new()];
+            for (name, l) in lists {
+                out = out
+                    .into_iter()
+                    .flat_map(|prefix| {
+                        l.iter().map(move |v| {
+                            let mut p = prefix.clone();
+                            p.push(Param { name: name.clone(), value: v.clone() });
+                            p
+                        })
+                    })
+                    .collect();
+            }
+            Ok(out)
+        }
+    }
+}
+
+/// The base scene with the parameters set. A parameter must name a table of the scene
+/// schema that the base scene has, or that the schema allows (the final key may be new,
+/// e.g. `loading.force` on a scene in deflection mode); the schema check is the scene's own
+/// parser, run by [`validate_case`].
+fn apply(base: &toml::Table, params: &[Param], radius: f64) -> Result<toml::Table, String> {
+    let mut t = base.clone();
+    for p in params {
+        let (path, value) = match DERIVED.iter().find(|(d, _)| *d == p.name) {
+            Some((_, target)) => {
+                let v = p.value.as_float().or_else(|| p.value.as_integer().map(|i| i as f64));
+                match v {
+                    Some(v) if v.is_finite() && v > 0.0 => (target.to_string(), toml::Value::Float(radius / v)),
+                    _ => return Err(format!("must be a number > 0 (got {})", p.value)),
+                }
+            }
+            None => (p.name.clone(), p.value.clone()),
+        };
+        let parts: Vec<&str> = path.split('.').collect();
+        if parts.iter().any(|s| s.is_empty()) {
+            return Err(format!("`{path}` is not a dotted field name (e.g. material.thickness)"));
+        }
+        let mut cur = &mut t;
+        for (k, part) in parts[..parts.len() - 1].iter().enumerate() {
+            let entry = cur.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            cur = entry.as_table_mut().ok_or_else(|| {
+                format!("`{}` is not a table of the scene, so `{path}` is not a field", parts[..=k].join("."))
+            })?;
+        }
+        cur.insert(parts[parts.len() - 1].to_string(), value);
+    }
+    Ok(t)
+}
+
+/// The case's scene text, parsed and validated as `thinsheet run` will.
+fn validate_case(t: &toml::Table, base_name: &str) -> Result<String, String> {
+    let text = toml::to_string(t).map_err(|e| format!("cannot be written as TOML: {e}"))?;
+    SceneConfig::from_toml(&text, base_name).map_err(|e| format!("field `{}`: {}", e.field, e.rule))?;
+    Ok(text)
+}
+
+/// `003-r_over_h=866-deflection=0.1`: the index keeps the order, the parameters say what it is.
+fn case_dir(index: usize, params: &[Param]) -> String {
+    let mut s = format!("{index:03}");
+    for p in params {
+        let short = p.name.rsplit('.').next().unwrap_or(&p.name);
+        let v = match &p.value {
+            toml::Value::String(s) => s.clone(),
+            v => v.to_string(),
+        };
+        s.push('-');
+        s.push_str(short);
+        s.push('=');
+        s.extend(v.chars().map(|c| if c.is_ascii_alphanumeric() || "._+-".contains(c) { c } else { '_' }));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn study(text: &str) -> Result<Study, ConfigError> {
+        let dir = tempfile::tempdir().unwrap();
+        let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/dcone.toml")).unwrap();
+        std::fs::write(dir.path().join("base.toml"), base).unwrap();
+        let p = dir.path().join("s.toml");
+        std::fs::write(&p, text).unwrap();
+        Study::from_file(&p)
+    }
+
+    #[test]
+    fn product_zip_ranges_and_derived_parameters() {
+        let s = study(
+            "scene = \"base.toml\"\n[[vary]]\nfield = \"r_over_h\"\nrange = { from = 33, to = 100, count = 3, spacing = \"log\" }\n\
+             [[vary]]\nfield = \"loading.deflection\"\nvalues = [0.1, 0.15]\n",
+        )
+        .unwrap();
+        assert_eq!(s.cases.len(), 6);
+        let c = &s.cases[5];
+        assert_eq!(c.dir, "005-r_over_h=100.0-deflection=0.15");
+        let cfg = SceneConfig::from_toml(&c.scene, "case").unwrap();
+        assert!((cfg.material.thickness - 0.01).abs() < 1e-15);
+        assert_eq!(cfg.loading.deflection, Some(0.15));
+        // the middle of a log range is the geometric mean
+        let mid = s.cases[2].params[0].value.as_float().unwrap();
+        assert!((mid - (33.0f64 * 100.0).sqrt()).abs() < 1e-9, "{mid}");
+        let z = study(
+            "scene = \"base.toml\"\ncombine = \"zip\"\n[[vary]]\nfield = \"material.thickness\"\nvalues = [0.03, 0.02]\n\
+             [[vary]]\nfield = \"lattice.rings\"\nrange = { from = 10, to = 20, count = 2 }\n",
+        )
+        .unwrap();
+        assert_eq!(z.cases.len(), 2);
+        assert_eq!(SceneConfig::from_toml(&z.cases[1].scene, "c").unwrap().lattice.rings, 20);
+    }
+
+    #[test]
+    fn bad_studies_name_the_field_and_the_rule() {
+        let cases = [
+            ("scene = \"base.toml\"\nvary = []\n", "vary", "at least one"),
+            ("scene = \"base.toml\"\nfoo = 1\n[[vary]]\nfield = \"r_over_h\"\nvalues = [3]\n", "(top level)", "unknown field"),
+            ("scene = \"base.toml\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = []\n", "vary[0].values", "empty"),
+            ("scene = \"base.toml\"\n[[vary]]\nfield = \"material.thick\"\nvalues = [0.1]\n", "vary[0].values[0]", "unknown field"),
+            ("scene = \"base.toml\"\n[[vary]]\nfield = \"material.thickness\"\nvalues = [0.1, -1.0]\n", "vary[0].values[1]", "material.thickness"),
+            ("scene = \"base.toml\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [0]\n", "vary[0].values[0]", "> 0"),
+            ("scene = \"base.toml\"\n[[vary]]\nfield = \"r_over_h\"\nrange = { from = 0, to = 10, count = 3, spacing = \"log\" }\n", "vary[0].range", "log"),
+            ("scene = \"nope.toml\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [3]\n", "scene", "cannot be read"),
+            ("scene = \"base.toml\"\ncombine = \"zip\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [3, 4]\n[[vary]]\nfield = \"initial.seed\"\nvalues = [1]\n", "combine", "one length"),
+            ("scene = \"base.toml\"\n[run]\nmethod = \"fire\"\npreconditioner = \"gauss-newton\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [3]\n", "run.preconditioner", "lbfgs"),
+            ("scene = \"base.toml\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [3, 3]\n", "vary[0].values[1]", "repeats"),
+        ];
+        for (text, field, rule) in cases {
+            let e = study(text).expect_err(text);
+            assert_eq!(e.field, field, "{text}: {e}");
+            assert!(e.rule.contains(rule), "{text}: {e}");
+        }
+    }
+}
