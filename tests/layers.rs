@@ -20,7 +20,8 @@ const ROAD: &[(&str, u32)] = &[
     ("stability", 8),
     ("analysis", 9),
     ("bench", 10),
-    ("cli", 10),
+    ("study", 10),
+    ("cli", 11),
 ];
 
 /// (file, module it reaches up to): known, with the reason, to be removed one by one.

@@ -64,6 +64,10 @@ struct Vary {
     field: String,
     values: Option<Vec<toml::Value>>,
     range: Option<Range>,
+    /// Further scene fields that take the same value (`also = ["initial.depth"]` beside
+    /// `loading.deflection`: the start cone as deep as the deflection it is held at).
+    #[serde(default)]
+    also: Vec<String>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize)]
@@ -164,6 +168,9 @@ pub struct Param {
     /// As written in the study (`r_over_h`, `loading.deflection`).
     pub name: String,
     pub value: toml::Value,
+    /// Scene fields set to the same value (the study's `also`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub also: Vec<String>,
 }
 
 /// One case: its parameters and the whole scene they make.
@@ -218,10 +225,10 @@ impl Study {
             return Err(err("vary", "must name at least one parameter ([[vary]] field = ..., values = [...])".into()));
         }
         let radius = base_cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0);
-        let mut lists: Vec<(String, Vec<toml::Value>)> = Vec::new();
+        let mut lists: Vec<(String, Vec<String>, Vec<toml::Value>)> = Vec::new();
         for (i, v) in spec.vary.iter().enumerate() {
             let at = |f: &str| format!("vary[{i}].{f}");
-            if lists.iter().any(|(n, _)| *n == v.field) {
+            if lists.iter().any(|(n, _, _)| *n == v.field) {
                 return Err(err(&at("field"), format!("`{}` is varied twice", v.field)));
             }
             let target = scene_path(&v.field);
@@ -242,12 +249,12 @@ impl Study {
             }
             // Each value alone on the base scene: a bad value is blamed on its own index.
             for (k, value) in values.iter().enumerate() {
-                let one = [Param { name: v.field.clone(), value: value.clone() }];
+                let one = [Param { name: v.field.clone(), value: value.clone(), also: v.also.clone() }];
                 apply(&base, &one, radius)
                     .and_then(|t| validate_case(&t, &base_name))
                     .map_err(|rule| err(&at(&format!("values[{k}]")), format!("{} = {value}: {rule}", v.field)))?;
             }
-            lists.push((v.field.clone(), values));
+            lists.push((v.field.clone(), v.also.clone(), values));
         }
         let combos = combine(&lists, spec.combine).map_err(|rule| err("combine", rule))?;
         let mut cases = Vec::with_capacity(combos.len());
@@ -266,7 +273,7 @@ impl Study {
             file,
             scene_file: base_name,
             combine: spec.combine,
-            parameters: lists.into_iter().map(|(n, _)| n).collect(),
+            parameters: lists.into_iter().map(|(n, _, _)| n).collect(),
             run: spec.run,
             analysis: spec.analysis,
             cases,
@@ -347,34 +354,40 @@ fn tidy(v: f64) -> f64 {
     format!("{v:.11e}").parse().unwrap_or(v)
 }
 
-fn combine(lists: &[(String, Vec<toml::Value>)], how: Combine) -> Result<Vec<Vec<Param>>, String> {
+type ValueList = (String, Vec<String>, Vec<toml::Value>);
+
+fn combine(lists: &[ValueList], how: Combine) -> Result<Vec<Vec<Param>>, String> {
+    let param = |name: &String, also: &Vec<String>, v: &toml::Value| Param {
+        name: name.clone(),
+        value: v.clone(),
+        also: also.clone(),
+    };
     match how {
         Combine::Zip => {
-            let n = lists[0].1.len();
-            if let Some((name, l)) = lists.iter().find(|(_, l)| l.len() != n) {
+            let n = lists[0].2.len();
+            if let Some((name, _, l)) = lists.iter().find(|(_, _, l)| l.len() != n) {
                 return Err(format!(
                     "\"zip\" needs lists of one length: `{}` has {n} values, `{name}` has {}",
                     lists[0].0,
                     l.len()
                 ));
             }
-            Ok((0..n)
-                .map(|i| lists.iter().map(|(name, l)| Param { name: name.clone(), value: l[i].clone() }).collect())
-                .collect())
+            Ok((0..n).map(|i| lists.iter().map(|(name, also, l)| param(name, also, &l[i])).collect()).collect())
         }
         Combine::Product => {
-            let total = lists.iter().try_fold(1usize, |a, (_, l)| a.checked_mul(l.len()).filter(|&n| n <= MAX_CASES));
+            let total =
+                lists.iter().try_fold(1usize, |a, (_, _, l)| a.checked_mul(l.len()).filter(|&n| n <= MAX_CASES));
             if total.is_none() {
                 return Err(format!("the product of the lists has more than {MAX_CASES} cases"));
             }
             let mut out: Vec<Vec<Param>> = vec![Vec::new()];
-            for (name, l) in lists {
+            for (name, also, l) in lists {
                 out = out
                     .into_iter()
                     .flat_map(|prefix| {
                         l.iter().map(move |v| {
                             let mut p = prefix.clone();
-                            p.push(Param { name: name.clone(), value: v.clone() });
+                            p.push(param(name, also, v));
                             p
                         })
                     })
@@ -392,6 +405,10 @@ fn combine(lists: &[(String, Vec<toml::Value>)], how: Combine) -> Result<Vec<Vec
 fn apply(base: &toml::Table, params: &[Param], radius: f64) -> Result<toml::Table, String> {
     let mut t = base.clone();
     for p in params {
+        for field in &p.also {
+            let copy = Param { name: field.clone(), value: p.value.clone(), also: Vec::new() };
+            t = apply(&t, &[copy], radius)?;
+        }
         let (path, value) = match DERIVED.iter().find(|(d, _)| *d == p.name) {
             Some((_, target)) => {
                 let v = p.value.as_float().or_else(|| p.value.as_integer().map(|i| i as f64));
@@ -484,7 +501,7 @@ mod tests {
     fn bad_studies_name_the_field_and_the_rule() {
         let cases = [
             ("scene = \"base.toml\"\nvary = []\n", "vary", "at least one"),
-            ("scene = \"base.toml\"\nfoo = 1\n[[vary]]\nfield = \"r_over_h\"\nvalues = [3]\n", "(top level)", "unknown field"),
+            ("scene = \"base.toml\"\nfoo = 1\n[[vary]]\nfield = \"r_over_h\"\nvalues = [3]\n", "foo", "unknown field"),
             ("scene = \"base.toml\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = []\n", "vary[0].values", "empty"),
             ("scene = \"base.toml\"\n[[vary]]\nfield = \"material.thick\"\nvalues = [0.1]\n", "vary[0].values[0]", "unknown field"),
             ("scene = \"base.toml\"\n[[vary]]\nfield = \"material.thickness\"\nvalues = [0.1, -1.0]\n", "vary[0].values[1]", "material.thickness"),

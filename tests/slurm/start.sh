@@ -27,19 +27,29 @@ SlurmdLogFile=/var/log/slurm/slurmd.log
 NodeName=$host CPUs=$(nproc) State=UNKNOWN
 PartitionName=debug Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
+# Each daemon forks into the background and writes its pid file; the pid printed is the
+# daemon's (from that file), not the short-lived parent's.
+pid_of() { # pid_of FILE: the pid in FILE once the daemon has written it
+  for _ in $(seq 50); do
+    [ -s "$1" ] && { cat "$1"; return; }
+    sleep 0.1
+  done
+  echo "no pid file $1" >&2; exit 1
+}
 if ! pgrep -x munged >/dev/null; then
+  rm -f /run/munge/munged.pid
   su -s /bin/sh munge -c /usr/sbin/munged
-  echo "munged $(pgrep -x munged | head -1)"
+  echo "munged $(pid_of /run/munge/munged.pid)"
 fi
 if ! pgrep -x slurmctld >/dev/null; then
+  rm -f /run/slurmctld.pid
   /usr/sbin/slurmctld
-  sleep 0.5
-  echo "slurmctld $(pgrep -x slurmctld | head -1)"
+  echo "slurmctld $(pid_of /run/slurmctld.pid)"
 fi
 if ! pgrep -x slurmd >/dev/null; then
+  rm -f /run/slurmd.pid
   /usr/sbin/slurmd
-  sleep 0.5
-  echo "slurmd $(pgrep -x slurmd | head -1)"
+  echo "slurmd $(pid_of /run/slurmd.pid)"
 fi
 # Wait (up to 30 s) for the node to take jobs.
 for _ in $(seq 60); do

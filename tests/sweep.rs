@@ -1,0 +1,198 @@
+//! `thinsheet sweep` and `thinsheet figures` on this machine: a shipped study with two jobs,
+//! its table checked against the cases' own outputs, resume after SIGKILL bit for bit,
+//! cases that stop on a limit kept as rows, and bad study files refused before anything runs.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn thinsheet() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_thinsheet"))
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn results(out: &Path) -> Vec<serde_json::Map<String, Value>> {
+    serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap()
+}
+
+fn case_summary(out: &Path, row: &serde_json::Map<String, Value>) -> Value {
+    let p = out.join("cases").join(row["dir"].as_str().unwrap()).join("summary.json");
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+/// A study file in `dir` over the shipped default scene.
+fn study(dir: &Path, name: &str, body: &str) -> PathBuf {
+    let p = dir.join(format!("{name}.toml"));
+    let scene = root().join("configs/dcone.toml");
+    std::fs::write(&p, format!("name = \"{name}\"\nscene = \"{}\"\n{body}", scene.display())).unwrap();
+    p
+}
+
+#[test]
+fn the_small_shipped_study_runs_with_two_jobs_and_its_table_matches_the_cases() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("small");
+    let file = root().join("studies/dcone-small.toml");
+    let st = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "2"]).output().unwrap();
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert_eq!(st.status.code(), Some(0), "{err}");
+    let rows = results(&out);
+    assert_eq!(rows.len(), 6, "three thicknesses × two deflections");
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 7, "header and six rows:\n{csv}");
+    let mut r_over_h: Vec<f64> = rows.iter().map(|r| r["r_over_h"].as_f64().unwrap()).collect();
+    r_over_h.dedup();
+    assert_eq!(r_over_h.len(), 3);
+    assert!((r_over_h[1] - (33.0f64 * 100.0).sqrt()).abs() < 1e-6, "log range midpoint: {r_over_h:?}");
+    for r in &rows {
+        assert_eq!(r["state"], "converged", "{r:?}");
+        // The derived parameter set the thickness, the deflection parameter the held ε.
+        let h = r["thickness"].as_f64().unwrap();
+        assert!((h * r["r_over_h"].as_f64().unwrap() - 1.0).abs() < 1e-12, "{r:?}");
+        assert!((r["deflection"].as_f64().unwrap() - r["loading.deflection"].as_f64().unwrap()).abs() < 1e-12);
+        // The table reports what the case's own run wrote.
+        let s = case_summary(&out, r);
+        assert_eq!(r["iterations"], s["iterations"]);
+        assert_eq!(r["energy_total"], s["energy_total"]);
+        for k in ["ratio", "c_rr_rim", "width_b", "reaction_force", "sector_ratio_mean", "sector_ratio_std"] {
+            assert!(r[k].as_f64().is_some_and(f64::is_finite), "{k} of {r:?}");
+        }
+        // [analysis] sectors = 6, less those that fall on a buckled region.
+        assert!((3..=6).contains(&r["sectors"].as_u64().unwrap()), "{r:?}");
+        assert_eq!(r["stability"], "minimum");
+    }
+    // Thinner sheets need a larger force for the same deflection (F_d ∝ κ/R grows slower than κ).
+    let f = |i: usize| rows[i]["force"].as_f64().unwrap() / rows[i]["thickness"].as_f64().unwrap().powi(3);
+    assert!(f(4) > f(2) && f(2) > f(0), "F_d/(κ/R) grows with R/h");
+    for stem in ["fig3_ratio_vs_thickness", "fig4_ratio_vs_force", "fig5_profiles", "fig6_depth_vs_force", "fig7_width_vs_sqrt_hr", "force_vs_thickness"] {
+        for ext in ["svg", "png"] {
+            let p = out.join("figures").join(format!("{stem}.{ext}"));
+            assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{} missing", p.display());
+        }
+    }
+    let fits: Value = serde_json::from_str(&std::fs::read_to_string(out.join("fits.json")).unwrap()).unwrap();
+    let fig3: Vec<&Value> = fits["fits"].as_array().unwrap().iter().filter(|f| f["figure"] == "fig3_ratio_vs_thickness").collect();
+    assert_eq!(fig3.len(), 2, "one fit per ε: {fits}");
+    for f in &fig3 {
+        assert_eq!(f["n"], 3);
+        assert!(f["slope_se"].as_f64().is_some_and(|e| e > 0.0), "{f}");
+        assert!(f["paper_slope"].as_f64().is_some());
+    }
+    assert_eq!(fits["force_laws"].as_array().unwrap().len(), 2);
+
+    // Resuming a finished sweep runs nothing; a second sweep into the same OUT without
+    // --resume, or with another study, is refused.
+    let again = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume"]).output().unwrap();
+    assert_eq!(again.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("6 finished already, 0 to run"));
+    let twice = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+    assert_eq!(twice.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&twice.stderr).contains("already holds a study; pass --resume"));
+    let other = study(dir.path(), "dcone-small", "[[vary]]\nfield = \"r_over_h\"\nvalues = [40]\n");
+    let changed = thinsheet().args(["sweep", other.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume"]).output().unwrap();
+    assert_eq!(changed.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&changed.stderr).contains("holds a different study"), "{}", String::from_utf8_lossy(&changed.stderr));
+    // `figures` redraws from the table alone.
+    std::fs::remove_dir_all(out.join("figures")).unwrap();
+    let fig = thinsheet().args(["figures", out.to_str().unwrap()]).output().unwrap();
+    assert_eq!(fig.status.code(), Some(0));
+    assert!(out.join("figures/fig3_ratio_vs_thickness.png").exists());
+}
+
+fn wait_for(what: &str, limit: Duration, mut ready: impl FnMut() -> bool) {
+    let t = Instant::now();
+    while !ready() {
+        assert!(t.elapsed() < limit, "waited {limit:?} for {what}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn a_sweep_killed_mid_case_resumes_to_the_results_of_an_uninterrupted_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("killed");
+    // FIRE with a checkpoint every 100 iterations: case 1 is killed between checkpoints.
+    let file = study(
+        dir.path(),
+        "fire",
+        "[[vary]]\nfield = \"r_over_h\"\nvalues = [40, 33]\n[[vary]]\nfield = \"solver.checkpoint_iters\"\nvalues = [100]\n\
+         [run]\nmethod = \"fire\"\ncertify = false\n",
+    );
+    let mut sweep = thinsheet()
+        .args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let case1 = out.join("cases/001-r_over_h=33-checkpoint_iters=100");
+    wait_for("case 1's first checkpoint", Duration::from_secs(300), || case1.join("checkpoint.bin").exists());
+    sweep.kill().unwrap(); // SIGKILL: the case dies with the sweep (PR_SET_PDEATHSIG)
+    sweep.wait().unwrap();
+    assert!(out.join("cases/000-r_over_h=40-checkpoint_iters=100/summary.json").exists(), "case 0 had finished");
+    assert!(!case1.join("summary.json").exists(), "case 1 was killed before it finished");
+    // The killed case's directory is free again within a moment: no orphan holds its lock.
+    wait_for("case 1's lock to be released", Duration::from_secs(5), || {
+        thinsheet::io::lock::DirLock::acquire(&case1).is_ok()
+    });
+    let resumed = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume"]).output().unwrap();
+    let err = String::from_utf8_lossy(&resumed.stderr);
+    assert_eq!(resumed.status.code(), Some(0), "{err}");
+    assert!(err.contains("1 finished already, 1 to run"), "{err}");
+    // The same case run straight through, without a sweep or a kill.
+    let straight = dir.path().join("straight");
+    let st = thinsheet()
+        .args(["run", case1.join("scene.toml").to_str().unwrap(), "--out", straight.to_str().unwrap()])
+        .args(["--quiet", "--method", "fire", "--no-certify"])
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(0));
+    let want: Value = serde_json::from_str(&std::fs::read_to_string(straight.join("summary.json")).unwrap()).unwrap();
+    let rows = results(&out);
+    assert_eq!(rows[1]["iterations"], want["iterations"], "resumed case: same iterations");
+    assert_eq!(rows[1]["energy_total"], want["energy_total"], "resumed case: the same energy, bit for bit");
+    assert_eq!(rows.iter().filter(|r| r["state"] == "converged").count(), 2);
+}
+
+#[test]
+fn cases_that_stop_on_a_limit_are_rows_of_the_table_and_the_sweep_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("limited");
+    let file = study(dir.path(), "limited", "[[vary]]\nfield = \"r_over_h\"\nvalues = [33, 50]\n[run]\nmax_iters = 3\n");
+    let st = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+    assert_eq!(st.status.code(), Some(3), "not every case converged: exit 3");
+    assert!(String::from_utf8_lossy(&st.stdout).contains("0 converged, 0 saddle, 2 not converged"));
+    let rows = results(&out);
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        assert_eq!(r["state"], "not-converged");
+        assert_eq!(r["iterations"], 3);
+        assert_eq!(r["stop"], "iteration-limit", "{r:?}");
+    }
+    let fits: Value = serde_json::from_str(&std::fs::read_to_string(out.join("fits.json")).unwrap()).unwrap();
+    assert_eq!(fits["cases_used"], 0, "figures use converged cases only");
+    assert_eq!(fits["cases_left_out"], 2);
+}
+
+#[test]
+fn bad_study_files_are_refused_before_any_case_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        ("[[vary]]\nfield = \"material.thicknes\"\nvalues = [0.01]\n", "vary[0].values[0]", "unknown field"),
+        ("[[vary]]\nfield = \"r_over_h\"\nvalues = []\n", "vary[0].values", "empty"),
+        ("[[vary]]\nfield = \"material.thickness\"\nvalues = [0.01, 1e9]\n", "vary[0].values[1]", "material.thickness"),
+        ("[[vary]]\nfield = \"r_over_h\"\nvalues = [33]\nfrobnicate = 1\n", "vary[0].frobnicate", "unknown field"),
+        ("[[vary]]\nfield = \"loading.force\"\nvalues = [1e-4]\n", "vary[0].values[0]", "only allowed when mode = \"force\""),
+    ];
+    for (k, (body, field, rule)) in cases.iter().enumerate() {
+        let file = study(dir.path(), &format!("bad{k}"), body);
+        let out = dir.path().join(format!("out{k}"));
+        let st = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+        let err = String::from_utf8_lossy(&st.stderr);
+        assert_eq!(st.status.code(), Some(2), "{body}: {err}");
+        assert!(err.contains(file.to_str().unwrap()) && err.contains(&format!("field `{field}`")) && err.contains(rule), "{body}: {err}");
+        assert!(!out.exists(), "nothing is written for a refused study");
+    }
+}
