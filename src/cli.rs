@@ -171,6 +171,9 @@ pub enum Command {
         /// its SLURM tasks ended); runs nothing.
         #[arg(long, conflicts_with_all = ["study", "slurm", "resume"])]
         collect: Option<PathBuf>,
+        /// Check the study and list its cases (directory, parameters); write and run nothing.
+        #[arg(long, conflicts_with_all = ["collect", "slurm", "resume"])]
+        dry_run: bool,
     },
     /// Draw the paper's figures 3–7 (and the d-cone force law) from a sweep's results table,
     /// with power-law fits and their standard errors (DIR/figures/, DIR/fits.json).
@@ -548,6 +551,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             cpus_per_task,
             sbatch_arg,
             collect,
+            dry_run,
         } => {
             use crate::study::{Mode, Outcome};
             let swept = |e: crate::study::sweep::SweepError| fail(e.code, e.message);
@@ -560,6 +564,13 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                     }
                     let study = crate::study::spec::Study::from_file(&file)?;
                     let out = out.unwrap_or_else(|| crate::study::default_out(&study));
+                    if dry_run {
+                        println!("{}: {} cases, into {}", file.display(), study.cases.len(), out.display());
+                        for c in &study.cases {
+                            println!("  {}: {}", c.dir, crate::study::spec::describe(&c.params));
+                        }
+                        return Ok(EXIT_OK);
+                    }
                     let mode = if slurm {
                         Mode::Slurm(crate::study::slurm::SlurmOptions {
                             partition,

@@ -29,8 +29,10 @@ use crate::config::{num, ConfigError, Method, PreconditionerKind, SceneConfig};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// Parameters that are not scene fields but set one: `r_over_h` sets `material.thickness`.
-pub const DERIVED: &[(&str, &str)] = &[("r_over_h", "material.thickness")];
+/// Parameters that are not scene fields but set one: `r_over_h` sets `material.thickness`
+/// = R/value; `force_over_kappa` sets `loading.force` = value·κ/R, the pushing force in the
+/// units the d-cone force F_d is quoted in (46–60 κ/R at R/h = 433–1732).
+pub const DERIVED: &[(&str, &str)] = &[("r_over_h", "material.thickness"), ("force_over_kappa", "loading.force")];
 /// Most cases a study may expand to: a guard against a product that explodes by mistake.
 pub const MAX_CASES: usize = 10_000;
 
@@ -242,7 +244,8 @@ impl Study {
             if values.is_empty() {
                 return Err(err(&at("values"), "is empty: a parameter needs at least one value".into()));
             }
-            for (k, a) in values.iter().enumerate() {
+            // In a product a repeated value is a repeated case; a zip may repeat values.
+            for (k, a) in values.iter().enumerate().filter(|_| spec.combine == Combine::Product) {
                 if values[..k].contains(a) {
                     return Err(err(&at(&format!("values[{k}]")), format!("repeats the value {a}")));
                 }
@@ -401,38 +404,62 @@ fn combine(lists: &[ValueList], how: Combine) -> Result<Vec<Vec<Param>>, String>
 /// The base scene with the parameters set. A parameter must name a table of the scene
 /// schema that the base scene has, or that the schema allows (the final key may be new,
 /// e.g. `loading.force` on a scene in deflection mode); the schema check is the scene's own
-/// parser, run by [`validate_case`].
+/// parser, run by [`validate_case`]. Derived parameters are set after the plain ones, in the
+/// order of [`DERIVED`], so that `force_over_kappa` uses the case's own thickness.
 fn apply(base: &toml::Table, params: &[Param], radius: f64) -> Result<toml::Table, String> {
     let mut t = base.clone();
-    for p in params {
-        for field in &p.also {
-            let copy = Param { name: field.clone(), value: p.value.clone(), also: Vec::new() };
-            t = apply(&t, &[copy], radius)?;
+    let is_derived = |p: &&Param| DERIVED.iter().any(|(d, _)| *d == p.name);
+    for p in params.iter().filter(|p| !is_derived(p)) {
+        for field in std::iter::once(&p.name).chain(&p.also) {
+            set(&mut t, field, p.value.clone())?;
         }
-        let (path, value) = match DERIVED.iter().find(|(d, _)| *d == p.name) {
-            Some((_, target)) => {
-                let v = p.value.as_float().or_else(|| p.value.as_integer().map(|i| i as f64));
-                match v {
-                    Some(v) if v.is_finite() && v > 0.0 => (target.to_string(), toml::Value::Float(radius / v)),
-                    _ => return Err(format!("must be a number > 0 (got {})", p.value)),
+    }
+    for (name, target) in DERIVED {
+        for p in params.iter().filter(|p| p.name == *name) {
+            let v = p.value.as_float().or_else(|| p.value.as_integer().map(|i| i as f64));
+            let v = match v {
+                Some(v) if v.is_finite() && v > 0.0 => v,
+                _ => return Err(format!("must be a number > 0 (got {})", p.value)),
+            };
+            let value = match *name {
+                "r_over_h" => radius / v,
+                _ => {
+                    // force_over_kappa: F = v·κ/R with κ = Yh³/(12(1−ν²)) of the case.
+                    let m = |k: &str| lookup(&t, &format!("material.{k}")).and_then(toml_number);
+                    let (y, nu, h) = (m("young"), m("poisson"), m("thickness"));
+                    match (y, nu, h) {
+                        (Some(y), Some(nu), Some(h)) => v * crate::config::bending_rigidity(y, nu, h) / radius,
+                        _ => return Err("needs material.young, poisson and thickness as numbers".into()),
+                    }
                 }
+            };
+            for field in std::iter::once(&target.to_string()).chain(&p.also) {
+                set(&mut t, field, toml::Value::Float(value))?;
             }
-            None => (p.name.clone(), p.value.clone()),
-        };
-        let parts: Vec<&str> = path.split('.').collect();
-        if parts.iter().any(|s| s.is_empty()) {
-            return Err(format!("`{path}` is not a dotted field name (e.g. material.thickness)"));
         }
-        let mut cur = &mut t;
-        for (k, part) in parts[..parts.len() - 1].iter().enumerate() {
-            let entry = cur.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-            cur = entry.as_table_mut().ok_or_else(|| {
-                format!("`{}` is not a table of the scene, so `{path}` is not a field", parts[..=k].join("."))
-            })?;
-        }
-        cur.insert(parts[parts.len() - 1].to_string(), value);
     }
     Ok(t)
+}
+
+fn toml_number(v: &toml::Value) -> Option<f64> {
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+/// Set the dotted field `path` of the scene table.
+fn set(t: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String> {
+    let parts: Vec<&str> = path.split('.').collect();
+    if parts.iter().any(|s| s.is_empty()) {
+        return Err(format!("`{path}` is not a dotted field name (e.g. material.thickness)"));
+    }
+    let mut cur = t;
+    for (k, part) in parts[..parts.len() - 1].iter().enumerate() {
+        let entry = cur.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = entry.as_table_mut().ok_or_else(|| {
+            format!("`{}` is not a table of the scene, so `{path}` is not a field", parts[..=k].join("."))
+        })?;
+    }
+    cur.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
 }
 
 /// The case's scene text, parsed and validated as `thinsheet run` will.
