@@ -1,12 +1,12 @@
-//! One run per output directory: `thinsheet run` holds an exclusive advisory lock
-//! (`flock(2)`) on `OUT/.lock` for as long as it runs, with its process id written in the
-//! file. The kernel releases the lock when the process ends, however it ends (SIGKILL, OOM
-//! killer, power loss), so a lock is never stale: the file may stay behind, but it only
-//! counts while a live process holds it. A second run on the same directory is refused with
-//! the first one's process id.
+//! One writer per output directory: `thinsheet run` and `thinsheet analyze` hold an
+//! exclusive advisory lock on `OUT/.lock` for as long as they write there, with the process
+//! id written in the file. The lock is std's [`File::try_lock`] (`flock(2)` on Unix,
+//! `LockFileEx` on Windows), which the kernel releases when the process ends, however it
+//! ends (SIGKILL, OOM killer, power loss), so a lock is never stale: the file may stay
+//! behind, but it only counts while a live process holds it. A second writer on the same
+//! directory is refused with the first one's process id.
 //!
-//! The lock is advisory: it keeps thinsheet runs apart, not other programs. It is taken on
-//! Unix (Linux, macOS); elsewhere [`DirLock::acquire`] only creates the directory.
+//! The lock is advisory: it keeps thinsheet processes apart, not other programs.
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -68,21 +68,17 @@ impl DirLock {
             .truncate(false)
             .open(&path)
             .map_err(io(&path))?;
-        #[cfg(unix)]
-        {
-            use rustix::fs::{flock, FlockOperation};
-            match flock(&file, FlockOperation::NonBlockingLockExclusive) {
-                Ok(()) => {}
-                Err(e) if e == rustix::io::Errno::WOULDBLOCK => {
-                    return Err(LockError::Busy { dir: dir.to_path_buf(), pid: read_pid(&path) })
-                }
-                Err(e) => return Err(LockError::Io { path, error: e.into() }),
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(LockError::Busy { dir: dir.to_path_buf(), pid: read_pid(&path) })
             }
-            use std::io::Write;
-            let mut f = &file;
-            f.set_len(0).map_err(io(&path))?;
-            writeln!(f, "{}", std::process::id()).map_err(io(&path))?;
+            Err(std::fs::TryLockError::Error(error)) => return Err(LockError::Io { path, error }),
         }
+        use std::io::Write;
+        let mut f = &file;
+        f.set_len(0).map_err(io(&path))?;
+        writeln!(f, "{}", std::process::id()).map_err(io(&path))?;
         remove_stale_temporaries(dir);
         Ok(DirLock { _file: file, path })
     }
@@ -134,14 +130,13 @@ mod tests {
         assert!(!is_temporary_name(".a.b12.tmp"));
     }
 
-    #[cfg(unix)]
     #[test]
     fn a_second_lock_on_the_same_directory_is_refused_until_the_first_is_dropped() {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join(".checkpoint.bin.99.tmp"), b"torn").unwrap();
         let first = DirLock::acquire(dir.path()).unwrap();
         assert!(!dir.path().join(".checkpoint.bin.99.tmp").exists(), "stale temporary file kept");
-        // flock locks belong to the open file description, so a second open in the same
+        // The lock belongs to the open file (description), so a second open in the same
         // process conflicts just as another process would.
         match DirLock::acquire(dir.path()) {
             Err(LockError::Busy { pid, .. }) => assert_eq!(pid, Some(std::process::id())),
