@@ -3,7 +3,7 @@
 use crate::backend::Precision;
 use crate::config::{solver_pair_ok, Method, PreconditionerKind};
 use crate::config::{ConfigError, SceneConfig, DEFAULT_SCENE_NAME};
-use crate::run::{BackendChoice, RunOptions, Status};
+use crate::run::{BackendChoice, MemoryLimit, RunOptions, Status};
 use crate::scene::Scene;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
@@ -95,6 +95,10 @@ pub enum Command {
         /// converged state.
         #[arg(long)]
         no_certify: bool,
+        /// Refuse to start when the estimated peak memory exceeds this (bytes, or e.g.
+        /// 500M, 8G); default: the memory available.
+        #[arg(long)]
+        memory_limit: Option<MemoryLimit>,
     },
     /// Print the energy split and gradient norms of a scene's initial state or of a state file.
     Eval {
@@ -108,6 +112,9 @@ pub enum Command {
         /// or marginal).
         #[arg(long)]
         certify: bool,
+        /// As for `run`: refuse when the estimated peak memory exceeds this.
+        #[arg(long)]
+        memory_limit: Option<MemoryLimit>,
     },
     /// Write a scene's lattice (initial state, rest coordinates, fields) as .vtu.
     Lattice {
@@ -232,6 +239,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             start,
             escape,
             no_certify,
+            memory_limit,
         } => {
             let (mut cfg, name) = load(config.as_deref())?;
             if let Some(n) = max_iters {
@@ -251,7 +259,6 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if refresh_iters == Some(0) {
                 return Err(fail(EXIT_BAD_INPUT, "--refresh-iters: must be ≥ 1"));
             }
-            let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
             let mut opts = RunOptions::for_scene(out.clone(), &cfg.solver);
             let (method_flag, preconditioner_flag) = (method, preconditioner);
             opts.method = method.unwrap_or(opts.method);
@@ -300,6 +307,13 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             opts.max_step = max_step;
             opts.certify = !no_certify;
             opts.escapes = escape.unwrap_or(if opts.method == Method::Newton { 3 } else { 0 });
+            // Before the lattice is built: a run that cannot fit is refused, not OOM-killed.
+            let limit = memory_limit.unwrap_or_else(MemoryLimit::available);
+            let memory = crate::run::fit_memory(&cfg, &mut opts, &limit).map_err(|e| fail(EXIT_ERROR, e))?;
+            if !quiet {
+                eprintln!("thinsheet run: {memory}");
+            }
+            let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
             if let Some(p) = &start {
                 opts.start = Some(
                     crate::io::state::read_positions(p, scene.resolved.n_points)
@@ -319,7 +333,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                     backend
                 );
             }
-            let res = crate::run::run(&scene, &name, &opts).map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
+            let mut res = crate::run::run(&scene, &name, &opts).map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
             let s = &res.summary;
             println!(
                 "{}: {} after {} iterations, {} evaluations, {:.1} s — energy {:.12e} (stretching {:.6e}, bending {:.6e}, rim {:.3e}, push {:.3e}); max force {:.3e} (tolerance {:.3e}); ε = {:.5}{}",
@@ -364,24 +378,26 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 crate::stability::after_run(&scene, &name, &opts, &res, perturb, seed, starts)
                     .map_err(|e| fail(EXIT_ERROR, e))?;
             }
+            let status = s.status;
             // The analysis of a run stopped on a limit is written too, marked provisional
-            // (rim.json: "converged": false); a diverged run wrote no state to analyze.
-            if s.status != Status::Diverged && scene.config.container.is_some() {
-                let aopts =
-                    crate::analysis::rim::AnalyzeOptions { quiet, ..crate::analysis::rim::AnalyzeOptions::quiet() };
-                if let Err(e) = crate::analysis::rim::analyze_dir(&out, &aopts) {
-                    eprintln!("analysis skipped: {e}");
-                }
+            // (rim.json: "converged": false). Its outcome goes to summary.json and the
+            // terminal; the exit status stays the relaxation's.
+            if crate::run::analysis_skip_reason(status, &scene.config).is_none() {
+                res.summary.analysis = analyze_run(&out, quiet);
+                crate::run::write_summary(&out, &res.summary).map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
             }
-            Ok(match s.status {
+            Ok(match status {
                 Status::Converged if saddle => EXIT_SADDLE,
                 Status::Converged => EXIT_OK,
                 Status::NotConverged => EXIT_NOT_CONVERGED,
                 Status::Diverged => EXIT_DIVERGED,
             })
         }
-        Command::Eval { config, state, json, certify } => {
+        Command::Eval { config, state, json, certify, memory_limit } => {
             let (cfg, name) = load(Some(&config))?;
+            let memory = crate::run::MemoryEstimate::new(&cfg, false, certify);
+            let limit = memory_limit.unwrap_or_else(MemoryLimit::available);
+            eprintln!("thinsheet eval: {}", memory.check(&limit).map_err(|e| fail(EXIT_ERROR, e))?);
             let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
             let x = match &state {
                 None => scene.initial.clone(),
@@ -426,6 +442,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 "gradient_max_norm": mx,
                 "gradient_rms_norm": rms,
                 "reaction_force": e.reaction,
+                "memory_estimate": memory,
                 "resolved": scene.resolved,
             });
             if let Some(c) = &certificate {
@@ -492,7 +509,21 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             let settings =
                 crate::analysis::rim::RimSettings { sector_width, separation, sectors, ..Default::default() };
             let opts = crate::analysis::rim::AnalyzeOptions { settings, compare, color, quiet: false };
-            crate::analysis::rim::analyze_dir(&dir, &opts).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
+            // Checked before the lock, which would create DIR/.lock in any directory; a run
+            // still going has its .lock and no summary.json yet.
+            let summary = dir.join("summary.json");
+            if !summary.is_file() && !dir.join(crate::io::lock::LOCK_FILE).is_file() {
+                return Err(fail(
+                    EXIT_BAD_INPUT,
+                    format!("{}: not a run directory (no {})", dir.display(), summary.display()),
+                ));
+            }
+            // A run still writing in DIR (or another analyze) must not overlap this one.
+            let _lock = crate::io::lock::DirLock::acquire(&dir).map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
+            crate::analysis::rim::analyze_dir(&dir, &opts).map_err(|e| match e {
+                crate::analysis::rim::AnalyzeError::Input(m) => fail(EXIT_BAD_INPUT, m),
+                crate::analysis::rim::AnalyzeError::Failed(m) => fail(EXIT_ERROR, format!("analysis failed: {m}")),
+            })?;
             Ok(EXIT_OK)
         }
         Command::Theory { which } => theory_command(which).map_err(|e| fail(EXIT_BAD_INPUT, e)).map(|_| EXIT_OK),
@@ -544,6 +575,20 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 crate::bench::convergence_table(&converge);
             }
             Ok(EXIT_OK)
+        }
+    }
+}
+
+/// The analysis at the end of `run`, as summary.json records it; a failure is reported on
+/// the terminal also under --quiet.
+fn analyze_run(out: &Path, quiet: bool) -> crate::run::AnalysisRecord {
+    use crate::run::{AnalysisRecord, AnalysisStatus};
+    let aopts = crate::analysis::rim::AnalyzeOptions { quiet, ..crate::analysis::rim::AnalyzeOptions::quiet() };
+    match crate::analysis::rim::analyze_dir(out, &aopts) {
+        Ok(()) => AnalysisRecord { status: AnalysisStatus::Ok, reason: None },
+        Err(e) => {
+            eprintln!("analysis failed: {e} (the exit status is the relaxation's)");
+            AnalysisRecord { status: AnalysisStatus::Failed, reason: Some(e.to_string()) }
         }
     }
 }

@@ -100,8 +100,10 @@ pub struct Summary {
     pub certificate: Option<crate::certificate::Certificate>,
     /// Saddles left along their negative mode and re-minimized.
     pub escapes: u32,
-    /// Peak resident memory of the process (VmHWM), bytes.
+    /// Peak resident memory of the process (VmHWM), bytes, and the estimate made before the
+    /// lattice was built.
     pub peak_memory_bytes: Option<u64>,
+    pub memory_estimate: MemoryEstimate,
     pub backend: BackendInfo,
     pub iterations: u64,
     pub evaluations: u64,
@@ -121,7 +123,177 @@ pub struct Summary {
     pub pushing_force: Option<f64>,
     pub reaction_force: Option<f64>,
     pub resolved: Resolved,
+    /// Whether the rim observables (rim.json, profile.csv) of this state were produced.
+    pub analysis: AnalysisRecord,
     pub config: SceneConfig,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AnalysisStatus {
+    Ok,
+    Failed,
+    Skipped,
+}
+
+/// The analysis of a run's final state: `thinsheet run` fills it in after the relaxation;
+/// its failure does not change the run's exit status (that is the relaxation's).
+#[derive(Debug, Clone, Serialize)]
+pub struct AnalysisRecord {
+    pub status: AnalysisStatus,
+    pub reason: Option<String>,
+}
+
+impl AnalysisRecord {
+    pub fn skipped(reason: &str) -> AnalysisRecord {
+        AnalysisRecord { status: AnalysisStatus::Skipped, reason: Some(reason.into()) }
+    }
+}
+
+/// summary.json's `analysis` until `thinsheet run` has analyzed the state.
+pub const ANALYSIS_NOT_RUN: &str =
+    "not run yet: `thinsheet run` analyzes after the relaxation (or run `thinsheet analyze OUT`)";
+
+/// Why the final state of a run is not analyzed, where it is not: a diverged run wrote no
+/// state, and the rim observables need a container.
+pub fn analysis_skip_reason(status: Status, cfg: &SceneConfig) -> Option<&'static str> {
+    if status == Status::Diverged {
+        Some("the run diverged: no state was written to analyze")
+    } else if cfg.container.is_none() {
+        Some("the scene has no container: there is no rim to analyze")
+    } else {
+        None
+    }
+}
+
+/// Peak host memory a run or an evaluation is estimated to need, from the scene file alone,
+/// so that it can be refused before the lattice is built.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MemoryEstimate {
+    /// Lattice, model and the minimizer's vectors (`config::BYTES_PER_POINT` per point).
+    pub lattice_model_bytes: u64,
+    /// The method's sparse factor (Gauss–Newton preconditioner, Newton), estimated as the
+    /// factor's own check does before its symbolic analysis.
+    pub solver_factor_bytes: u64,
+    /// The stability certificate's factor of the exact Hessian, held beside the solver's.
+    pub certificate_factor_bytes: u64,
+    pub total_bytes: u64,
+}
+
+impl MemoryEstimate {
+    pub fn new(cfg: &SceneConfig, solver_factor: bool, certificate: bool) -> MemoryEstimate {
+        let n = cfg.n_points();
+        let factor = crate::sparse::estimated_factor_bytes(3 * n);
+        let lattice_model_bytes = n as u64 * crate::config::BYTES_PER_POINT;
+        let solver_factor_bytes = if solver_factor { factor } else { 0 };
+        let certificate_factor_bytes = if certificate { factor } else { 0 };
+        MemoryEstimate {
+            lattice_model_bytes,
+            solver_factor_bytes,
+            certificate_factor_bytes,
+            total_bytes: lattice_model_bytes + solver_factor_bytes + certificate_factor_bytes,
+        }
+    }
+
+    /// The estimate of a run with these options.
+    pub fn for_run(cfg: &SceneConfig, opts: &RunOptions) -> MemoryEstimate {
+        let factor = opts.method == Method::Newton || opts.preconditioner == PreconditionerKind::GaussNewton;
+        MemoryEstimate::new(cfg, factor, opts.certify)
+    }
+
+    /// One line for the terminal.
+    pub fn describe(&self) -> String {
+        let mib = |b: u64| format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64);
+        let mut parts = vec![format!("lattice and model {}", mib(self.lattice_model_bytes))];
+        if self.solver_factor_bytes > 0 {
+            parts.push(format!("sparse factor {}", mib(self.solver_factor_bytes)));
+        }
+        if self.certificate_factor_bytes > 0 {
+            parts.push(format!("certificate factor {}", mib(self.certificate_factor_bytes)));
+        }
+        format!("estimated peak memory {} ({})", mib(self.total_bytes), parts.join(", "))
+    }
+
+    /// The estimate within the limit, for the terminal; above it, the refusal naming both
+    /// and what would make it fit.
+    pub fn check(&self, limit: &MemoryLimit) -> Result<String, String> {
+        if self.total_bytes <= limit.bytes {
+            return Ok(format!("{}, within the {}", self.describe(), limit.describe()));
+        }
+        let mut fixes = vec!["a coarser lattice"];
+        if self.solver_factor_bytes > 0 {
+            fixes.push("a method without a sparse factor (fire, cg, lbfgs with the diagonal preconditioner)");
+        }
+        if self.certificate_factor_bytes > 0 {
+            fixes.push("no stability certificate");
+        }
+        Err(format!("{}, more than the {}; use {}", self.describe(), limit.describe(), fixes.join(" or ")))
+    }
+}
+
+/// Check a run's estimate against the limit before anything is built: a relaxation that
+/// would not fit is refused; where only the stability certificate's factor would not, the
+/// certificate is dropped, saying so (as it is when its own factor check fails later).
+/// Returns the line to print.
+pub fn fit_memory(cfg: &SceneConfig, opts: &mut RunOptions, limit: &MemoryLimit) -> Result<String, String> {
+    let est = MemoryEstimate::for_run(cfg, opts);
+    match est.check(limit) {
+        Err(_) if opts.certify => {
+            opts.certify = false;
+            let lean = MemoryEstimate::for_run(cfg, opts).check(limit)?;
+            let mib = est.total_bytes as f64 / (1u64 << 20) as f64;
+            Ok(format!("{lean}; stability certificate skipped: with its factor the estimate is {mib:.1} MiB"))
+        }
+        checked => checked,
+    }
+}
+
+/// The memory a run may use: `--memory-limit`, else the memory available now (what the
+/// sparse factor's own check uses).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MemoryLimit {
+    pub bytes: u64,
+    pub from_flag: bool,
+}
+
+impl MemoryLimit {
+    pub fn available() -> MemoryLimit {
+        MemoryLimit { bytes: crate::config::available_memory_bytes(), from_flag: false }
+    }
+
+    pub fn describe(&self) -> String {
+        let mib = self.bytes as f64 / (1u64 << 20) as f64;
+        if self.from_flag {
+            format!("--memory-limit of {mib:.1} MiB")
+        } else {
+            format!("{mib:.1} MiB of memory available")
+        }
+    }
+}
+
+/// `--memory-limit`: bytes, or a number with a binary suffix K, M, G or T (`500M`, `8G`,
+/// `1.5G`; `KiB`, `MB`, … read the same).
+impl std::str::FromStr for MemoryLimit {
+    type Err = String;
+    fn from_str(s: &str) -> Result<MemoryLimit, String> {
+        let t = s.trim();
+        let upper = t.to_ascii_uppercase();
+        let digits = upper.trim_end_matches("IB").trim_end_matches('B');
+        let (num, scale) = match digits.chars().last() {
+            Some('K') => (&digits[..digits.len() - 1], 1u64 << 10),
+            Some('M') => (&digits[..digits.len() - 1], 1 << 20),
+            Some('G') => (&digits[..digits.len() - 1], 1 << 30),
+            Some('T') => (&digits[..digits.len() - 1], 1 << 40),
+            _ => (digits, 1),
+        };
+        let bad = || format!("`{s}`: expected bytes, or a number with K, M, G or T (e.g. 500M, 8G)");
+        let v: f64 = num.trim().parse().map_err(|_| bad())?;
+        let bytes = v * scale as f64;
+        if !(bytes.is_finite() && bytes >= 1.0 && bytes < u64::MAX as f64) {
+            return Err(bad());
+        }
+        Ok(MemoryLimit { bytes: bytes as u64, from_flag: true })
+    }
 }
 
 pub struct RunResult {
@@ -183,6 +355,9 @@ pub enum StopReason {
     Diverged,
     /// The method could make no step (its own reason where it has one).
     Failed(String),
+    /// An output (a checkpoint, convergence.csv, state.vtu) could not be written; the run
+    /// ends there with exit 1, its last written checkpoint intact.
+    WriteFailed(String),
 }
 
 impl std::fmt::Display for StopReason {
@@ -195,7 +370,7 @@ impl std::fmt::Display for StopReason {
             StopReason::EvaluationLimit(n) => write!(f, "evaluation limit {n} reached"),
             StopReason::TimeLimit(s) => write!(f, "time limit {s} s reached"),
             StopReason::Diverged => f.write_str("diverged: the energy became non-finite (time step too large?)"),
-            StopReason::Failed(why) => f.write_str(why),
+            StopReason::Failed(why) | StopReason::WriteFailed(why) => f.write_str(why),
         }
     }
 }
@@ -288,7 +463,8 @@ pub fn run_with<B: Backend>(
         if std::mem::take(&mut resume) {
             if ck_path.exists() {
                 book = restore_checkpoint(b, m.as_mut(), &ck_path, &hash, n)?;
-            } else if !opts.quiet {
+            } else {
+                // Also under --quiet: a scheduler that always passes --resume logs it.
                 eprintln!("no checkpoint in {}: starting from the initial state", opts.out.display());
             }
         }
@@ -344,7 +520,7 @@ pub fn run_with<B: Backend>(
     let c = model.center;
     let finite = |v: f64| if v.is_finite() { v } else { f64::NAN };
     let reaction = p.eval.reaction;
-    let summary = Summary {
+    let mut summary = Summary {
         thinsheet_version: env!("CARGO_PKG_VERSION").into(),
         scene: scene_name.into(),
         status,
@@ -356,6 +532,7 @@ pub fn run_with<B: Backend>(
         certificate,
         escapes: book.escapes,
         peak_memory_bytes: peak_memory_bytes(),
+        memory_estimate: MemoryEstimate::for_run(cfg, opts),
         backend: b.info(),
         iterations: book.iteration_offset + m.iterations(),
         evaluations: book.evaluation_offset + m.evaluations(),
@@ -372,21 +549,62 @@ pub fn run_with<B: Backend>(
         pushing_force: cfg.loading.force,
         reaction_force: (cfg.loading.mode == LoadingMode::Deflection).then_some(reaction),
         resolved: scene.resolved.clone(),
+        analysis: AnalysisRecord::skipped(analysis_skip_reason(status, cfg).unwrap_or(ANALYSIS_NOT_RUN)),
         config: cfg.clone(),
     };
     if opts.write {
-        // Only finite states are written: a diverged run keeps its last good checkpoint.
-        if !diverged {
-            write_checkpoint(b, m.as_ref(), &hash, &book, &ck_path)?;
-            let extra = crate::analysis::cell_fields(scene, &positions);
-            write_state(&opts.out.join("state.vtu"), &scene.lattice, model, &positions, Some(&gradient), &extra)
-                .map_err(|e| RunError(e.to_string()))?;
+        let written = match &summary.stop {
+            StopReason::WriteFailed(_) => Ok(()), // the relaxation's write failed: nothing more
+            _ => {
+                let state = (!diverged).then_some((positions.as_slice(), gradient.as_slice()));
+                write_final(b, m.as_ref(), scene, state, &hash, &book, &ck_path, &opts.out)
+            }
+        };
+        if let Err(e) = written {
+            summary.stop_reason = e.0.clone();
+            summary.stop = StopReason::WriteFailed(e.0);
         }
-        write_history(&opts.out.join("convergence.csv"), &book.history).map_err(|e| RunError(e.to_string()))?;
-        let js = serde_json::to_string_pretty(&summary).map_err(|e| RunError(e.to_string()))?;
-        write_atomic(&opts.out.join("summary.json"), js.as_bytes()).map_err(|e| RunError(e.to_string()))?;
+        if let StopReason::WriteFailed(why) = &summary.stop {
+            // Still say in summary.json why the run ended, for a sweep's table, if it can be written.
+            summary.analysis = AnalysisRecord::skipped("the run ended on a failed write");
+            return Err(match write_summary(&opts.out, &summary) {
+                Ok(()) => RunError(why.clone()),
+                Err(e) => RunError(format!("{why}; {e}")),
+            });
+        }
+        write_summary(&opts.out, &summary)?;
     }
     Ok(RunResult { summary, positions, gradient, history: book.history })
+}
+
+/// The outputs of a finished relaxation but summary.json. `state` (positions, gradient) is
+/// None for a diverged run: only finite states are written, so it keeps its last good
+/// checkpoint.
+#[allow(clippy::too_many_arguments)] // the run's context, one call site
+fn write_final<B: Backend>(
+    b: &mut B,
+    m: &dyn Solver<B>,
+    scene: &Scene,
+    state: Option<(&[f64], &[f64])>,
+    hash: &str,
+    book: &RunBook,
+    ck_path: &Path,
+    out: &Path,
+) -> Result<(), RunError> {
+    if let Some((positions, gradient)) = state {
+        write_checkpoint(b, m, hash, book, ck_path)?;
+        let extra = crate::analysis::cell_fields(scene, positions);
+        write_state(&out.join("state.vtu"), &scene.lattice, &scene.model, positions, Some(gradient), &extra)
+            .map_err(|e| RunError(e.to_string()))?;
+    }
+    write_history(&out.join("convergence.csv"), &book.history).map_err(|e| RunError(e.to_string()))
+}
+
+/// Write OUT/summary.json atomically.
+pub fn write_summary(out: &Path, summary: &Summary) -> Result<(), RunError> {
+    let path = out.join("summary.json");
+    let js = serde_json::to_string_pretty(summary).map_err(|e| RunError(e.to_string()))?;
+    write_atomic(&path, js.as_bytes()).map_err(|e| RunError(format!("{}: cannot be written: {e}", path.display())))
 }
 
 /// The executor's loop for one relaxation: batches of the solver's iterations, progress,
@@ -468,8 +686,12 @@ fn relax<B: Backend>(
         let due_time = last_ck_time.elapsed().as_secs_f64() >= sol.checkpoint_seconds;
         if opts.write && (due_iter || due_time) {
             book.elapsed = secs(book);
-            write_checkpoint(b, m, hash, book, ck_path)?;
-            write_history(&opts.out.join("convergence.csv"), &book.history).map_err(|e| RunError(e.to_string()))?;
+            let written = write_checkpoint(b, m, hash, book, ck_path).and_then(|()| {
+                write_history(&opts.out.join("convergence.csv"), &book.history).map_err(|e| RunError(e.to_string()))
+            });
+            if let Err(e) = written {
+                return Ok((p, StopReason::WriteFailed(e.0)));
+            }
             last_ck_iter = m.iterations();
             last_ck_time = Instant::now();
         }
@@ -564,3 +786,23 @@ pub fn evaluate_state(scene: &Scene, x: &[f64]) -> (Eval, f64, f64, Vec<f64>) {
 }
 
 pub use crate::minimize::fire::FireParams;
+
+#[cfg(test)]
+mod tests {
+    use super::MemoryLimit;
+
+    #[test]
+    fn memory_limits_read_bytes_and_binary_suffixes() {
+        let bytes = |s: &str| s.parse::<MemoryLimit>().map(|l| l.bytes);
+        assert_eq!(bytes("4096"), Ok(4096));
+        assert_eq!(bytes("500M"), Ok(500 << 20));
+        assert_eq!(bytes("8G"), Ok(8 << 30));
+        assert_eq!(bytes("8GiB"), Ok(8 << 30));
+        assert_eq!(bytes("8gb"), Ok(8 << 30));
+        assert_eq!(bytes("1.5G"), Ok(3 << 29));
+        assert_eq!(bytes("2T"), Ok(2 << 40));
+        for bad in ["", "G", "10x", "0", "-1G", "nan", "inf", "1e30T"] {
+            assert!(bytes(bad).is_err(), "{bad:?} accepted");
+        }
+    }
+}

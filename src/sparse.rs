@@ -10,6 +10,18 @@ use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, Symbol
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
+/// Estimated peak bytes of the symbolic analysis and factor of a `dim`-row stiffness matrix
+/// of a triangulated sheet, before its pattern exists. The symbolic analysis itself needs
+/// memory of the order of the factor (measured: a 1,000,519-point sheet passed 20 GB within
+/// two minutes of it), so this is checked first: nnz(L) ≈ 25·n·log₂n, fitted to the
+/// 67,951-point paper sheet (89.3 M nonzeros for n = 203,853), as fill grows for a planar
+/// mesh under a good ordering; 8 bytes each, ×2.5 for the analysis's own structures and the
+/// matrix copies.
+pub fn estimated_factor_bytes(dim: usize) -> u64 {
+    let n = dim as f64;
+    (2.5 * 8.0 * 25.0 * n * n.log2().max(1.0)) as u64
+}
+
 /// A symmetric matrix's lower triangle in compressed columns (rows sorted in each column,
 /// the diagonal first), and a Cholesky factorization of it plus a diagonal shift.
 pub struct SparseFactor {

@@ -377,18 +377,45 @@ pub fn read_profile(dir: &Path) -> Result<Vec<[f64; 3]>, String> {
         .collect()
 }
 
+/// Why the observables of a run directory could not be produced.
+#[derive(Debug)]
+pub enum AnalyzeError {
+    /// The directory's files (summary.json, state.vtu, a `--compare` profile) are missing,
+    /// unreadable or inconsistent.
+    Input(String),
+    /// The state was read but the observables cannot be extracted from it (a sector too
+    /// narrow for the lattice, …) or written.
+    Failed(String),
+}
+
+impl From<String> for AnalyzeError {
+    fn from(e: String) -> Self {
+        AnalyzeError::Failed(e)
+    }
+}
+
+impl std::fmt::Display for AnalyzeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            AnalyzeError::Input(e) | AnalyzeError::Failed(e) => f.write_str(e),
+        }
+    }
+}
+
 /// `thinsheet analyze DIR`: read DIR/summary.json and DIR/state.vtu, write DIR/rim.json,
 /// DIR/profile.csv and the figures.
-pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
+pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), AnalyzeError> {
     let quiet = opts.quiet;
+    let input = AnalyzeError::Input;
     let sp = dir.join("summary.json");
-    let text = std::fs::read_to_string(&sp).map_err(|e| format!("{}: cannot be read: {e}", sp.display()))?;
-    let js: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: not JSON: {e}", sp.display()))?;
-    let cfg: SceneConfig =
-        serde_json::from_value(js["config"].clone()).map_err(|e| format!("{}: field `config`: {e}", sp.display()))?;
-    cfg.validate(&sp.display().to_string()).map_err(|e| e.to_string())?;
-    let scene = Scene::build(&cfg).map_err(|e| e.in_file(&sp.display().to_string()).to_string())?;
-    let x = crate::io::state::read_positions(&dir.join("state.vtu"), scene.resolved.n_points)?;
+    let text = std::fs::read_to_string(&sp).map_err(|e| input(format!("{}: cannot be read: {e}", sp.display())))?;
+    let js: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| input(format!("{}: not JSON: {e}", sp.display())))?;
+    let cfg: SceneConfig = serde_json::from_value(js["config"].clone())
+        .map_err(|e| input(format!("{}: field `config`: {e}", sp.display())))?;
+    cfg.validate(&sp.display().to_string()).map_err(|e| input(e.to_string()))?;
+    let scene = Scene::build(&cfg).map_err(|e| input(e.in_file(&sp.display().to_string()).to_string()))?;
+    let x = crate::io::state::read_positions(&dir.join("state.vtu"), scene.resolved.n_points).map_err(input)?;
     let (mut rep, profile) =
         report(&scene, &x, opts.settings, js["pushing_force"].as_f64(), js["reaction_force"].as_f64())?;
     rep.converged = js["converged"].as_bool();
@@ -399,9 +426,12 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
     for p in &profile {
         csv.push_str(&format!("{:e},{:e},{:e}\n", p[0], p[1], p[2]));
     }
-    crate::io::checkpoint::write_atomic(&dir.join("profile.csv"), csv.as_bytes()).map_err(|e| e.to_string())?;
-    let out = serde_json::to_string_pretty(&rep).unwrap();
-    crate::io::checkpoint::write_atomic(&dir.join("rim.json"), out.as_bytes()).map_err(|e| e.to_string())?;
+    let write = |name: &str, bytes: &[u8]| {
+        let p = dir.join(name);
+        crate::io::checkpoint::write_atomic(&p, bytes).map_err(|e| format!("{}: cannot be written: {e}", p.display()))
+    };
+    write("profile.csv", csv.as_bytes())?;
+    write("rim.json", serde_json::to_string_pretty(&rep).unwrap().as_bytes())?;
     // Figures: the profile (with the analytic c-cone curve), shape views, convergence.
     let analytic = js["pushing_force"]
         .as_f64()
@@ -427,7 +457,7 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), String> {
         };
         let mut runs = vec![(cfg.name.clone().unwrap_or_else(|| name(dir)), profile.clone())];
         for other in &opts.compare {
-            runs.push((name(other), read_profile(other)?));
+            runs.push((name(other), read_profile(other).map_err(input)?));
         }
         super::figures::normalized_profiles(&dir.join("profiles_normalized"), &runs)?;
     }

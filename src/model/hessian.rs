@@ -161,13 +161,7 @@ impl HessianPattern {
             HessianKind::GaussNewton => "Gauss–Newton preconditioner",
             HessianKind::Exact => "exact Hessian",
         };
-        // The symbolic analysis itself needs memory of the order of the factor (measured: a
-        // 1,000,519-point sheet passed 20 GB within two minutes of it), so estimate first:
-        // nnz(L) ≈ 25·n·log₂n, fitted to the 67,951-point paper sheet (89.3 M nonzeros for
-        // n = 203,853), as fill grows for a planar mesh under a good ordering; 8 bytes each,
-        // ×2.5 for the analysis's own structures and the matrix copies.
-        let n = self.dim as f64;
-        let estimate = 2.5 * 8.0 * 25.0 * n * n.log2().max(1.0);
+        let estimate = crate::sparse::estimated_factor_bytes(self.dim) as f64;
         let avail = crate::config::available_memory_bytes() as f64;
         if estimate > avail {
             return Err(format!(
