@@ -137,10 +137,10 @@ struct SectorPeak {
     fwhm: f64,
 }
 
-/// The extremum of C_rr within 0.25 R of the rim, the means of the four largest C_rr there
+/// The extremum of C_rr within `window` of the rim, the means of the four largest C_rr there
 /// (signed as the peak) and of their C_θθ, and the FWHM of the peak.
-fn sector_peak(profile: &[[f64; 3]], r_rim: f64, rim: f64) -> Result<SectorPeak, String> {
-    let near: Vec<usize> = (0..profile.len()).filter(|&i| (profile[i][0] - r_rim).abs() < 0.25 * rim).collect();
+fn sector_peak(profile: &[[f64; 3]], r_rim: f64, window: f64) -> Result<SectorPeak, String> {
+    let near: Vec<usize> = (0..profile.len()).filter(|&i| (profile[i][0] - r_rim).abs() < window).collect();
     let Some(&ipk) = near.iter().max_by(|&&a, &&b| profile[a][1].abs().total_cmp(&profile[b][1].abs())) else {
         return Err("no profile triangles near the rim".into());
     };
@@ -232,7 +232,11 @@ pub fn report(
     }
     // Rim values per sector (§II: the four largest C_rr near the peak and their C_θθ),
     // averaged over the sectors as the paper suggests; the spread is their uncertainty.
-    let peaks: Vec<SectorPeak> = sectors.iter().map(|p| sector_peak(p, r_rim, rim)).collect::<Result<_, _>>()?;
+    // The rim peak lies within about b ∝ √(hR) of the contact line (fig. 7; b ≈ 1.5√(hR)
+    // measured): look within 3√(hR), at most R/4, so that the rising C_rr near a free outer
+    // edge (thin c-cones at small forces) is not taken for the rim.
+    let window = (3.0 * (cfg.material.thickness * rim).sqrt()).min(0.25 * rim);
+    let peaks: Vec<SectorPeak> = sectors.iter().map(|p| sector_peak(p, r_rim, window)).collect::<Result<_, _>>()?;
     let n = peaks.len() as f64;
     let mean = |f: &dyn Fn(&SectorPeak) -> f64| peaks.iter().map(f).sum::<f64>() / n;
     let (c_rr, c_tt, rp, b) = (mean(&|p| p.c_rr), mean(&|p| p.c_tt), mean(&|p| p.radius), mean(&|p| p.fwhm));

@@ -265,15 +265,20 @@ fn profiles(rep: &mut FiguresReport, out: &Path, dir: &Path, rows: &[&Row]) -> R
         let Ok(profile) = crate::analysis::rim::read_profile(&out.join(super::sweep::CASES_DIR).join(case_dir)) else {
             continue;
         };
-        let peak = profile.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
         let (rp, b) = (num(r, "peak_radius").unwrap_or(1.0), num(r, "width_b").unwrap_or(0.1));
+        // The rim peak, not the profile's maximum: C_rr rises again at a free outer edge.
+        let peak = profile.iter().filter(|p| (p[0] - rp).abs() <= b).map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
         if !(peak > 0.0) {
             continue;
         }
         let pts: Vec<(f64, f64)> =
-            profile.iter().filter(|p| (p[0] - rp).abs() <= 6.0 * b).map(|p| (p[0], p[1] / peak)).collect();
+            profile.iter().filter(|p| (p[0] - rp).abs() <= 4.0 * b).map(|p| (p[0], p[1] / peak)).collect();
         let kind = if is_ccone(r) { "c-cone" } else { "d-cone" };
-        let label = format!("{kind}, R/h = {:.0}", num(r, "radius_over_thickness").unwrap_or(f64::NAN));
+        let kappa = |r: &Row| {
+            Some(crate::config::bending_rigidity(num(r, "young")?, num(r, "poisson")?, num(r, "thickness")?) / num(r, "radius")?)
+        };
+        let f = num(r, "force").zip(kappa(r)).map(|(f, k)| format!(", F = {:.0} κ/R", f.abs() / k)).unwrap_or_default();
+        let label = format!("{kind}, R/h = {:.0}{f}", num(r, "radius_over_thickness").unwrap_or(f64::NAN));
         chart.series.push(Series::new(label, pts, Style::Line));
     }
     if chart.series.is_empty() {

@@ -119,6 +119,7 @@ fn summary_columns(row: &mut Row, s: Option<&Value>) {
         ("scene_kind", cfg["lattice"]["kind"].clone()),
         ("loading", cfg["loading"]["mode"].clone()),
         ("n_points", s["resolved"]["n_points"].clone()),
+        ("spacing_rim", s["resolved"]["spacing_rim"].clone()),
         ("thickness", json!(h)),
         ("radius_over_thickness", json!(h.map(|h| radius / h))),
         ("young", json!(young)),
@@ -160,6 +161,7 @@ fn rim_columns(row: &mut Row, r: Option<&Value>) {
         ("c_rr_rim", r["c_rr_rim"].clone()),
         ("c_tt_rim", r["c_tt_rim"].clone()),
         ("width_b", r["width_b"].clone()),
+        ("b_over_spacing", ratio_of(&r["width_b"], &row_value(row, "spacing_rim"))),
         ("depth_d", r["depth_d"].clone()),
         ("peak_radius", r["peak_radius"].clone()),
         ("lifted_regions", r["lifted_regions"].clone()),
@@ -169,6 +171,19 @@ fn rim_columns(row: &mut Row, r: Option<&Value>) {
         ("peak_ratio_to_analytic", r["peak_ratio_to_analytic"].clone()),
     ];
     row.extend(cols.into_iter().map(|(k, v)| (k.to_string(), v)));
+}
+
+fn row_value(row: &Row, key: &str) -> Value {
+    row.iter().find(|(k, _)| k == key).map(|(_, v)| v.clone()).unwrap_or(Value::Null)
+}
+
+/// a/b when both are numbers and b ≠ 0: how many rim spacings span the rim width b, the
+/// table's resolution check (issue: a lattice must resolve the rim band of the thinnest sheet).
+fn ratio_of(a: &Value, b: &Value) -> Value {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(a), Some(b)) if b != 0.0 => json!(a / b),
+        _ => Value::Null,
+    }
 }
 
 /// The multi-sector rim values of a case.

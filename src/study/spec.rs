@@ -63,13 +63,22 @@ pub enum Combine {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Vary {
-    field: String,
+    /// A field, or several set together (`field = ["r_over_h", "lattice.rings"]`, each value
+    /// an array of as many values: a thickness and the lattice that resolves it).
+    field: Fields,
     values: Option<Vec<toml::Value>>,
     range: Option<Range>,
     /// Further scene fields that take the same value (`also = ["initial.depth"]` beside
     /// `loading.deflection`: the start cone as deep as the deflection it is held at).
     #[serde(default)]
     also: Vec<String>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+enum Fields {
+    One(String),
+    Many(Vec<String>),
 }
 
 #[derive(Debug, Clone, Copy, Deserialize)]
@@ -227,18 +236,30 @@ impl Study {
             return Err(err("vary", "must name at least one parameter ([[vary]] field = ..., values = [...])".into()));
         }
         let radius = base_cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0);
-        let mut lists: Vec<(String, Vec<String>, Vec<toml::Value>)> = Vec::new();
+        // One list per [[vary]]: its values, each the parameters it sets.
+        let mut lists: Vec<Vec<Vec<Param>>> = Vec::new();
+        let mut names: Vec<String> = Vec::new();
         for (i, v) in spec.vary.iter().enumerate() {
             let at = |f: &str| format!("vary[{i}].{f}");
-            if lists.iter().any(|(n, _, _)| *n == v.field) {
-                return Err(err(&at("field"), format!("`{}` is varied twice", v.field)));
+            let fields: Vec<String> = match &v.field {
+                Fields::One(f) => vec![f.clone()],
+                Fields::Many(f) if f.is_empty() => return Err(err(&at("field"), "names no field".into())),
+                Fields::Many(f) => f.clone(),
+            };
+            for f in &fields {
+                if names.contains(f) {
+                    return Err(err(&at("field"), format!("`{f}` is varied twice")));
+                }
+                names.push(f.clone());
             }
-            let target = scene_path(&v.field);
-            let integer = lookup(&base, &target).is_some_and(|x| x.is_integer());
+            let integer = lookup(&base, &scene_path(&fields[0])).is_some_and(|x| x.is_integer());
             let values = match (&v.values, &v.range) {
                 (Some(_), Some(_)) => return Err(err(&at("values"), "give `values` or `range`, not both".into())),
                 (None, None) => return Err(err(&at("values"), "missing: give `values = [...]` or `range = {...}`".into())),
                 (Some(list), None) => list.clone(),
+                (None, Some(_)) if fields.len() > 1 => {
+                    return Err(err(&at("range"), "a range sets one field; give `values` as arrays for several".into()))
+                }
                 (None, Some(r)) => range_values(r, integer).map_err(|rule| err(&at("range"), rule))?,
             };
             if values.is_empty() {
@@ -250,14 +271,26 @@ impl Study {
                     return Err(err(&at(&format!("values[{k}]")), format!("repeats the value {a}")));
                 }
             }
-            // Each value alone on the base scene: a bad value is blamed on its own index.
+            let mut list = Vec::with_capacity(values.len());
             for (k, value) in values.iter().enumerate() {
-                let one = [Param { name: v.field.clone(), value: value.clone(), also: v.also.clone() }];
-                apply(&base, &one, radius)
+                let here = at(&format!("values[{k}]"));
+                let parts: Vec<toml::Value> = match (fields.len(), value) {
+                    (1, v) => vec![v.clone()],
+                    (n, toml::Value::Array(a)) if a.len() == n => a.clone(),
+                    (n, v) => return Err(err(&here, format!("must be an array of {n} values, one per field (got {v})"))),
+                };
+                let group: Vec<Param> = fields
+                    .iter()
+                    .zip(parts)
+                    .map(|(f, value)| Param { name: f.clone(), value, also: v.also.clone() })
+                    .collect();
+                // Each value alone on the base scene: a bad value is blamed on its own index.
+                apply(&base, &group, radius)
                     .and_then(|t| validate_case(&t, &base_name))
-                    .map_err(|rule| err(&at(&format!("values[{k}]")), format!("{} = {value}: {rule}", v.field)))?;
+                    .map_err(|rule| err(&here, format!("{}: {rule}", describe(&group))))?;
+                list.push(group);
             }
-            lists.push((v.field.clone(), v.also.clone(), values));
+            lists.push(list);
         }
         let combos = combine(&lists, spec.combine).map_err(|rule| err("combine", rule))?;
         let mut cases = Vec::with_capacity(combos.len());
@@ -276,7 +309,7 @@ impl Study {
             file,
             scene_file: base_name,
             combine: spec.combine,
-            parameters: lists.into_iter().map(|(n, _, _)| n).collect(),
+            parameters: names,
             run: spec.run,
             analysis: spec.analysis,
             cases,
@@ -357,40 +390,28 @@ fn tidy(v: f64) -> f64 {
     format!("{v:.11e}").parse().unwrap_or(v)
 }
 
-type ValueList = (String, Vec<String>, Vec<toml::Value>);
-
-fn combine(lists: &[ValueList], how: Combine) -> Result<Vec<Vec<Param>>, String> {
-    let param = |name: &String, also: &Vec<String>, v: &toml::Value| Param {
-        name: name.clone(),
-        value: v.clone(),
-        also: also.clone(),
-    };
+fn combine(lists: &[Vec<Vec<Param>>], how: Combine) -> Result<Vec<Vec<Param>>, String> {
     match how {
         Combine::Zip => {
-            let n = lists[0].2.len();
-            if let Some((name, _, l)) = lists.iter().find(|(_, _, l)| l.len() != n) {
-                return Err(format!(
-                    "\"zip\" needs lists of one length: `{}` has {n} values, `{name}` has {}",
-                    lists[0].0,
-                    l.len()
-                ));
+            let n = lists[0].len();
+            if let Some((i, l)) = lists.iter().enumerate().find(|(_, l)| l.len() != n) {
+                return Err(format!("\"zip\" needs lists of one length: vary[0] has {n} values, vary[{i}] has {}", l.len()));
             }
-            Ok((0..n).map(|i| lists.iter().map(|(name, also, l)| param(name, also, &l[i])).collect()).collect())
+            Ok((0..n).map(|k| lists.iter().flat_map(|l| l[k].iter().cloned()).collect()).collect())
         }
         Combine::Product => {
-            let total =
-                lists.iter().try_fold(1usize, |a, (_, _, l)| a.checked_mul(l.len()).filter(|&n| n <= MAX_CASES));
+            let total = lists.iter().try_fold(1usize, |a, l| a.checked_mul(l.len()).filter(|&n| n <= MAX_CASES));
             if total.is_none() {
                 return Err(format!("the product of the lists has more than {MAX_CASES} cases"));
             }
             let mut out: Vec<Vec<Param>> = vec![Vec::new()];
-            for (name, also, l) in lists {
+            for l in lists {
                 out = out
                     .into_iter()
                     .flat_map(|prefix| {
-                        l.iter().map(move |v| {
+                        l.iter().map(move |group| {
                             let mut p = prefix.clone();
-                            p.push(param(name, also, v));
+                            p.extend(group.iter().cloned());
                             p
                         })
                     })
@@ -522,6 +543,24 @@ mod tests {
         .unwrap();
         assert_eq!(z.cases.len(), 2);
         assert_eq!(SceneConfig::from_toml(&z.cases[1].scene, "c").unwrap().lattice.rings, 20);
+    }
+
+    #[test]
+    fn several_fields_vary_together() {
+        let s = study(
+            "scene = \"base.toml\"\n[[vary]]\nfield = [\"r_over_h\", \"lattice.rings\"]\nvalues = [[33, 10], [100, 17]]\n\
+             [[vary]]\nfield = \"initial.seed\"\nvalues = [1, 2]\n",
+        )
+        .unwrap();
+        assert_eq!(s.cases.len(), 4);
+        assert_eq!(s.parameters, ["r_over_h", "lattice.rings", "initial.seed"]);
+        let cfg = SceneConfig::from_toml(&s.cases[3].scene, "c").unwrap();
+        assert_eq!((cfg.lattice.rings, cfg.initial.seed), (17, 2));
+        assert!((cfg.material.thickness - 0.01).abs() < 1e-15);
+        let e = study("scene = \"base.toml\"\n[[vary]]\nfield = [\"r_over_h\", \"lattice.rings\"]\nvalues = [[33]]\n")
+            .unwrap_err();
+        assert_eq!(e.field, "vary[0].values[0]");
+        assert!(e.rule.contains("array of 2 values"), "{e}");
     }
 
     #[test]
