@@ -236,6 +236,9 @@ pub enum Theory {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// The classical inextensible d-cone (Cerda & Mahadevan 1998, small ε): the width of the
+    /// region where the sheet lifts off the ring.
+    Dcone,
 }
 
 /// Errors with their exit status.
@@ -712,7 +715,22 @@ fn analyze_run(out: &Path, quiet: bool) -> crate::run::AnalysisRecord {
 /// profile near the rim (CSV), with its peak and FWHM.
 fn theory_command(t: Theory) -> Result<(), String> {
     use crate::analysis::ccone_theory::{params_for, CconeParams, CconeSolution};
-    let Theory::Ccone { config, h, radius, young, poisson, half_angle_deg, force, out } = t;
+    let (config, h, radius, young, poisson, half_angle_deg, force, out) = match t {
+        Theory::Ccone { config, h, radius, young, poisson, half_angle_deg, force, out } => {
+            (config, h, radius, young, poisson, half_angle_deg, force, out)
+        }
+        Theory::Dcone => {
+            let s = crate::analysis::dcone_theory::solve();
+            println!(
+                "inextensible d-cone (small ε): n = {:.5}, θ₁ = {:.5} rad; the sheet lifts off the ring over 2θ₁ = {:.5} rad = {:.2}°",
+                s.n,
+                s.theta1,
+                s.lifted_width(),
+                s.lifted_width().to_degrees()
+            );
+            return Ok(());
+        }
+    };
     let force = force.ok_or("--force: required (the pushing force F)")?;
     let p = match &config {
         Some(path) => {

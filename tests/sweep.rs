@@ -68,7 +68,7 @@ fn the_small_shipped_study_runs_with_two_jobs_and_its_table_matches_the_cases() 
     // Thinner sheets need a larger force for the same deflection (F_d ∝ κ/R grows slower than κ).
     let f = |i: usize| rows[i]["force"].as_f64().unwrap() / rows[i]["thickness"].as_f64().unwrap().powi(3);
     assert!(f(4) > f(2) && f(2) > f(0), "F_d/(κ/R) grows with R/h");
-    for stem in ["fig3_ratio_vs_thickness", "fig4_ratio_vs_force", "fig5_profiles", "fig6_depth_vs_force", "fig7_width_vs_sqrt_hr", "force_vs_thickness"] {
+    for stem in ["fig3_ratio_vs_thickness", "fig4_ratio_vs_force", "fig5_profiles", "fig6_depth_vs_force", "fig7_width_vs_sqrt_hr", "force_vs_thickness", "lifted_width_vs_thickness"] {
         for ext in ["svg", "png"] {
             let p = out.join("figures").join(format!("{stem}.{ext}"));
             assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{} missing", p.display());

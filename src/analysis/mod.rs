@@ -2,6 +2,7 @@
 
 pub mod ccone_theory;
 pub mod curvature;
+pub mod dcone_theory;
 pub mod figures;
 pub mod kelvin;
 pub mod plots;

@@ -75,7 +75,10 @@ pub struct RimReport {
 
 /// Where the sheet lifts off the ring: per azimuthal bin, the closest approach of the
 /// sheet to the ring line; bins farther than twice the closest approach are lifted, and each
-/// circular run of lifted bins is a lifted region. Bins are made coarse enough that each
+/// circular run of lifted bins is a lifted region. This is a contact-force criterion, not a
+/// height threshold: the wall's force on a point is 8C_p/s⁹ at distance s from the ring, so
+/// a bin is lifted exactly when the largest contact force on its points is below 2⁻⁹ of the
+/// largest anywhere. Bins are made coarse enough that each
 /// holds several points near the ring, and a run narrower than 0.1 rad or than two bins is
 /// lattice noise: an axisymmetric sheet has no lifted region. Returns (centre, width) of
 /// every region, widest first.

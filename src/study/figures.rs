@@ -10,7 +10,9 @@
 //! - fig6: the depth d against (R/h)^{3/2} F/(YR) (paper: linear, slope 1);
 //! - fig7: the width b against √(hR) (paper: slope 1);
 //! - force: the d-cone force F_d against R/h, a power law and a logarithm fitted, and which
-//!   the data prefer (beyond the paper).
+//!   the data prefer (beyond the paper);
+//! - lifted width: the angular width of the d-cone's region off the ring against h/R, beside
+//!   the classical inextensible d-cone's 139° (Cerda & Mahadevan).
 //!
 //! Error bars are the sector spread (standard deviation over `[analysis] sectors`).
 
@@ -153,6 +155,7 @@ pub fn draw(out: &Path) -> Result<FiguresReport, String> {
     )?;
     profiles(&mut rep, out, &dir, &rows)?;
     force_laws(&mut rep, &dir, &rows)?;
+    lifted_width(&mut rep, &dir, &rows)?;
     let fp = out.join(FITS_FILE);
     crate::io::checkpoint::write_atomic(&fp, serde_json::to_string_pretty(&rep).unwrap().as_bytes())
         .map_err(|e| format!("{}: {e}", fp.display()))?;
@@ -287,6 +290,39 @@ fn profiles(rep: &mut FiguresReport, out: &Path, dir: &Path, rows: &[&Row]) -> R
     }
     write_chart(&chart, &dir.join("fig5_profiles")).map_err(|e| e.to_string())?;
     rep.drawn.push("fig5_profiles".into());
+    Ok(())
+}
+
+/// The angular width of the d-cones' region off the ring against h/R, beside the classical
+/// inextensible d-cone's 2θ₁ ≈ 139° (analysis::dcone_theory).
+fn lifted_width(rep: &mut FiguresReport, dir: &Path, rows: &[&Row]) -> Result<(), String> {
+    let mut chart = Chart::new("Width of the region off the ring (d-cones)", "h/R", "lifted width (degrees)");
+    chart.log_x = true;
+    let mut lo_hi: Option<(f64, f64)> = None;
+    for (k, eps) in deflections(rows).into_iter().enumerate() {
+        let mut pts: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| is_dcone(r) && num(r, "deflection").is_some_and(|d| (d - eps).abs() < 5e-4))
+            .filter_map(|r| Some((num(r, "thickness")? / num(r, "radius")?, num(r, "buckled_width")?.to_degrees())))
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for p in &pts {
+            lo_hi = Some(lo_hi.map_or((p.0, p.0), |(a, b)| (a.min(p.0), b.max(p.0))));
+        }
+        chart.series.push(Series::new(format!("ε = {eps:.2}"), pts, Style::LinePoints).colored(k));
+    }
+    let Some((lo, hi)) = lo_hi else {
+        rep.not_drawn.push("lifted_width_vs_thickness: no converged d-cone with a buckled region".into());
+        return Ok(());
+    };
+    let w = crate::analysis::dcone_theory::solve().lifted_width().to_degrees();
+    let n = chart.series.len();
+    chart.series.push(
+        Series::new(format!("inextensible d-cone, small ε: {w:.1}°"), vec![(lo, w), (hi.max(lo * 1.01), w)], Style::Dashed)
+            .colored(n),
+    );
+    write_chart(&chart, &dir.join("lifted_width_vs_thickness")).map_err(|e| e.to_string())?;
+    rep.drawn.push("lifted_width_vs_thickness".into());
     Ok(())
 }
 
