@@ -92,8 +92,7 @@ pub fn draw(out: &Path) -> Result<FiguresReport, String> {
     // Fig. 3: d-cones, one series per ε.
     let mut fig3 = Vec::new();
     for eps in deflections(&rows) {
-        let sel: Vec<&&Row> =
-            rows.iter().filter(|r| is_dcone(r) && num(r, "deflection").is_some_and(|d| (d - eps).abs() < 5e-4)).collect();
+        let sel = dcones_at(&rows, eps);
         fig3.push(points(&format!("ε = {eps:.2}"), &sel, h_over_r, |r| num(r, "ratio"), "sector_ratio_std"));
     }
     let paper = |eps: f64| PAPER_FIG3_SLOPES.iter().find(|(e, _)| (e - eps).abs() < 5e-3).map(|p| p.1);
@@ -114,7 +113,7 @@ pub fn draw(out: &Path) -> Result<FiguresReport, String> {
         kinds
             .iter()
             .map(|(name, keep)| {
-                let sel: Vec<&&Row> = rows.iter().filter(|r| keep(r)).collect();
+                let sel: Vec<&Row> = rows.iter().copied().filter(|r| keep(r)).collect();
                 points(name, &sel, x, y, err)
             })
             .collect()
@@ -162,6 +161,18 @@ pub fn draw(out: &Path) -> Result<FiguresReport, String> {
     Ok(rep)
 }
 
+/// The d-cone rows at deflection `eps` (to the 3 decimals of [`deflections`]).
+fn dcones_at<'a>(rows: &[&'a Row], eps: f64) -> Vec<&'a Row> {
+    rows.iter().copied().filter(|r| is_dcone(r) && num(r, "deflection").is_some_and(|d| (d - eps).abs() < 5e-4)).collect()
+}
+
+/// Write a chart as DIR/STEM.svg and .png and list it as drawn.
+fn save(rep: &mut FiguresReport, dir: &Path, chart: &Chart, stem: &str) -> Result<(), String> {
+    write_chart(chart, &dir.join(stem)).map_err(|e| e.to_string())?;
+    rep.drawn.push(stem.into());
+    Ok(())
+}
+
 /// The distinct deflections of the d-cone rows, to 3 decimals.
 fn deflections(rows: &[&Row]) -> Vec<f64> {
     let mut v: Vec<f64> =
@@ -173,7 +184,7 @@ fn deflections(rows: &[&Row]) -> Vec<f64> {
 
 fn points(
     label: &str,
-    rows: &[&&Row],
+    rows: &[&Row],
     x: impl Fn(&Row) -> Option<f64>,
     y: impl Fn(&Row) -> Option<f64>,
     err: &str,
@@ -247,9 +258,7 @@ fn figure(
             Series::new(format!("paper: {} at h/R = {:e}", p.1, p.0), vec![p], Style::Points).colored(sets.len()),
         );
     }
-    write_chart(&chart, &dir.join(stem)).map_err(|e| e.to_string())?;
-    rep.drawn.push(stem.into());
-    Ok(())
+    save(rep, dir, &chart, stem)
 }
 
 /// The geometric centre of a log–log point set (where a fitted line passes).
@@ -288,9 +297,7 @@ fn profiles(rep: &mut FiguresReport, out: &Path, dir: &Path, rows: &[&Row]) -> R
         rep.not_drawn.push("fig5_profiles: no converged case has a profile.csv".into());
         return Ok(());
     }
-    write_chart(&chart, &dir.join("fig5_profiles")).map_err(|e| e.to_string())?;
-    rep.drawn.push("fig5_profiles".into());
-    Ok(())
+    save(rep, dir, &chart, "fig5_profiles")
 }
 
 /// The angular width of the d-cones' region off the ring against h/R, beside the classical
@@ -300,9 +307,8 @@ fn lifted_width(rep: &mut FiguresReport, dir: &Path, rows: &[&Row]) -> Result<()
     chart.log_x = true;
     let mut lo_hi: Option<(f64, f64)> = None;
     for (k, eps) in deflections(rows).into_iter().enumerate() {
-        let mut pts: Vec<(f64, f64)> = rows
-            .iter()
-            .filter(|r| is_dcone(r) && num(r, "deflection").is_some_and(|d| (d - eps).abs() < 5e-4))
+        let mut pts: Vec<(f64, f64)> = dcones_at(rows, eps)
+            .into_iter()
             .filter_map(|r| Some((num(r, "thickness")? / num(r, "radius")?, num(r, "buckled_width")?.to_degrees())))
             .collect();
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -321,9 +327,7 @@ fn lifted_width(rep: &mut FiguresReport, dir: &Path, rows: &[&Row]) -> Result<()
         Series::new(format!("inextensible d-cone, small ε: {w:.1}°"), vec![(lo, w), (hi.max(lo * 1.01), w)], Style::Dashed)
             .colored(n),
     );
-    write_chart(&chart, &dir.join("lifted_width_vs_thickness")).map_err(|e| e.to_string())?;
-    rep.drawn.push("lifted_width_vs_thickness".into());
-    Ok(())
+    save(rep, dir, &chart, "lifted_width_vs_thickness")
 }
 
 /// The d-cone force F_d against R/h per ε: power law against logarithm.
@@ -331,9 +335,8 @@ fn force_laws(rep: &mut FiguresReport, dir: &Path, rows: &[&Row]) -> Result<(), 
     let mut chart = Chart::new("d-cone force F_d against R/h", "R/h", "F_d / (κ/R)");
     chart.log_x = true;
     for eps in deflections(rows) {
-        let mut pts: Vec<(f64, f64)> = rows
-            .iter()
-            .filter(|r| is_dcone(r) && num(r, "deflection").is_some_and(|d| (d - eps).abs() < 5e-4))
+        let mut pts: Vec<(f64, f64)> = dcones_at(rows, eps)
+            .into_iter()
             .filter(|r| r.get("loading").and_then(Value::as_str) == Some("deflection"))
             .filter_map(|r| {
                 let (y, h, rad, f) = (num(r, "young")?, num(r, "thickness")?, num(r, "radius")?, num(r, "force")?);
@@ -370,7 +373,5 @@ fn force_laws(rep: &mut FiguresReport, dir: &Path, rows: &[&Row]) -> Result<(), 
         rep.not_drawn.push("force_vs_thickness: fewer than two converged d-cones in deflection control per ε".into());
         return Ok(());
     }
-    write_chart(&chart, &dir.join("force_vs_thickness")).map_err(|e| e.to_string())?;
-    rep.drawn.push("force_vs_thickness".into());
-    Ok(())
+    save(rep, dir, &chart, "force_vs_thickness")
 }
