@@ -105,13 +105,15 @@ fn envelope_errors(first: KelvinPair, second: KelvinPair, r: &[f64]) -> [f64; 8]
 const NAMES: [&str; 8] = ["ber", "bei", "ker", "kei", "ber'", "bei'", "ker'", "kei'"];
 
 #[test]
-fn unscaled_values_match_mpmath_to_1e12() {
+fn unscaled_values_match_mpmath_to_1e14() {
+    // The README's claim: 1e-14 relative to the envelope on 0 < x ≤ 50 (measured 6.9e-15 on
+    // 2026-12-15).
     let mut worst = 0.0_f64;
     for row in &UNSCALED {
         let x = row[0];
         let e = envelope_errors(ber_bei(x), ker_kei(x), &row[1..]);
         for (i, err) in e.iter().enumerate() {
-            assert!(*err <= 1e-12, "{}({x}): error {err:e} relative to envelope", NAMES[i]);
+            assert!(*err <= 1e-14, "{}({x}): error {err:e} relative to envelope", NAMES[i]);
             worst = worst.max(*err);
         }
     }
@@ -120,8 +122,9 @@ fn unscaled_values_match_mpmath_to_1e12() {
 
 #[test]
 fn plain_relative_error_away_from_zeros() {
-    // Where a component is not small compared to its envelope, also demand the ordinary
-    // relative error ≤ 1e-12.
+    // Where a component is not small compared to its envelope (≥ 0.1 of it), the ordinary
+    // relative error is at most 10× the envelope error: ≤ 1e-13.
+    let mut worst = 0.0_f64;
     for row in &UNSCALED {
         let x = row[0];
         let k = ber_bei(x);
@@ -136,10 +139,12 @@ fn plain_relative_error_away_from_zeros() {
             let want = row[1 + i];
             if want.abs() > 0.1 * env {
                 let rel = (got[i] - want).abs() / want.abs();
-                assert!(rel <= 1e-12, "{}({x}): relative error {rel:e}", NAMES[i]);
+                assert!(rel <= 1e-13, "{}({x}): relative error {rel:e}", NAMES[i]);
+                worst = worst.max(rel);
             }
         }
     }
+    println!("worst plain relative error away from zeros: {worst:e}");
 }
 
 #[test]
@@ -157,9 +162,13 @@ fn scaled_values_match_mpmath_up_to_1e4() {
     for row in &SCALED {
         let x = row[0];
         let e = envelope_errors(ber_bei_scaled(x), ker_kei_scaled(x), &row[1..]);
+        // The phase x/√2 is an f64: its rounding (half an ulp of x/√2 and of 1/√2, together
+        // ≤ 1.6e-16·x) is an absolute phase error, i.e. an envelope-relative error of the
+        // same size, on top of the 1e-14 of the unscaled forms. Measured 2026-12-15: 1.2e-15
+        // at x = 50, 1.3e-14 at 500, 5.2e-14 at 2000, 6.9e-13 at 10⁴.
+        let bound = 1e-14 + 2e-16 * x;
         for (i, err) in e.iter().enumerate() {
-            // The phase x/√2 is an f64, so ~1e-16·x absolute phase error is unavoidable.
-            assert!(*err <= 1e-10, "scaled {}({x}): error {err:e}", NAMES[i]);
+            assert!(*err <= bound, "scaled {}({x}): error {err:e} above {bound:e}", NAMES[i]);
         }
         println!("x = {x}: worst scaled error {:e}", e.iter().cloned().fold(0.0, f64::max));
     }
@@ -218,10 +227,12 @@ fn second_derivatives_from_kelvin_equation_match_mpmath() {
         let (kr, ki) = ker_kei(x).second_derivatives(x);
         let env1 = row[1].hypot(row[2]);
         let env2 = row[3].hypot(row[4]);
-        assert!((br - row[1]).abs() <= 1e-12 * env1, "ber''({x})");
-        assert!((bi - row[2]).abs() <= 1e-12 * env1, "bei''({x})");
-        assert!((kr - row[3]).abs() <= 1e-12 * env2, "ker''({x})");
-        assert!((ki - row[4]).abs() <= 1e-12 * env2, "kei''({x})");
+        let errs = [(br - row[1]) / env1, (bi - row[2]) / env1, (kr - row[3]) / env2, (ki - row[4]) / env2];
+        let w = errs.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        println!("x = {x}: worst second-derivative error {w:e} of the envelope");
+        // From the Kelvin equation f'' = −f'/x ∓ f: the value and derivative errors (1e-14
+        // each) and two roundings; measured below 1e-14.
+        assert!(w <= 3e-14, "second derivatives at x = {x}: {errs:?}");
     }
 }
 
