@@ -111,6 +111,51 @@ fn terms(e: &Eval) -> [(&'static str, f64); 6] {
     ]
 }
 
+/// The f32 rounding unit, 2⁻²⁴.
+const U32: f64 = 1.0 / 16_777_216.0;
+
+/// Componentwise bound on the f32 gradient's error, from backward error analysis. The
+/// positions handed to the device are f32 already, so a coordinate difference of two points
+/// (an edge, a hinge or patch vector) is rounded relative to its own length: every elastic
+/// kernel works on quantities of the local spacing s and adds O(u) relative errors (squared
+/// lengths, the 3×3 strain and curvature operators, stresses, the chain rule, the gather of
+/// ≤ ~12 terms per component; rest lengths and operators are stored with relative error u),
+/// u = 2⁻²⁴. So the f32 elastic gradient is the exact one at positions moved by ≤ c·u·s per
+/// point. The wall and the push read absolute positions (the radius √(x²+y²) − R, z₁ + a),
+/// rounded to u·X with X = max|x|. The error of component i is then ≤ c·u·(Σ_j |H^el_ij| s_j
+/// + Σ_j |H^ext_ij| X) with the exact Hessians of the elastic and the external terms.
+/// c = 16: the ~16 roundings along the longest path, each ≤ u, taken as if aligned (a worst
+/// case; they accumulate like a random walk in practice, so the measured error sits well
+/// below: 2.0–2.7% of the bound, which is ≈ 2·10⁻⁴ of max |g|, on lavapipe, 2026-12-15). A
+/// wrong kernel shows far above it.
+fn f32_gradient_bound(s: &Scene, x: &[f64]) -> Vec<f64> {
+    const C: f64 = 16.0;
+    let mut elastic = s.model.clone();
+    (elastic.wall, elastic.push) = (None, None);
+    let mut external = s.model.clone();
+    (external.material.stretch, external.material.kappa, external.material.kappa_g) = (0.0, 0.0, 0.0);
+    let spacing: Vec<f64> = s.model.local_spacing().iter().flat_map(|&a| [a; 3]).collect();
+    let reach_el = abs_hessian_times(&elastic, x, &spacing);
+    let reach_ext = abs_hessian_times(&external, x, &vec![max_abs(x); x.len()]);
+    reach_el.iter().zip(&reach_ext).map(|(e, w)| C * U32 * (e + w)).collect()
+}
+
+/// |H| w for the exact Hessian H of model m at x (|·| entrywise).
+fn abs_hessian_times(m: &thinsheet::model::Model, x: &[f64], w: &[f64]) -> Vec<f64> {
+    use thinsheet::model::hessian::{HessianKind, HessianPattern};
+    let p = HessianPattern::new(m, HessianKind::Exact);
+    let h: Vec<f64> = p.assemble(m, x).iter().map(|v| v.abs()).collect();
+    p.multiply(&h, w)
+}
+
+/// max_i |g_i − c_i| / bound_i over the free components: ≤ 1 when the bound holds.
+fn worst_against_bound(s: &Scene, cpu: &[f64], gpu: &[f64], bound: &[f64]) -> f64 {
+    (0..cpu.len())
+        .filter(|&i| !s.model.held[i / 3])
+        .map(|i| (cpu[i] - gpu[i]).abs() / bound[i])
+        .fold(0.0, f64::max)
+}
+
 fn max_abs(v: &[f64]) -> f64 {
     v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
@@ -137,7 +182,7 @@ fn gpu_f64_evaluation_matches_the_cpu() {
 }
 
 #[test]
-fn gpu_f32_energy_is_within_1e_minus_5_at_h_over_r_one_percent() {
+fn gpu_f32_energy_is_within_1e_minus_5_and_the_gradient_within_its_rounding_bound() {
     // h/R = 0.01. Positions rounded to f32 first (what the device holds), so the test
     // measures the f32 evaluation, not the rounding of the input.
     for (acc_f32, label) in [(false, "f64 reductions"), (true, "f32 reductions")] {
@@ -153,7 +198,9 @@ fn gpu_f32_energy_is_within_1e_minus_5_at_h_over_r_one_percent() {
             let gerr = gc.iter().zip(&gg).map(|(c, g)| (c - g).abs()).fold(0.0f64, f64::max) / max_abs(&gc);
             let (e64, _) = cpu_eval(&s, &s.initial);
             let rel_unrounded = (eg.energy.total() - e64.energy.total()).abs() / e64.energy.total().abs();
-            println!("f32 ({label}): E rel error {rel:.2e} ({rel_unrounded:.2e} against the unrounded f64 positions), gradient error {gerr:.2e} of max |g|");
+            let used = worst_against_bound(&s, &gc, &gg, &f32_gradient_bound(&s, &x));
+            println!("f32 ({label}): E rel error {rel:.2e} ({rel_unrounded:.2e} against the unrounded f64 positions), gradient error {gerr:.2e} of max |g|, {used:.2e} of its rounding bound");
+            assert!(used <= 1.0, "f32 ({label}): the gradient error exceeds its rounding bound {used:.2e}-fold");
             assert!(rel <= 1e-5, "f32 ({label}): energy {} vs {tot} (rel {rel:e})", eg.energy.total());
             assert!(
                 rel_unrounded <= 1e-5,
