@@ -1,4 +1,5 @@
-//! Minimizers and end-to-end runs: agreement of FIRE, CG and L-BFGS, a known minimum,
+//! Minimizers and end-to-end runs: agreement of FIRE, CG and L-BFGS, a known minimum, the
+//! perturbation check telling a minimum from a saddle,
 //! checkpoint/resume, damaged checkpoints, divergence detection. Runs killed with SIGKILL
 //! and resumed, and more damaged checkpoints: tests/run_directory.rs.
 
@@ -144,26 +145,54 @@ fn an_absurd_time_step_is_reported_as_divergence_without_nan_outputs() {
     assert!(!out.join("state.vtu").exists(), "a diverged state must not be written");
 }
 
-#[test]
-fn stability_checks_report_the_distance_between_minima() {
+/// A clamped plate held flat at a uniform biaxial Green strain −e (tests/newton.rs): flat
+/// and in equilibrium for any e; a minimum below the buckling strain (≈ 2.7e-5 to 1.25e-4
+/// at h = 0.01, Timoshenko & Gere) and a saddle above it.
+fn compressed_plate(e: f64) -> String {
+    format!(
+        "[lattice]\nkind = \"disk\"\nrings = 12\nside = 1.0\n\
+         [material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.01\n\
+         [loading]\nmode = \"clamp-boundary\"\n[initial]\nshape = \"stretched\"\nstrain = [{e}, {e}, 0.0]\n"
+    )
+}
+
+/// `run --perturb 0.05` on the plate: exit status and the one row of stability.json.
+fn perturbed_plate(e: f64) -> (Option<i32>, serde_json::Value) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
+    let cfg = write_scene(dir.path(), &compressed_plate(e));
     let st = run_command(&cfg, &out)
-        .args(["--method", "lbfgs", "--perturb", "0.05", "--seed", "3", "--starts", "1"])
+        .args(["--method", "lbfgs", "--preconditioner", "gauss-newton", "--perturb", "0.05", "--seed", "3"])
         .status()
         .unwrap();
-    assert_eq!(st.code(), Some(0));
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("stability.json")).unwrap()).unwrap();
     let rows = v.as_array().unwrap();
-    assert_eq!(rows.len(), 2);
-    for r in rows {
-        assert!(r["converged"].as_bool().unwrap());
-        let d = r["max_distance"].as_f64().unwrap();
-        assert!(d.is_finite() && d >= 0.0);
-        assert!(r["relative_energy_change"].as_f64().unwrap().abs() < 0.05);
-    }
+    assert_eq!(rows.len(), 1, "one perturbed re-minimization: {v}");
+    (st.code(), rows[0].clone())
+}
+
+#[test]
+fn the_perturbation_check_tells_a_minimum_from_a_saddle() {
+    // The displacement is 0.05 local spacings (1/12 R here), i.e. ≈ 4e-3 R.
+    let kick = 0.05 / 12.0;
+    // Below buckling: the flat plate is a minimum; perturbed, it relaxes back to it. The
+    // forces converge to 1e-6 κ/R, so the state returns to far below the kick (1%) and the
+    // energy to its rounding.
+    let (code, r) = perturbed_plate(-5e-6);
+    assert_eq!(code, Some(0), "a minimum exits 0: {r}");
+    assert!(r["converged"].as_bool().unwrap(), "{r}");
+    let d = r["max_distance"].as_f64().unwrap();
+    assert!(d < 0.01 * kick, "the minimum was not recovered: max distance {d:e} R after a kick of {kick:e} R");
+    assert!(r["relative_energy_change"].as_f64().unwrap().abs() < 1e-6, "{r}");
+    // Above buckling: the flat plate is a saddle (exit 5); perturbed, it falls off it into a
+    // buckled state of strictly lower energy, farther away than the kick itself.
+    let (code, r) = perturbed_plate(-1e-3);
+    assert_eq!(code, Some(5), "the certificate calls the flat plate a saddle: {r}");
+    assert!(r["converged"].as_bool().unwrap(), "{r}");
+    let d = r["max_distance"].as_f64().unwrap();
+    assert!(d > 2.0 * kick, "the saddle was not left: max distance {d:e} R after a kick of {kick:e} R");
+    assert!(r["energy_change"].as_f64().unwrap() < 0.0, "buckling lowers the energy: {r}");
 }
 
 #[test]
