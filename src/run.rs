@@ -631,7 +631,11 @@ fn relax<B: Backend>(
     loop {
         let done = book.iteration_offset + m.iterations();
         let left = (sol.max_iters as u64).saturating_sub(done) as usize;
-        let p = m.steps(b, batch.min(left.max(1)), tol);
+        // Each iteration evaluates at least once: a batch no longer than the evaluations left
+        // stops FIRE (one per iteration) exactly at max_evals, not up to a batch past it.
+        let evals_done = book.evaluation_offset + m.evaluations();
+        let evals_left = (sol.max_evals as u64).saturating_sub(evals_done) as usize;
+        let p = m.steps(b, batch.min(left.max(1)).min(evals_left.max(1)), tol);
         let it = book.iteration_offset + m.iterations();
         let evals = book.evaluation_offset + m.evaluations();
         let row = HistoryRow {

@@ -1,0 +1,248 @@
+//! The smaller commands and the run's limits, through the binary: `theory ccone` (its
+//! numbers against the library's solution, bad input exits 2), `lattice` (a .vtu that reads
+//! back with the scene's points), `eval --json` of the initial state and `--state` of a
+//! run's output, `run --start` with a state of another lattice, a checkpoint from another
+//! method or with a bad magic, and the `max_evals`, `max_seconds` and `checkpoint_seconds`
+//! limits. (Truncated and bit-flipped checkpoints, another scene's checkpoint and the kill
+//! tests: tests/run_directory.rs and tests/minimize.rs.)
+
+mod common;
+use common::*;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn thinsheet() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_thinsheet"))
+}
+
+fn write_scene(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn summary(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn theory_ccone_prints_the_librarys_profile_and_peak() {
+    use thinsheet::analysis::ccone_theory::{CconeParams, CconeSolution};
+    let o = thinsheet().args(["theory", "ccone", "--h", "0.01", "--force", "2e-6"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let csv = String::from_utf8(o.stdout.clone()).unwrap();
+    let rows: Vec<(f64, f64)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let (r, c) = l.split_once(',').unwrap();
+            (r.parse().unwrap(), c.parse().unwrap())
+        })
+        .collect();
+    assert_eq!(csv.lines().next(), Some("r,c_rr"));
+    assert_eq!(rows.len(), 801, "801 samples around the rim");
+    // The same solution through the library (tested against the ODE and §IV elsewhere):
+    // the CLI must print its values, to the digits it prints (`{:e}` is round-trip exact).
+    let p = CconeParams {
+        thickness: 0.01,
+        rim_radius: 1.0,
+        young: 1.0,
+        poisson: 0.3,
+        theta0: 10f64.atan(),
+        force: 2e-6,
+    };
+    let sol = CconeSolution::new(&p).unwrap();
+    for &(r, c) in rows.iter().step_by(50) {
+        let want = sol.crr(r);
+        assert_eq!(c, want, "C_rr({r}) printed {c:e}, the library gives {want:e}");
+    }
+    let pk = sol.rim_peak().unwrap();
+    let printed_max = rows.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
+    assert!((printed_max - pk.crr_peak.abs()).abs() <= 0.01 * pk.crr_peak.abs(), "sampled peak {printed_max:e} vs {:e}", pk.crr_peak);
+    assert!(stderr(&o).contains(&format!("C_rr peak {:.6e}", pk.crr_peak)), "{}", stderr(&o));
+}
+
+#[test]
+fn theory_ccone_refuses_bad_input_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let disk = write_scene(dir.path(), "disk.toml", &dcone(6, 0.03, ""));
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--h", "0.01"], "--force"),
+        (vec!["--force", "1e-6"], "--h"),
+        (vec!["--config", disk.to_str().unwrap(), "--force", "1e-6"], "lattice.kind"),
+        (vec!["--h", "-0.01", "--force", "1e-6"], ""),
+        (vec!["--h", "nan", "--force", "1e-6"], ""),
+    ];
+    for (args, names) in cases {
+        let o = thinsheet().args(["theory", "ccone"]).args(&args).output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(names) && !err.contains("panicked"), "{args:?}: {err}");
+        assert!(o.stdout.is_empty(), "{args:?}: printed a profile");
+    }
+}
+
+#[test]
+fn lattice_writes_a_vtu_with_the_scenes_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("lattice.vtu");
+    let o = thinsheet().args(["lattice", "configs/dcone.toml", "--out", f.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("1261 points"));
+    let s = thinsheet::scene::Scene::build(&thinsheet::config::SceneConfig::default_scene()).unwrap();
+    let vtu = thinsheet::io::vtu::read_vtu(&f).unwrap();
+    assert_eq!(vtu.points.len(), 1261);
+    assert_eq!(vtu.points.len(), s.model.n_points);
+    let initial: Vec<f64> = vtu.points.iter().flatten().copied().collect();
+    assert_eq!(initial, s.initial, "the lattice file holds the initial positions");
+}
+
+fn eval_json(args: &[&str]) -> serde_json::Value {
+    let o = thinsheet().arg("eval").args(args).arg("--json").output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("eval --json: {e}"))
+}
+
+#[test]
+fn eval_json_of_the_initial_state_and_of_a_runs_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write_scene(dir.path(), "scene.toml", &dcone(8, 0.03, ""));
+    // The initial state: the library's evaluation, term by term.
+    let v = eval_json(&[cfg.to_str().unwrap()]);
+    let s = scene(&dcone(8, 0.03, ""));
+    let (e, _) = eval(&s.model, &s.initial);
+    assert_eq!(v["n_points"].as_u64(), Some(s.model.n_points as u64));
+    assert_eq!(v["state"], "initial");
+    for (k, want) in [("stretching", e.energy.stretching), ("bending_mean", e.energy.bending_mean), ("total", e.energy.total())] {
+        assert_eq!(v["energy"][k].as_f64(), Some(want), "energy.{k}");
+    }
+    // A converged run's state.vtu: eval finds the run's energy and forces below its tolerance.
+    let out = dir.path().join("out");
+    let st = run_command(&cfg, &out).args(["--method", "lbfgs", "--preconditioner", "gauss-newton"]).status().unwrap();
+    assert_eq!(st.code(), Some(0));
+    let sm = summary(&out);
+    let state = out.join("state.vtu");
+    let v = eval_json(&[cfg.to_str().unwrap(), "--state", state.to_str().unwrap()]);
+    assert_eq!(v["state"], state.display().to_string());
+    let (got, want) = (v["energy"]["total"].as_f64().unwrap(), sm["energy_total"].as_f64().unwrap());
+    assert!((got - want).abs() <= 1e-12 * want.abs(), "eval {got:e} vs run {want:e}");
+    let g = v["gradient_max_norm"].as_f64().unwrap();
+    assert!(g > 0.0 && g <= sm["max_force_tol"].as_f64().unwrap(), "max |∇E| {g:e} at a converged state");
+}
+
+#[test]
+fn a_start_or_eval_state_from_another_lattice_is_refused_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let small = dir.path().join("small.vtu");
+    let st = thinsheet().args(["lattice", "configs/plate.toml", "--out", small.to_str().unwrap()]).output().unwrap();
+    assert_eq!(st.status.code(), Some(0));
+    let cfg = write_scene(dir.path(), "scene.toml", &dcone(8, 0.03, ""));
+    let out = dir.path().join("out");
+    let o = run_command(&cfg, &out).args(["--start", small.to_str().unwrap()]).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(&small.display().to_string()) && err.contains("points"), "{err}");
+    assert!(!out.join("summary.json").exists(), "nothing was run");
+    let o = thinsheet().args(["eval", cfg.to_str().unwrap(), "--state", small.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
+fn a_checkpoint_from_another_method_or_with_a_bad_magic_is_refused_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write_scene(dir.path(), "scene.toml", &dcone(6, 0.03, ""));
+    let out = dir.path().join("out");
+    let st = run_command(&cfg, &out).args(["--method", "fire", "--max-iters", "50"]).status().unwrap();
+    assert_eq!(st.code(), Some(3));
+    let ck = out.join("checkpoint.bin");
+    let o = run_command(&cfg, &out).args(["--method", "lbfgs", "--resume"]).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains(&ck.display().to_string()) && err.contains("method `fire`"), "{err}");
+    let mut bytes = std::fs::read(&ck).unwrap();
+    bytes[..9].copy_from_slice(b"NOTACKPT!");
+    std::fs::write(&ck, &bytes).unwrap();
+    let o = run_command(&cfg, &out).args(["--method", "fire", "--resume"]).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains(&ck.display().to_string()) && err.contains("bad magic"), "{err}");
+}
+
+/// A 20-ring d-cone with FIRE takes thousands of iterations (tens of seconds): long enough
+/// for every limit below to end it first.
+fn slow_scene(dir: &Path, solver: &str) -> PathBuf {
+    write_scene(dir, "slow.toml", &format!("{}\n[solver]\nmethod = \"fire\"\n{solver}\n", dcone(20, 0.01, "")))
+}
+
+fn stop(out: &Path) -> (String, serde_json::Value) {
+    let s = summary(out);
+    (s["stop"]["kind"].as_str().unwrap().to_string(), s)
+}
+
+#[test]
+fn max_evals_and_max_seconds_stop_a_run_with_exit_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("evals");
+    let st = run_command(&slow_scene(dir.path(), "max_evals = 40"), &out).status().unwrap();
+    assert_eq!(st.code(), Some(3));
+    let (kind, s) = stop(&out);
+    assert_eq!(kind, "evaluation-limit", "{s}");
+    // FIRE evaluates once per iteration (plus the initial evaluation): the limit is checked
+    // after each iteration, so the run stops exactly at it.
+    assert_eq!(s["evaluations"].as_u64(), Some(40), "{s}");
+    assert_eq!(s["converged"], false);
+
+    let out = dir.path().join("seconds");
+    let t0 = Instant::now();
+    let st = run_command(&slow_scene(dir.path(), "max_seconds = 1.0"), &out).status().unwrap();
+    let wall = t0.elapsed().as_secs_f64();
+    assert_eq!(st.code(), Some(3));
+    let (kind, s) = stop(&out);
+    assert_eq!(kind, "time-limit", "{s}");
+    let secs = s["wall_seconds"].as_f64().unwrap();
+    // Checked after every iteration (a few ms here): stops just past the limit.
+    assert!((1.0..1.5).contains(&secs), "stopped after {secs} s of a 1 s limit");
+    assert!(wall < 20.0, "the process took {wall} s");
+}
+
+/// Whether a checkpoint appears within `within` while the run is still going; the run is
+/// then killed (it is not needed further).
+fn checkpoint_appears_while_running(cfg: &Path, out: &Path, within: Duration) -> bool {
+    let mut child = run_command(cfg, out).stdout(Stdio::null()).spawn().unwrap();
+    let t0 = Instant::now();
+    let mut seen = false;
+    while t0.elapsed() < within && child.try_wait().unwrap().is_none() {
+        if out.join("checkpoint.bin").exists() {
+            seen = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let alive = child.try_wait().unwrap().is_none();
+    child.kill().ok();
+    child.wait().unwrap();
+    assert!(alive || seen, "the run ended before the test could watch it");
+    seen
+}
+
+#[test]
+fn checkpoint_seconds_writes_checkpoints_by_time_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    // Iteration-driven checkpoints off in effect (one per 10⁹ iterations): only the clock
+    // can write one while the run goes on.
+    let timed = slow_scene(dir.path(), "checkpoint_iters = 1000000000\ncheckpoint_seconds = 0.5");
+    assert!(
+        checkpoint_appears_while_running(&timed, &dir.path().join("timed"), Duration::from_secs(8)),
+        "no checkpoint within 8 s at checkpoint_seconds = 0.5"
+    );
+    let never = slow_scene(dir.path(), "checkpoint_iters = 1000000000\ncheckpoint_seconds = 1e6");
+    assert!(
+        !checkpoint_appears_while_running(&never, &dir.path().join("never"), Duration::from_secs(3)),
+        "a checkpoint appeared although neither limit was due"
+    );
+}
