@@ -136,9 +136,10 @@ fn newton_reaches_the_gauss_newton_minimum_of_the_default_dcone_and_certifies_it
     // configs/dcone.toml at R/h = 33 (axisymmetric) and 100 (buckled): the README's minima
     // of L-BFGS + Gauss–Newton (4.970130·10⁻⁶ and 3.181973·10⁻⁷ Y R³), to the rounding of a
     // sum of ~10⁴ terms converged to 10⁻⁶ κ/R; certified minima with the rotation about the
-    // axis a zero mode. Iterations: ≤ 30 at R/h = 33 (issue 10's target; measured 25 on
-    // 2026-12-15, a regression bound). At R/h = 100 the path from the cone start crosses a
-    // buckling instability and Newton took 159 iterations (README).
+    // axis a zero mode. Iterations: ≤ 30 at R/h = 33 (issue 10's target; without `run`'s
+    // escapes, as here, measured 25 on 2026-12-15). At R/h = 100 the path from the cone
+    // start crosses a buckling instability; the exact counts with escapes (20 and 174, the
+    // README's) are tests/regression.rs.
     for (h, energy) in [(0.03, 4.970129792155e-6), (0.01, 3.181973228113e-7)] {
         let text = thinsheet::config::DEFAULT_SCENE.replace("thickness = 0.03", &format!("thickness = {h}"));
         let s = scene(&text);
