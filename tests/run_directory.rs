@@ -124,6 +124,11 @@ fn runs_killed_at_random_moments_resume_to_the_uninterrupted_minimum_bit_for_bit
         scenes * KILLS
     );
     assert!(survived >= scenes * KILLS / 2, "too few kills landed while the run was alive ({survived})");
+    // A kill before the first checkpoint only tests a fresh start: most must resume from one.
+    assert!(
+        with_checkpoint >= scenes * KILLS / 2,
+        "only {with_checkpoint} kills left a checkpoint: the resumes were mostly fresh starts"
+    );
 }
 
 #[test]
