@@ -29,7 +29,11 @@ fn assert_width(label: &str, rep: &thinsheet::analysis::rim::RimReport, profile:
     let b_an = rep.analytic_width_b.unwrap();
     let dr = radial_resolution(profile, rep.peak_radius, b_an);
     let bound = 0.1 * b_an + 0.2 * dr * dr / b_an;
-    println!("{label}: b {:.4} vs analytic {b_an:.4} ({:+.1}%), Δr {dr:.4}, bound {bound:.4}", rep.width_b, 100.0 * (rep.width_b / b_an - 1.0));
+    println!(
+        "{label}: b {:.4} vs analytic {b_an:.4} ({:+.1}%), Δr {dr:.4}, bound {bound:.4}",
+        rep.width_b,
+        100.0 * (rep.width_b / b_an - 1.0)
+    );
     assert!(
         (rep.width_b - b_an).abs() <= bound,
         "{label}: b = {:.4} R against the analytic {b_an:.4} R (bound {bound:.4})",

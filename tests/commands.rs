@@ -48,14 +48,8 @@ fn theory_ccone_prints_the_librarys_profile_and_peak() {
     assert_eq!(rows.len(), 801, "801 samples around the rim");
     // The same solution through the library (tested against the ODE and §IV elsewhere):
     // the CLI must print its values, to the digits it prints (`{:e}` is round-trip exact).
-    let p = CconeParams {
-        thickness: 0.01,
-        rim_radius: 1.0,
-        young: 1.0,
-        poisson: 0.3,
-        theta0: 10f64.atan(),
-        force: 2e-6,
-    };
+    let p =
+        CconeParams { thickness: 0.01, rim_radius: 1.0, young: 1.0, poisson: 0.3, theta0: 10f64.atan(), force: 2e-6 };
     let sol = CconeSolution::new(&p).unwrap();
     for &(r, c) in rows.iter().step_by(50) {
         let want = sol.crr(r);
@@ -63,7 +57,11 @@ fn theory_ccone_prints_the_librarys_profile_and_peak() {
     }
     let pk = sol.rim_peak().unwrap();
     let printed_max = rows.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
-    assert!((printed_max - pk.crr_peak.abs()).abs() <= 0.01 * pk.crr_peak.abs(), "sampled peak {printed_max:e} vs {:e}", pk.crr_peak);
+    assert!(
+        (printed_max - pk.crr_peak.abs()).abs() <= 0.01 * pk.crr_peak.abs(),
+        "sampled peak {printed_max:e} vs {:e}",
+        pk.crr_peak
+    );
     assert!(stderr(&o).contains(&format!("C_rr peak {:.6e}", pk.crr_peak)), "{}", stderr(&o));
 }
 
@@ -118,7 +116,9 @@ fn eval_json_of_the_initial_state_and_of_a_runs_state() {
     let (e, _) = eval(&s.model, &s.initial);
     assert_eq!(v["n_points"].as_u64(), Some(s.model.n_points as u64));
     assert_eq!(v["state"], "initial");
-    for (k, want) in [("stretching", e.energy.stretching), ("bending_mean", e.energy.bending_mean), ("total", e.energy.total())] {
+    for (k, want) in
+        [("stretching", e.energy.stretching), ("bending_mean", e.energy.bending_mean), ("total", e.energy.total())]
+    {
         assert_eq!(v["energy"][k].as_f64(), Some(want), "energy.{k}");
     }
     // A converged run's state.vtu: eval finds the run's energy and forces below its tolerance.

@@ -52,7 +52,8 @@ fn run_on_the_gpu_in_f64_reaches_the_cpu_answer() {
 
 /// iterations, total energy and the bits of every coordinate of OUT/state.vtu.
 fn outcome(out: &std::path::Path) -> (u64, u64, Vec<u64>) {
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let vtu = thinsheet::io::vtu::read_vtu(&out.join("state.vtu")).unwrap();
     let bits = vtu.points.iter().flatten().map(|v| v.to_bits()).collect();
     (s["iterations"].as_u64().unwrap(), s["energy_total"].as_f64().unwrap().to_bits(), bits)
@@ -69,7 +70,9 @@ fn a_gpu_run_stopped_and_resumed_reaches_the_uninterrupted_state_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("scene.toml");
     std::fs::write(&cfg, common::dcone(6, 0.05, "")).unwrap();
-    for (method, precision, cut_at, end) in [("fire", "f64", 450, 900), ("lbfgs", "f64", 60, 200), ("fire", "f32", 450, 900)] {
+    for (method, precision, cut_at, end) in
+        [("fire", "f64", 450, 900), ("lbfgs", "f64", 60, 200), ("fire", "f32", 450, 900)]
+    {
         let end = end.to_string();
         let args = ["--backend", "gpu", "--precision", precision, "--method", method];
         let tag = format!("{method} {precision}");

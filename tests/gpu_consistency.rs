@@ -150,10 +150,7 @@ fn abs_hessian_times(m: &thinsheet::model::Model, x: &[f64], w: &[f64]) -> Vec<f
 
 /// max_i |g_i − c_i| / bound_i over the free components: ≤ 1 when the bound holds.
 fn worst_against_bound(s: &Scene, cpu: &[f64], gpu: &[f64], bound: &[f64]) -> f64 {
-    (0..cpu.len())
-        .filter(|&i| !s.model.held[i / 3])
-        .map(|i| (cpu[i] - gpu[i]).abs() / bound[i])
-        .fold(0.0, f64::max)
+    (0..cpu.len()).filter(|&i| !s.model.held[i / 3]).map(|i| (cpu[i] - gpu[i]).abs() / bound[i]).fold(0.0, f64::max)
 }
 
 fn max_abs(v: &[f64]) -> f64 {
