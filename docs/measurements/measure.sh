@@ -33,7 +33,7 @@ if [ "$what" = iterations ] || [ "$what" = all ]; then
   "$bin" bench --converge 0.03,0.02,0.01 | tee "$here/iterations.md"
   # The markdown table as CSV (the rows that start with a number).
   { echo "r_over_h,method,converged,iterations,evaluations,seconds,energy"
-    grep -E '^\| [0-9]' "$here/iterations.md" | sed -E 's/^\| //; s/ \|$//; s/ \| /,/g'; } > "$here/iterations.csv"
+    grep -E '^[|] [0-9]' "$here/iterations.md" | tr -d ' ' | sed 's/^[|]//; s/[|]$//; s/[|]/,/g'; } > "$here/iterations.csv"
 fi
 if [ "$what" = forces ] || [ "$what" = all ]; then
   # configs/ccone.toml at the table's forces, each from the regular cone, its own solver
