@@ -204,9 +204,14 @@ fn max_evals_and_max_seconds_stop_a_run_with_exit_3() {
     assert_eq!(st.code(), Some(3));
     let (kind, s) = stop(&out);
     assert_eq!(kind, "time-limit", "{s}");
-    let secs = s["wall_seconds"].as_f64().unwrap();
-    // Checked after every iteration (a few ms here): stops just past the limit.
-    assert!((1.0..1.5).contains(&secs), "stopped after {secs} s of a 1 s limit");
+    // Checked after every batch (convergence.csv has a row per batch): the run stops at
+    // the first check past the limit, whatever the load on the machine.
+    let csv = std::fs::read_to_string(out.join("convergence.csv")).unwrap();
+    let t: Vec<f64> = csv.lines().skip(1).map(|l| l.split(',').nth(2).unwrap().parse().unwrap()).collect();
+    let (last, before) = (t[t.len() - 1], t[..t.len() - 1].iter().cloned().fold(0.0, f64::max));
+    assert!(before < 1.0 && last >= 1.0, "stopped at {last} s, the check before at {before} s, of a 1 s limit");
+    let wall_s = s["wall_seconds"].as_f64().unwrap();
+    assert!((wall_s - last).abs() < 0.05, "summary {wall_s} s, last check {last} s");
     assert!(wall < 20.0, "the process took {wall} s");
 }
 
