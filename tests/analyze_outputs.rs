@@ -1,0 +1,126 @@
+//! The analysis as users read it: `thinsheet run` then `thinsheet analyze`, and the values in
+//! rim.json and profile.csv checked — not only their presence — on a one-fold d-cone, a
+//! two-fold d-cone and a buckled c-cone (the warnings), with --compare and --color drawing.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const TAU: f64 = std::f64::consts::TAU;
+
+fn thinsheet(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_thinsheet")).args(args).output().unwrap()
+}
+
+/// A shipped scene with lines replaced, written into `dir`.
+fn scene(dir: &Path, name: &str, base: &str, edits: &[(&str, &str)]) -> PathBuf {
+    let mut text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(base)).unwrap();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{base} has no line {from:?}");
+        text = text.replacen(from, to, 1);
+    }
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// L-BFGS with the Gauss–Newton factor: seconds where the scenes' default FIRE takes minutes.
+fn relax(scene: &Path, out: &Path) {
+    let (s, o) = (scene.to_str().unwrap(), out.to_str().unwrap());
+    let o = thinsheet(&["run", s, "--out", o, "--quiet", "--no-certify", "--method", "lbfgs", "--preconditioner", "gauss-newton"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn json(p: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+fn profile(out: &Path) -> Vec<[f64; 3]> {
+    let text = std::fs::read_to_string(out.join("profile.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("r,c_rr,c_tt"));
+    lines.map(|l| {
+        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        [v[0], v[1], v[2]]
+    })
+    .collect()
+}
+
+fn angle_gap(a: f64, b: f64) -> f64 {
+    ((a - b).rem_euclid(TAU)).min((b - a).rem_euclid(TAU))
+}
+
+#[test]
+fn a_one_fold_dcone_gives_one_lifted_region_and_rim_values_that_match_its_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    // The default d-cone at R/h = 100 from a one-fold start (2 s with Gauss–Newton).
+    let s = scene(
+        dir.path(),
+        "fold",
+        "configs/dcone.toml",
+        &[("thickness = 0.03", "thickness = 0.01"), ("perturb = 0.01", "perturb = 0.01\nfold = 0.2")],
+    );
+    let out = dir.path().join("fold");
+    relax(&s, &out);
+    let rim = json(&out.join("rim.json"));
+    let summary = json(&out.join("summary.json"));
+    assert_eq!(summary["analysis"]["status"], "ok");
+    assert_eq!(rim["lifted_regions"], 1, "{rim}");
+    // The profile sector's centre line is 5π/6 from the buckled region's (§II).
+    let buckle = rim["buckled_region"]["center"].as_f64().unwrap();
+    let sector = rim["sector_centers"][0].as_f64().unwrap();
+    assert!((angle_gap(buckle, sector) - 5.0 * TAU / 12.0).abs() < 1e-9, "buckle {buckle}, sector {sector}");
+    // Rim values are the means of the four largest C_rr near the peak: between the profile's
+    // fourth largest and its largest value there, and the ratio is their quotient.
+    let p = profile(&out);
+    assert!(p.windows(2).all(|w| w[0][0] <= w[1][0]), "profile sorted by r");
+    let (h, r_rim) = (0.01f64, 1.0f64);
+    let window = (3.0 * (h * r_rim).sqrt()).min(0.25);
+    let mut near: Vec<f64> = p.iter().filter(|q| (q[0] - r_rim).abs() < window).map(|q| q[1]).collect();
+    near.sort_by(|a, b| b.total_cmp(a));
+    let c_rr = rim["c_rr_rim"].as_f64().unwrap();
+    assert!(c_rr <= near[0] && c_rr >= near[3], "C_rr {c_rr} against the profile's top four {:?}", &near[..4]);
+    let ratio = (c_rr / rim["c_tt_rim"].as_f64().unwrap()).abs();
+    assert!((rim["ratio"].as_f64().unwrap() - ratio).abs() < 1e-12);
+    // b ∝ √(hR) (paper fig. 7): the c-cones of docs/studies/fig4-ccone give b = 1.5–1.7 √(hR)
+    // and the paper finds the d-cone's b equal to the c-cone's; allow a factor 2 either way.
+    let b = rim["width_b"].as_f64().unwrap();
+    let scale = (h * r_rim).sqrt();
+    assert!((0.75 * scale..3.4 * scale).contains(&b), "b = {b}, √(hR) = {scale}");
+    // d ∝ (R/h)^{3/2} F/(YR) (paper fig. 6): the same c-cones give d/[(R/h)^{3/2}F/(YR)] = 2.3–4.8.
+    let d = rim["depth_d"].as_f64().unwrap();
+    let f = summary["reaction_force"].as_f64().unwrap();
+    let x6 = (1.0 / h).powf(1.5) * f;
+    assert!((1.0 * x6..10.0 * x6).contains(&d), "d = {d}, (R/h)^3/2 F/(YR) = {x6}");
+    assert!(d < 0.1, "d below the deflection εR");
+
+    // --compare and --color draw: the normalized profiles of two runs and a coloured top view.
+    let other = dir.path().join("other");
+    relax(&scene(dir.path(), "thick", "configs/dcone.toml", &[]), &other);
+    let a = thinsheet(&["analyze", out.to_str().unwrap(), "--compare", other.to_str().unwrap(), "--color", "c-rr"]);
+    assert_eq!(a.status.code(), Some(0), "{}", String::from_utf8_lossy(&a.stderr));
+    for f in ["profiles_normalized.svg", "profiles_normalized.png", "shape_top.png", "shape_top.svg", "profile.png"] {
+        assert!(std::fs::metadata(out.join(f)).map(|m| m.len() > 1000).unwrap_or(false), "{f} not drawn");
+    }
+    let svg = std::fs::read_to_string(out.join("profiles_normalized.svg")).unwrap();
+    assert!(svg.contains("other"), "the compared run is in the legend");
+}
+
+#[test]
+fn a_two_fold_dcone_and_a_buckled_ccone_are_flagged() {
+    let dir = tempfile::tempdir().unwrap();
+    // Without the fold the R/h = 100 default d-cone settles with two lifted regions.
+    let two = dir.path().join("two");
+    relax(&scene(dir.path(), "two", "configs/dcone.toml", &[("thickness = 0.03", "thickness = 0.01")]), &two);
+    let a = thinsheet(&["analyze", two.to_str().unwrap()]);
+    assert_eq!(a.status.code(), Some(0));
+    assert_eq!(json(&two.join("rim.json"))["lifted_regions"], 2);
+    assert!(String::from_utf8_lossy(&a.stderr).contains("this d-cone lifts off the ring in 2 places"));
+    // A c-cone pushed with 1.5 F_d buckles: the axisymmetric theory no longer applies.
+    let big = dir.path().join("big");
+    relax(&scene(dir.path(), "big", "configs/ccone-small.toml", &[("force = 2e-6", "force = 6e-6")]), &big);
+    let a = thinsheet(&["analyze", big.to_str().unwrap()]);
+    assert_eq!(a.status.code(), Some(0));
+    assert!(json(&big.join("rim.json"))["lifted_regions"].as_u64().unwrap() >= 1);
+    assert!(String::from_utf8_lossy(&a.stderr).contains("this c-cone has buckled"));
+}
