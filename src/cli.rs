@@ -468,7 +468,10 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             }
             let certificate = if certify {
                 let x = scene.loaded(x.clone());
-                Some(crate::certificate::certify(&scene.model, &x).map_err(|e| fail(EXIT_ERROR, format!("certificate: {e}")))?)
+                Some(
+                    crate::certificate::certify(&scene.model, &x)
+                        .map_err(|e| fail(EXIT_ERROR, format!("certificate: {e}")))?,
+                )
             } else {
                 None
             };
@@ -640,7 +643,11 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 if rep.drawn.is_empty() { "nothing".to_string() } else { rep.drawn.join(", ") },
                 rep.cases_used,
                 rep.cases_left_out,
-                if rep.not_drawn.is_empty() { String::new() } else { format!("; not drawn: {}", rep.not_drawn.join("; ")) }
+                if rep.not_drawn.is_empty() {
+                    String::new()
+                } else {
+                    format!("; not drawn: {}", rep.not_drawn.join("; "))
+                }
             );
             Ok(EXIT_OK)
         }

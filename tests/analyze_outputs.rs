@@ -27,7 +27,18 @@ fn scene(dir: &Path, name: &str, base: &str, edits: &[(&str, &str)]) -> PathBuf 
 /// L-BFGS with the Gauss–Newton factor: seconds where the scenes' default FIRE takes minutes.
 fn relax(scene: &Path, out: &Path) {
     let (s, o) = (scene.to_str().unwrap(), out.to_str().unwrap());
-    let o = thinsheet(&["run", s, "--out", o, "--quiet", "--no-certify", "--method", "lbfgs", "--preconditioner", "gauss-newton"]);
+    let o = thinsheet(&[
+        "run",
+        s,
+        "--out",
+        o,
+        "--quiet",
+        "--no-certify",
+        "--method",
+        "lbfgs",
+        "--preconditioner",
+        "gauss-newton",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
@@ -39,11 +50,12 @@ fn profile(out: &Path) -> Vec<[f64; 3]> {
     let text = std::fs::read_to_string(out.join("profile.csv")).unwrap();
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("r,c_rr,c_tt"));
-    lines.map(|l| {
-        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
-        [v[0], v[1], v[2]]
-    })
-    .collect()
+    lines
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect()
 }
 
 fn angle_gap(a: f64, b: f64) -> f64 {

@@ -40,7 +40,13 @@ fn start_cluster() -> Cluster {
         })
         .collect();
     let cluster = Cluster(started);
-    assert!(out.status.success(), "{} failed: {}{} — {HOW}", script.display(), text, String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{} failed: {}{} — {HOW}",
+        script.display(),
+        text,
+        String::from_utf8_lossy(&out.stderr)
+    );
     cluster
 }
 
@@ -98,7 +104,10 @@ fn a_study_runs_as_a_slurm_job_array_and_its_results_are_collected() {
         assert_eq!(r["method"], "lbfgs/gauss-newton");
     }
     // Each task wrote its scheduler log; a second submission finds nothing left to run.
-    let logs = std::fs::read_dir(out.join("slurm")).unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "log")).count();
+    let logs = std::fs::read_dir(out.join("slurm"))
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "log"))
+        .count();
     assert_eq!(logs, 3, "one log per array task");
     let again = Command::new(bin)
         .args(["sweep", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--slurm", "--resume"])
@@ -115,7 +124,10 @@ fn sweep_slurm_without_sbatch_says_how_to_get_it() {
     let study = dir.path().join("s.toml");
     std::fs::write(
         &study,
-        format!("scene = \"{}\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [33]\n", root.join("configs/dcone.toml").display()),
+        format!(
+            "scene = \"{}\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [33]\n",
+            root.join("configs/dcone.toml").display()
+        ),
     )
     .unwrap();
     let out = dir.path().join("out");

@@ -37,7 +37,10 @@ fn the_small_shipped_study_runs_with_two_jobs_and_its_table_matches_the_cases() 
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("small");
     let file = root().join("studies/dcone-small.toml");
-    let st = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "2"]).output().unwrap();
+    let st = thinsheet()
+        .args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "2"])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&st.stderr);
     assert_eq!(st.status.code(), Some(0), "{err}");
     let rows = results(&out);
@@ -68,14 +71,23 @@ fn the_small_shipped_study_runs_with_two_jobs_and_its_table_matches_the_cases() 
     // Thinner sheets need a larger force for the same deflection (F_d ∝ κ/R grows slower than κ).
     let f = |i: usize| rows[i]["force"].as_f64().unwrap() / rows[i]["thickness"].as_f64().unwrap().powi(3);
     assert!(f(4) > f(2) && f(2) > f(0), "F_d/(κ/R) grows with R/h");
-    for stem in ["fig3_ratio_vs_thickness", "fig4_ratio_vs_force", "fig5_profiles", "fig6_depth_vs_force", "fig7_width_vs_sqrt_hr", "force_vs_thickness", "lifted_width_vs_thickness"] {
+    for stem in [
+        "fig3_ratio_vs_thickness",
+        "fig4_ratio_vs_force",
+        "fig5_profiles",
+        "fig6_depth_vs_force",
+        "fig7_width_vs_sqrt_hr",
+        "force_vs_thickness",
+        "lifted_width_vs_thickness",
+    ] {
         for ext in ["svg", "png"] {
             let p = out.join("figures").join(format!("{stem}.{ext}"));
             assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{} missing", p.display());
         }
     }
     let fits: Value = serde_json::from_str(&std::fs::read_to_string(out.join("fits.json")).unwrap()).unwrap();
-    let fig3: Vec<&Value> = fits["fits"].as_array().unwrap().iter().filter(|f| f["figure"] == "fig3_ratio_vs_thickness").collect();
+    let fig3: Vec<&Value> =
+        fits["fits"].as_array().unwrap().iter().filter(|f| f["figure"] == "fig3_ratio_vs_thickness").collect();
     assert_eq!(fig3.len(), 2, "one fit per ε: {fits}");
     for f in &fig3 {
         assert_eq!(f["n"], 3);
@@ -86,16 +98,26 @@ fn the_small_shipped_study_runs_with_two_jobs_and_its_table_matches_the_cases() 
 
     // Resuming a finished sweep runs nothing; a second sweep into the same OUT without
     // --resume, or with another study, is refused.
-    let again = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume"]).output().unwrap();
+    let again = thinsheet()
+        .args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume"])
+        .output()
+        .unwrap();
     assert_eq!(again.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&again.stderr).contains("6 finished already, 0 to run"));
     let twice = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
     assert_eq!(twice.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&twice.stderr).contains("already holds a study; pass --resume"));
     let other = study(dir.path(), "dcone-small", "[[vary]]\nfield = \"r_over_h\"\nvalues = [40]\n");
-    let changed = thinsheet().args(["sweep", other.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume"]).output().unwrap();
+    let changed = thinsheet()
+        .args(["sweep", other.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume"])
+        .output()
+        .unwrap();
     assert_eq!(changed.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&changed.stderr).contains("holds a different study"), "{}", String::from_utf8_lossy(&changed.stderr));
+    assert!(
+        String::from_utf8_lossy(&changed.stderr).contains("holds a different study"),
+        "{}",
+        String::from_utf8_lossy(&changed.stderr)
+    );
     // `figures` redraws from the table alone.
     std::fs::remove_dir_all(out.join("figures")).unwrap();
     let fig = thinsheet().args(["figures", out.to_str().unwrap()]).output().unwrap();
@@ -137,7 +159,10 @@ fn a_sweep_killed_mid_case_resumes_to_the_results_of_an_uninterrupted_run() {
     wait_for("case 1's lock to be released", Duration::from_secs(5), || {
         thinsheet::io::lock::DirLock::acquire(&case1).is_ok()
     });
-    let resumed = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume"]).output().unwrap();
+    let resumed = thinsheet()
+        .args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--resume"])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&resumed.stderr);
     assert_eq!(resumed.status.code(), Some(0), "{err}");
     assert!(err.contains("1 finished already, 1 to run"), "{err}");
@@ -160,7 +185,8 @@ fn a_sweep_killed_mid_case_resumes_to_the_results_of_an_uninterrupted_run() {
 fn cases_that_stop_on_a_limit_are_rows_of_the_table_and_the_sweep_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("limited");
-    let file = study(dir.path(), "limited", "[[vary]]\nfield = \"r_over_h\"\nvalues = [33, 50]\n[run]\nmax_iters = 3\n");
+    let file =
+        study(dir.path(), "limited", "[[vary]]\nfield = \"r_over_h\"\nvalues = [33, 50]\n[run]\nmax_iters = 3\n");
     let st = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
     assert_eq!(st.status.code(), Some(3), "not every case converged: exit 3");
     assert!(String::from_utf8_lossy(&st.stdout).contains("0 converged, 0 saddle, 2 not converged"));
@@ -184,7 +210,11 @@ fn bad_study_files_are_refused_before_any_case_runs() {
         ("[[vary]]\nfield = \"r_over_h\"\nvalues = []\n", "vary[0].values", "empty"),
         ("[[vary]]\nfield = \"material.thickness\"\nvalues = [0.01, 1e9]\n", "vary[0].values[1]", "material.thickness"),
         ("[[vary]]\nfield = \"r_over_h\"\nvalues = [33]\nfrobnicate = 1\n", "vary[0].frobnicate", "unknown field"),
-        ("[[vary]]\nfield = \"loading.force\"\nvalues = [1e-4]\n", "vary[0].values[0]", "only allowed when mode = \"force\""),
+        (
+            "[[vary]]\nfield = \"loading.force\"\nvalues = [1e-4]\n",
+            "vary[0].values[0]",
+            "only allowed when mode = \"force\"",
+        ),
     ];
     for (k, (body, field, rule)) in cases.iter().enumerate() {
         let file = study(dir.path(), &format!("bad{k}"), body);
@@ -192,7 +222,10 @@ fn bad_study_files_are_refused_before_any_case_runs() {
         let st = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
         let err = String::from_utf8_lossy(&st.stderr);
         assert_eq!(st.status.code(), Some(2), "{body}: {err}");
-        assert!(err.contains(file.to_str().unwrap()) && err.contains(&format!("field `{field}`")) && err.contains(rule), "{body}: {err}");
+        assert!(
+            err.contains(file.to_str().unwrap()) && err.contains(&format!("field `{field}`")) && err.contains(rule),
+            "{body}: {err}"
+        );
         assert!(!out.exists(), "nothing is written for a refused study");
     }
 }

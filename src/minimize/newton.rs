@@ -132,7 +132,12 @@ impl NewtonState {
     /// certificate's shift-invert Lanczos on this solver's factor, and a line search along it
     /// (signed downhill), which runs on until φ′ turns positive — off the saddle. None where
     /// H is not indefinite after all or no step is found.
-    fn negative_curvature_step<B: Backend>(&mut self, b: &mut B, xh: &[f64], h: &[f64]) -> Option<super::line_search::Accepted> {
+    fn negative_curvature_step<B: Backend>(
+        &mut self,
+        b: &mut B,
+        xh: &[f64],
+        h: &[f64],
+    ) -> Option<super::line_search::Accepted> {
         let cert = crate::certificate::certify_with(b.model(), xh, h, &self.pattern, &mut self.factor).ok()?;
         self.s.stats.factorizations += 1;
         let mode = cert.negative_mode?;

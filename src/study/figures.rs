@@ -80,7 +80,8 @@ struct Points {
 pub fn draw(out: &Path) -> Result<FiguresReport, String> {
     let all = read_rows(out)?;
     let rows: Vec<&Row> = all.iter().filter(|r| r.get("state").and_then(Value::as_str) == Some("converged")).collect();
-    let mut rep = FiguresReport { cases_used: rows.len(), cases_left_out: all.len() - rows.len(), ..Default::default() };
+    let mut rep =
+        FiguresReport { cases_used: rows.len(), cases_left_out: all.len() - rows.len(), ..Default::default() };
     let dir = out.join(FIGURES_DIR);
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let h_over_r = |r: &Row| Some(num(r, "thickness")? / num(r, "radius")?);
@@ -163,7 +164,10 @@ pub fn draw(out: &Path) -> Result<FiguresReport, String> {
 
 /// The d-cone rows at deflection `eps` (to the 3 decimals of [`deflections`]).
 fn dcones_at<'a>(rows: &[&'a Row], eps: f64) -> Vec<&'a Row> {
-    rows.iter().copied().filter(|r| is_dcone(r) && num(r, "deflection").is_some_and(|d| (d - eps).abs() < 5e-4)).collect()
+    rows.iter()
+        .copied()
+        .filter(|r| is_dcone(r) && num(r, "deflection").is_some_and(|d| (d - eps).abs() < 5e-4))
+        .collect()
 }
 
 /// Write a chart as DIR/STEM.svg and .png and list it as drawn.
@@ -175,8 +179,12 @@ fn save(rep: &mut FiguresReport, dir: &Path, chart: &Chart, stem: &str) -> Resul
 
 /// The distinct deflections of the d-cone rows, to 3 decimals.
 fn deflections(rows: &[&Row]) -> Vec<f64> {
-    let mut v: Vec<f64> =
-        rows.iter().filter(|r| is_dcone(r)).filter_map(|r| num(r, "deflection")).map(|d| (d * 1e3).round() / 1e3).collect();
+    let mut v: Vec<f64> = rows
+        .iter()
+        .filter(|r| is_dcone(r))
+        .filter_map(|r| num(r, "deflection"))
+        .map(|d| (d * 1e3).round() / 1e3)
+        .collect();
     v.sort_by(f64::total_cmp);
     v.dedup();
     v
@@ -287,7 +295,10 @@ fn profiles(rep: &mut FiguresReport, out: &Path, dir: &Path, rows: &[&Row]) -> R
             profile.iter().filter(|p| (p[0] - rp).abs() <= 4.0 * b).map(|p| (p[0], p[1] / peak)).collect();
         let kind = if is_ccone(r) { "c-cone" } else { "d-cone" };
         let kappa = |r: &Row| {
-            Some(crate::config::bending_rigidity(num(r, "young")?, num(r, "poisson")?, num(r, "thickness")?) / num(r, "radius")?)
+            Some(
+                crate::config::bending_rigidity(num(r, "young")?, num(r, "poisson")?, num(r, "thickness")?)
+                    / num(r, "radius")?,
+            )
         };
         let f = num(r, "force").zip(kappa(r)).map(|(f, k)| format!(", F = {:.0} κ/R", f.abs() / k)).unwrap_or_default();
         let label = format!("{kind}, R/h = {:.0}{f}", num(r, "radius_over_thickness").unwrap_or(f64::NAN));
@@ -324,8 +335,12 @@ fn lifted_width(rep: &mut FiguresReport, dir: &Path, rows: &[&Row]) -> Result<()
     let w = crate::analysis::dcone_theory::solve().lifted_width().to_degrees();
     let n = chart.series.len();
     chart.series.push(
-        Series::new(format!("inextensible d-cone, small ε: {w:.1}°"), vec![(lo, w), (hi.max(lo * 1.01), w)], Style::Dashed)
-            .colored(n),
+        Series::new(
+            format!("inextensible d-cone, small ε: {w:.1}°"),
+            vec![(lo, w), (hi.max(lo * 1.01), w)],
+            Style::Dashed,
+        )
+        .colored(n),
     );
     save(rep, dir, &chart, "lifted_width_vs_thickness")
 }
@@ -356,16 +371,22 @@ fn force_laws(rep: &mut FiguresReport, dir: &Path, rows: &[&Row]) -> Result<(), 
             let grid: Vec<f64> = (0..=40).map(|k| xs[0] * (xs[xs.len() - 1] / xs[0]).powf(k as f64 / 40.0)).collect();
             let p = c.power_law;
             let l = c.log_law;
-            chart.series.push(Series::new(
-                format!("power law, exponent {:.3}", p.slope),
-                grid.iter().map(|x| (*x, (p.intercept + p.slope * x.ln()).exp())).collect(),
-                Style::Line,
-            ).colored(k));
-            chart.series.push(Series::new(
-                format!("{:.2} + {:.2} ln(R/h)", l.intercept, l.slope),
-                grid.iter().map(|x| (*x, l.intercept + l.slope * x.ln())).collect(),
-                Style::Dashed,
-            ).colored(k));
+            chart.series.push(
+                Series::new(
+                    format!("power law, exponent {:.3}", p.slope),
+                    grid.iter().map(|x| (*x, (p.intercept + p.slope * x.ln()).exp())).collect(),
+                    Style::Line,
+                )
+                .colored(k),
+            );
+            chart.series.push(
+                Series::new(
+                    format!("{:.2} + {:.2} ln(R/h)", l.intercept, l.slope),
+                    grid.iter().map(|x| (*x, l.intercept + l.slope * x.ln())).collect(),
+                    Style::Dashed,
+                )
+                .colored(k),
+            );
             rep.force_laws.push((label, c));
         }
     }

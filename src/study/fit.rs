@@ -18,7 +18,8 @@ pub struct Fit {
 
 /// The straight-line fit of the finite pairs; None with fewer than two distinct x.
 pub fn linear(x: &[f64], y: &[f64]) -> Option<Fit> {
-    let pts: Vec<(f64, f64)> = x.iter().zip(y).map(|(a, b)| (*a, *b)).filter(|(a, b)| a.is_finite() && b.is_finite()).collect();
+    let pts: Vec<(f64, f64)> =
+        x.iter().zip(y).map(|(a, b)| (*a, *b)).filter(|(a, b)| a.is_finite() && b.is_finite()).collect();
     let n = pts.len();
     if n < 2 {
         return None;

@@ -50,7 +50,8 @@ pub fn sweep(study: &Study, out: &Path, mode: Mode, resume: bool, quiet: bool) -
         }
         Mode::Slurm(opts) => match slurm::submit(study, out, &binary, &opts)? {
             Some(job_id) => {
-                let cases = study.cases.iter().filter(|c| !sweep::case_state(&sweep::case_path(out, c)).0.finished()).count();
+                let cases =
+                    study.cases.iter().filter(|c| !sweep::case_state(&sweep::case_path(out, c)).0.finished()).count();
                 Ok(Outcome::Submitted { out: out.to_path_buf(), job_id, cases })
             }
             None => finish(study, out, quiet),

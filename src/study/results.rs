@@ -87,7 +87,8 @@ pub fn collect(study: &Study, out: &Path) -> Result<(Vec<Row>, Tally), String> {
     write_csv(&out.join(RESULTS_CSV), &rows)?;
     let js: Vec<Value> = rows.iter().map(|r| Value::Object(r.iter().cloned().collect::<Map<_, _>>())).collect();
     let p = out.join(RESULTS_JSON);
-    write_atomic(&p, serde_json::to_string_pretty(&js).unwrap().as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
+    write_atomic(&p, serde_json::to_string_pretty(&js).unwrap().as_bytes())
+        .map_err(|e| format!("{}: {e}", p.display()))?;
     Ok((rows, tally))
 }
 
@@ -231,12 +232,12 @@ fn sector_values(dir: &Path, summary: &Value, k: usize) -> Result<SectorValues, 
     if let Some(v) = fresh(&cache) {
         return Ok(v);
     }
-    let cfg: SceneConfig = serde_json::from_value(summary["config"].clone()).map_err(|e| format!("summary.json config: {e}"))?;
+    let cfg: SceneConfig =
+        serde_json::from_value(summary["config"].clone()).map_err(|e| format!("summary.json config: {e}"))?;
     let scene = Scene::build(&cfg).map_err(|e| e.to_string())?;
     let x = crate::io::state::read_positions(&state, scene.resolved.n_points)?;
     let settings = RimSettings { sectors: k, ..Default::default() };
-    let (rep, _) =
-        report(&scene, &x, settings, summary["pushing_force"].as_f64(), summary["reaction_force"].as_f64())?;
+    let (rep, _) = report(&scene, &x, settings, summary["pushing_force"].as_f64(), summary["reaction_force"].as_f64())?;
     let v = SectorValues {
         sectors: rep.sector_ratios.len(),
         ratios: rep.sector_ratios,

@@ -103,15 +103,12 @@ pub fn submit(study: &Study, out: &Path, binary: &Path, opts: &SlurmOptions) -> 
     std::fs::create_dir_all(&dir).map_err(|e| err1(format!("{}: {e}", dir.display())))?;
     let path = dir.join(SCRIPT);
     write_atomic(&path, script.as_bytes()).map_err(|e| err1(format!("{}: {e}", path.display())))?;
-    let output = Command::new("sbatch")
-        .arg("--parsable")
-        .args(&opts.sbatch_args)
-        .arg(&path)
-        .output()
-        .map_err(|e| match e.kind() {
+    let output = Command::new("sbatch").arg("--parsable").args(&opts.sbatch_args).arg(&path).output().map_err(|e| {
+        match e.kind() {
             std::io::ErrorKind::NotFound => err1(HOW_TO_GET_SLURM.into()),
             _ => err1(format!("sbatch cannot be started: {e}")),
-        })?;
+        }
+    })?;
     if !output.status.success() {
         return Err(err1(format!(
             "sbatch refused {} ({}): {}",

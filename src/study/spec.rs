@@ -255,7 +255,9 @@ impl Study {
             let integer = lookup(&base, &scene_path(&fields[0])).is_some_and(|x| x.is_integer());
             let values = match (&v.values, &v.range) {
                 (Some(_), Some(_)) => return Err(err(&at("values"), "give `values` or `range`, not both".into())),
-                (None, None) => return Err(err(&at("values"), "missing: give `values = [...]` or `range = {...}`".into())),
+                (None, None) => {
+                    return Err(err(&at("values"), "missing: give `values = [...]` or `range = {...}`".into()))
+                }
                 (Some(list), None) => list.clone(),
                 (None, Some(_)) if fields.len() > 1 => {
                     return Err(err(&at("range"), "a range sets one field; give `values` as arrays for several".into()))
@@ -277,7 +279,9 @@ impl Study {
                 let parts: Vec<toml::Value> = match (fields.len(), value) {
                     (1, v) => vec![v.clone()],
                     (n, toml::Value::Array(a)) if a.len() == n => a.clone(),
-                    (n, v) => return Err(err(&here, format!("must be an array of {n} values, one per field (got {v})"))),
+                    (n, v) => {
+                        return Err(err(&here, format!("must be an array of {n} values, one per field (got {v})")))
+                    }
                 };
                 let group: Vec<Param> = fields
                     .iter()
@@ -395,7 +399,10 @@ fn combine(lists: &[Vec<Vec<Param>>], how: Combine) -> Result<Vec<Vec<Param>>, S
         Combine::Zip => {
             let n = lists[0].len();
             if let Some((i, l)) = lists.iter().enumerate().find(|(_, l)| l.len() != n) {
-                return Err(format!("\"zip\" needs lists of one length: vary[0] has {n} values, vary[{i}] has {}", l.len()));
+                return Err(format!(
+                    "\"zip\" needs lists of one length: vary[0] has {n} values, vary[{i}] has {}",
+                    l.len()
+                ));
             }
             Ok((0..n).map(|k| lists.iter().flat_map(|l| l[k].iter().cloned()).collect()).collect())
         }

@@ -67,7 +67,9 @@ pub fn case_state(dir: &Path) -> (CaseState, Option<String>) {
         return (state, js["stop_reason"].as_str().map(str::to_string));
     }
     match std::fs::read_to_string(dir.join(EXIT_STATUS_FILE)) {
-        Ok(code) => (CaseState::Failed, Some(format!("exit status {}: {}", code.trim(), last_line(&dir.join(RUN_LOG))))),
+        Ok(code) => {
+            (CaseState::Failed, Some(format!("exit status {}: {}", code.trim(), last_line(&dir.join(RUN_LOG)))))
+        }
         Err(_) => (CaseState::Pending, None),
     }
 }
@@ -164,8 +166,10 @@ pub fn read_study(out: &Path) -> Result<Study, SweepError> {
         code: 2,
         message: format!("{}: cannot be read ({e}): is {} the --out of a sweep?", sp.display(), out.display()),
     })?;
-    serde_json::from_str(&text)
-        .map_err(|e| SweepError { code: 2, message: format!("{}: not a study written by thinsheet: {e}", sp.display()) })
+    serde_json::from_str(&text).map_err(|e| SweepError {
+        code: 2,
+        message: format!("{}: not a study written by thinsheet: {e}", sp.display()),
+    })
 }
 
 /// The command that runs one case: `thinsheet run SCENE --out DIR --resume --quiet FLAGS`.
@@ -187,23 +191,24 @@ pub fn case_args(study: &Study, dir: &Path) -> Vec<String> {
 pub fn run_local(study: &Study, out: &Path, jobs: usize, binary: &Path, quiet: bool) -> Result<(), SweepError> {
     let todo: Vec<&Case> = study.cases.iter().filter(|c| !case_state(&case_path(out, c)).0.finished()).collect();
     let done = study.cases.len() - todo.len();
+    // No more workers than cases left: one case left to run gets all the cores.
+    let jobs = jobs.min(todo.len()).max(1);
     if !quiet {
         eprintln!(
-            "sweep {}: {} cases, {} finished already, {} to run, {} at a time",
+            "sweep {}: {} cases, {} finished already, {} to run, {jobs} at a time",
             study.name,
             study.cases.len(),
             done,
             todo.len(),
-            jobs.min(todo.len()).max(1)
         );
     }
     let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-    let threads = (cores / jobs.max(1)).max(1).to_string();
+    let threads = (cores / jobs).max(1).to_string();
     let queue = Mutex::new(todo.into_iter());
     let finished = Mutex::new(done);
     let failure: Mutex<Option<SweepError>> = Mutex::new(None);
     std::thread::scope(|s| {
-        for _ in 0..jobs.max(1) {
+        for _ in 0..jobs {
             s.spawn(|| loop {
                 let Some(case) = queue.lock().unwrap().next() else { break };
                 let dir = case_path(out, case);
