@@ -15,6 +15,10 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+fn json(p: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
 fn results(out: &Path) -> Vec<serde_json::Map<String, Value>> {
     serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap()
 }
@@ -228,4 +232,56 @@ fn bad_study_files_are_refused_before_any_case_runs() {
         );
         assert!(!out.exists(), "nothing is written for a refused study");
     }
+}
+
+#[test]
+fn continuation_starts_each_case_from_its_finished_neighbour() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("continued");
+    // Continuation in h along the first [[vary]]; the deflections are separate chains.
+    let file = study(
+        dir.path(),
+        "continued",
+        "continuation = \"previous\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [33, 50, 70]\n\
+         [[vary]]\nfield = \"loading.deflection\"\nvalues = [0.1, 0.12]\n\
+         [run]\nmethod = \"lbfgs\"\npreconditioner = \"gauss-newton\"\n",
+    );
+    let st = thinsheet()
+        .args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "2"])
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(0), "{}", String::from_utf8_lossy(&st.stderr));
+    let rows = results(&out);
+    let from: Vec<Option<&str>> = rows.iter().map(|r| r["started_from"].as_str()).collect();
+    assert_eq!(from[0], None);
+    assert_eq!(from[1], None);
+    assert_eq!(from[2], Some(rows[0]["dir"].as_str().unwrap()), "R/h = 50, ε = 0.10 continues from R/h = 33, ε = 0.10");
+    assert_eq!(from[5], Some(rows[3]["dir"].as_str().unwrap()), "R/h = 70, ε = 0.12 continues from R/h = 50, ε = 0.12");
+    // A continued case starts near its minimum: at the first recorded row (iteration 20) its
+    // max force is orders of magnitude below a cold start's, and it ends in the same minimum
+    // (measured: 1.7e-11 against 1.4e-6; 177 against 223 iterations at R/h = 50).
+    let case2 = out.join("cases").join(rows[2]["dir"].as_str().unwrap());
+    let cold = dir.path().join("cold");
+    let st = thinsheet()
+        .args(["run", case2.join("scene.toml").to_str().unwrap(), "--out", cold.to_str().unwrap()])
+        .args(["--quiet", "--method", "lbfgs", "--preconditioner", "gauss-newton", "--no-certify"])
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(0));
+    let first_force = |d: &Path| {
+        let csv = std::fs::read_to_string(d.join("convergence.csv")).unwrap();
+        csv.lines().nth(1).unwrap().split(',').nth(4).unwrap().parse::<f64>().unwrap()
+    };
+    assert!(first_force(&case2) < 1e-2 * first_force(&cold), "{} vs {}", first_force(&case2), first_force(&cold));
+    let cold_e = json(&cold.join("summary.json"))["energy_total"].as_f64().unwrap();
+    let e = rows[2]["energy_total"].as_f64().unwrap();
+    assert!((e - cold_e).abs() < 1e-9 * cold_e, "continued {e} vs cold {cold_e}");
+    assert!(rows.iter().all(|r| r["state"] == "converged" && r["stability"] == "minimum"));
+    // A job array cannot keep the order: refused.
+    let slurm = thinsheet()
+        .args(["sweep", file.to_str().unwrap(), "--out", dir.path().join("s").to_str().unwrap(), "--slurm"])
+        .output()
+        .unwrap();
+    assert_eq!(slurm.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&slurm.stderr).contains("field `continuation`"));
 }

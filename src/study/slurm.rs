@@ -98,6 +98,16 @@ pub const HOW_TO_GET_SLURM: &str = "sbatch was not found on PATH: run the sweep 
 /// Write the job script and submit it; returns the job id.
 pub fn submit(study: &Study, out: &Path, binary: &Path, opts: &SlurmOptions) -> Result<Option<String>, SweepError> {
     let err1 = |m: String| SweepError { code: 1, message: m };
+    if study.continuation == super::spec::Continuation::Previous {
+        return Err(SweepError {
+            code: 2,
+            message: format!(
+                "{}: field `continuation`: \"previous\" runs the cases in order, each from its \
+                 neighbour's state, which a job array does not; run this study locally or without continuation",
+                study.file
+            ),
+        });
+    }
     let Some((script, todo)) = job_script(study, out, binary, opts) else { return Ok(None) };
     let dir = out.join(SLURM_DIR);
     std::fs::create_dir_all(&dir).map_err(|e| err1(format!("{}: {e}", dir.display())))?;

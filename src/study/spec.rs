@@ -48,6 +48,21 @@ struct StudyFile {
     run: RunSettings,
     #[serde(default)]
     analysis: AnalysisSettings,
+    #[serde(default)]
+    continuation: Continuation,
+}
+
+/// Where a case starts.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Continuation {
+    /// From the scene's own initial state.
+    #[default]
+    None,
+    /// From the relaxed state of its neighbour along the first [[vary]] (the case before it
+    /// with every other parameter equal), when that one has finished on the same lattice:
+    /// continuation in h or F. Cases then run one at a time, in order.
+    Previous,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -208,6 +223,8 @@ pub struct Study {
     pub parameters: Vec<String>,
     pub run: RunSettings,
     pub analysis: AnalysisSettings,
+    #[serde(default)]
+    pub continuation: Continuation,
     pub cases: Vec<Case>,
 }
 
@@ -316,8 +333,25 @@ impl Study {
             parameters: names,
             run: spec.run,
             analysis: spec.analysis,
+            continuation: spec.continuation,
             cases,
         })
+    }
+}
+
+impl Study {
+    /// The case case `index` continues from under [`Continuation::Previous`]: the nearest
+    /// earlier case whose parameters other than the first [[vary]]'s are all equal and whose
+    /// lattice is the same (a state file only fits its own lattice).
+    pub fn neighbour(&self, index: usize) -> Option<&Case> {
+        if self.continuation != Continuation::Previous {
+            return None;
+        }
+        let first = self.parameters.first()?;
+        let case = &self.cases[index];
+        let others = |c: &Case| c.params.iter().filter(|p| p.name != *first).cloned().collect::<Vec<_>>();
+        let lattice = |c: &Case| c.scene.parse::<toml::Table>().ok().and_then(|t| t.get("lattice").cloned());
+        self.cases[..index].iter().rev().find(|c| others(c) == others(case) && lattice(c) == lattice(case))
     }
 }
 

@@ -16,7 +16,7 @@
 //! as finished once its summary.json exists; a killed sweep resumed with `--resume` skips
 //! those and continues the others from their checkpoints.
 
-use super::spec::{describe, Case, Study};
+use super::spec::{describe, Case, Continuation, Study};
 use crate::io::checkpoint::write_atomic;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -27,6 +27,8 @@ pub const STUDY_FILE: &str = "study.json";
 pub const CASES_DIR: &str = "cases";
 pub const EXIT_STATUS_FILE: &str = "exit_status";
 pub const RUN_LOG: &str = "run.log";
+/// Under continuation: the directory name of the case whose state this case started from.
+pub const STARTED_FROM: &str = "started_from";
 
 /// Where a case stands, read from its directory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -152,6 +154,9 @@ fn difference(old: &Study, new: &Study) -> Option<String> {
     if old.run != new.run {
         return Some("its [run] settings differ".into());
     }
+    if old.continuation != new.continuation {
+        return Some("its continuation differs".into());
+    }
     None
 }
 
@@ -191,8 +196,9 @@ pub fn case_args(study: &Study, dir: &Path) -> Vec<String> {
 pub fn run_local(study: &Study, out: &Path, jobs: usize, binary: &Path, quiet: bool) -> Result<(), SweepError> {
     let todo: Vec<&Case> = study.cases.iter().filter(|c| !case_state(&case_path(out, c)).0.finished()).collect();
     let done = study.cases.len() - todo.len();
-    // No more workers than cases left: one case left to run gets all the cores.
-    let jobs = jobs.min(todo.len()).max(1);
+    // No more workers than cases left: one case left to run gets all the cores. A case that
+    // continues from its neighbour waits for it: continuation runs one case at a time.
+    let jobs = if study.continuation == Continuation::Previous { 1 } else { jobs.min(todo.len()).max(1) };
     if !quiet {
         eprintln!(
             "sweep {}: {} cases, {} finished already, {} to run, {jobs} at a time",
@@ -212,7 +218,7 @@ pub fn run_local(study: &Study, out: &Path, jobs: usize, binary: &Path, quiet: b
             s.spawn(|| loop {
                 let Some(case) = queue.lock().unwrap().next() else { break };
                 let dir = case_path(out, case);
-                if let Err(e) = run_case(study, &dir, binary, &threads) {
+                if let Err(e) = run_case(study, out, case, binary, &threads) {
                     failure.lock().unwrap().get_or_insert(e);
                     break;
                 }
@@ -238,13 +244,33 @@ pub fn run_local(study: &Study, out: &Path, jobs: usize, binary: &Path, quiet: b
     }
 }
 
+/// Where case `case` starts under continuation: its neighbour's relaxed state, recorded in
+/// the case's STARTED_FROM file (the table's `started_from` column); None for a cold start.
+fn start_state(study: &Study, out: &Path, case: &Case) -> Result<Option<PathBuf>, SweepError> {
+    let Some(prev) = study.neighbour(case.index) else { return Ok(None) };
+    let dir = case_path(out, prev);
+    let state = dir.join("state.vtu");
+    let usable = matches!(case_state(&dir).0, CaseState::Converged | CaseState::Saddle | CaseState::NotConverged);
+    if !usable || !state.exists() {
+        return Ok(None);
+    }
+    let p = case_path(out, case).join(STARTED_FROM);
+    write_atomic(&p, format!("{}\n", prev.dir).as_bytes()).map_err(io_err(&p))?;
+    Ok(Some(state))
+}
+
 /// One case as a child process, its output appended to run.log, its exit status recorded.
-fn run_case(study: &Study, dir: &Path, binary: &Path, threads: &str) -> Result<(), SweepError> {
+fn run_case(study: &Study, out: &Path, case: &Case, binary: &Path, threads: &str) -> Result<(), SweepError> {
+    let dir = case_path(out, case);
+    let dir = dir.as_path();
     let log_path = dir.join(RUN_LOG);
     let log = std::fs::OpenOptions::new().create(true).append(true).open(&log_path).map_err(io_err(&log_path))?;
     let log2 = log.try_clone().map_err(io_err(&log_path))?;
     let mut cmd = Command::new(binary);
     cmd.args(case_args(study, dir)).stdin(Stdio::null()).stdout(log).stderr(log2);
+    if let Some(start) = start_state(study, out, case)? {
+        cmd.arg("--start").arg(start);
+    }
     if std::env::var_os("RAYON_NUM_THREADS").is_none() {
         cmd.env("RAYON_NUM_THREADS", threads);
     }
