@@ -14,7 +14,8 @@
 //! - lifted width: the angular width of the d-cone's region off the ring against h/R, beside
 //!   the classical inextensible d-cone's 139° (Cerda & Mahadevan).
 //!
-//! Error bars are the sector spread (standard deviation over `[analysis] sectors`).
+//! Error bars are the sector spread (standard deviation over `[analysis] sectors`) of the
+//! c-cones; a d-cone's spread is physics (it is not axisymmetric), so its points have none.
 
 use super::fit::{compare_laws, power_law, Fit, LawComparison};
 use super::results::read_rows;
@@ -94,7 +95,9 @@ pub fn draw(out: &Path) -> Result<FiguresReport, String> {
     let mut fig3 = Vec::new();
     for eps in deflections(&rows) {
         let sel = dcones_at(&rows, eps);
-        fig3.push(points(&format!("ε = {eps:.2}"), &sel, h_over_r, |r| num(r, "ratio"), "sector_ratio_std"));
+        // No error bars: a d-cone is not axisymmetric, and its sector spread is physics
+        // (sectors near the buckled region), not the uncertainty of the 5π/6 sector.
+        fig3.push(points(&format!("ε = {eps:.2}"), &sel, h_over_r, |r| num(r, "ratio"), ""));
     }
     let paper = |eps: f64| PAPER_FIG3_SLOPES.iter().find(|(e, _)| (e - eps).abs() < 5e-3).map(|p| p.1);
     figure(
@@ -115,7 +118,8 @@ pub fn draw(out: &Path) -> Result<FiguresReport, String> {
             .iter()
             .map(|(name, keep)| {
                 let sel: Vec<&Row> = rows.iter().copied().filter(|r| keep(r)).collect();
-                points(name, &sel, x, y, err)
+                // The sector spread is an uncertainty for axisymmetric c-cones only (fig. 3).
+                points(name, &sel, x, y, if *name == "c-cones" { err } else { "" })
             })
             .collect()
     };
