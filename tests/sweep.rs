@@ -19,6 +19,19 @@ fn json(p: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
 
+/// A case's scene run straight through with `thinsheet run` (no sweep, no kill, a cold
+/// start) into `out`; its summary.
+fn straight_run(case: &Path, out: &Path, flags: &[&str]) -> Value {
+    let st = thinsheet()
+        .args(["run", case.join("scene.toml").to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args(["--quiet", "--no-certify"])
+        .args(flags)
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(0), "{}", String::from_utf8_lossy(&st.stderr));
+    json(&out.join("summary.json"))
+}
+
 fn results(out: &Path) -> Vec<serde_json::Map<String, Value>> {
     serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap()
 }
@@ -171,14 +184,7 @@ fn a_sweep_killed_mid_case_resumes_to_the_results_of_an_uninterrupted_run() {
     assert_eq!(resumed.status.code(), Some(0), "{err}");
     assert!(err.contains("1 finished already, 1 to run"), "{err}");
     // The same case run straight through, without a sweep or a kill.
-    let straight = dir.path().join("straight");
-    let st = thinsheet()
-        .args(["run", case1.join("scene.toml").to_str().unwrap(), "--out", straight.to_str().unwrap()])
-        .args(["--quiet", "--method", "fire", "--no-certify"])
-        .output()
-        .unwrap();
-    assert_eq!(st.status.code(), Some(0));
-    let want: Value = serde_json::from_str(&std::fs::read_to_string(straight.join("summary.json")).unwrap()).unwrap();
+    let want = straight_run(&case1, &dir.path().join("straight"), &["--method", "fire"]);
     let rows = results(&out);
     assert_eq!(rows[1]["iterations"], want["iterations"], "resumed case: same iterations");
     assert_eq!(rows[1]["energy_total"], want["energy_total"], "resumed case: the same energy, bit for bit");
@@ -262,18 +268,13 @@ fn continuation_starts_each_case_from_its_finished_neighbour() {
     // (measured: 1.7e-11 against 1.4e-6; 177 against 223 iterations at R/h = 50).
     let case2 = out.join("cases").join(rows[2]["dir"].as_str().unwrap());
     let cold = dir.path().join("cold");
-    let st = thinsheet()
-        .args(["run", case2.join("scene.toml").to_str().unwrap(), "--out", cold.to_str().unwrap()])
-        .args(["--quiet", "--method", "lbfgs", "--preconditioner", "gauss-newton", "--no-certify"])
-        .output()
-        .unwrap();
-    assert_eq!(st.status.code(), Some(0));
+    let cold_summary = straight_run(&case2, &cold, &["--method", "lbfgs", "--preconditioner", "gauss-newton"]);
     let first_force = |d: &Path| {
         let csv = std::fs::read_to_string(d.join("convergence.csv")).unwrap();
         csv.lines().nth(1).unwrap().split(',').nth(4).unwrap().parse::<f64>().unwrap()
     };
     assert!(first_force(&case2) < 1e-2 * first_force(&cold), "{} vs {}", first_force(&case2), first_force(&cold));
-    let cold_e = json(&cold.join("summary.json"))["energy_total"].as_f64().unwrap();
+    let cold_e = cold_summary["energy_total"].as_f64().unwrap();
     let e = rows[2]["energy_total"].as_f64().unwrap();
     assert!((e - cold_e).abs() < 1e-9 * cold_e, "continued {e} vs cold {cold_e}");
     assert!(rows.iter().all(|r| r["state"] == "converged" && r["stability"] == "minimum"));
