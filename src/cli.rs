@@ -182,6 +182,45 @@ pub enum Command {
         #[arg(long, conflicts_with_all = ["collect", "slurm", "resume"])]
         dry_run: bool,
     },
+    /// Speed against accuracy: each solver configuration on each scene (default: a thick
+    /// and a thin d-cone and a c-cone), the error of energy, rim ratio, rim C_rr and b against
+    /// a reference along the run, charts with the Pareto front, a lattice-resolution series
+    /// and the stability map over R/h (DIR/frontier.json, README "Speed against accuracy").
+    Frontier {
+        /// Scene files (default: the shipped frontier set, embedded).
+        scenes: Vec<PathBuf>,
+        #[arg(long, default_value = "frontier")]
+        out: PathBuf,
+        /// Configurations METHOD[@BACKEND] (fire, cg, lbfgs, lbfgs-gn, newton; @cpu,
+        /// @gpu-f32, @gpu-f64); default every method on the CPU, plus the GPU set with --gpu.
+        #[arg(long, value_delimiter = ',')]
+        configs: Vec<String>,
+        /// Add the GPU configurations (FIRE f32/f64, L-BFGS f32, L-BFGS + Gauss–Newton f32/f64).
+        #[arg(long)]
+        gpu: bool,
+        #[arg(long)]
+        adapter: Option<String>,
+        /// Wall-clock limit of each configuration's run per scene (the reference: 4×).
+        #[arg(long, default_value_t = 120.0)]
+        max_seconds: f64,
+        /// Ring-count factors of the lattice series (the largest is the finest).
+        #[arg(long, value_delimiter = ',', default_values_t = vec![0.5, 0.71, 1.0, 1.41])]
+        lattice_levels: Vec<f64>,
+        #[arg(long)]
+        no_lattices: bool,
+        /// The stability map's scene (default: the embedded default d-cone) and thicknesses.
+        #[arg(long)]
+        map_scene: Option<PathBuf>,
+        #[arg(long, value_delimiter = ',', default_values_t = vec![33.0, 100.0, 300.0, 866.0, 3464.0])]
+        map_r_over_h: Vec<f64>,
+        /// Wall-clock limit of each map cell.
+        #[arg(long, default_value_t = 60.0)]
+        map_max_seconds: f64,
+        #[arg(long)]
+        no_map: bool,
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Draw the paper's figures 3–7 (and the d-cone force law) from a sweep's results table,
     /// with power-law fits and their standard errors (DIR/figures/, DIR/fits.json).
     Figures { dir: PathBuf },
@@ -574,6 +613,83 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 crate::analysis::rim::AnalyzeError::Input(m) => fail(EXIT_BAD_INPUT, m),
                 crate::analysis::rim::AnalyzeError::Failed(m) => fail(EXIT_ERROR, format!("analysis failed: {m}")),
             })?;
+            Ok(EXIT_OK)
+        }
+        Command::Frontier {
+            scenes,
+            out,
+            configs,
+            gpu,
+            adapter,
+            max_seconds,
+            lattice_levels,
+            no_lattices,
+            map_scene,
+            map_r_over_h,
+            map_max_seconds,
+            no_map,
+            quiet,
+        } => {
+            use crate::frontier::{configuration, Configuration, FrontierOptions};
+            let positive = |v: f64| v.is_finite() && v > 0.0;
+            if !positive(max_seconds) || !positive(map_max_seconds) {
+                return Err(fail(EXIT_BAD_INPUT, "--max-seconds, --map-max-seconds: must be finite and > 0"));
+            }
+            if lattice_levels.iter().chain(&map_r_over_h).any(|v| !positive(*v)) {
+                return Err(fail(
+                    EXIT_BAD_INPUT,
+                    "--lattice-levels, --map-r-over-h: every value must be finite and > 0",
+                ));
+            }
+            let names: Vec<String> = if configs.is_empty() {
+                let gpu_set: &[&str] = if gpu { configuration::GPU_SET } else { &[] };
+                configuration::CPU_SET.iter().chain(gpu_set).map(|s| s.to_string()).collect()
+            } else {
+                configs
+            };
+            let configurations = names
+                .iter()
+                .map(|n| Configuration::parse(n))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| fail(EXIT_BAD_INPUT, format!("--configs: {e}")))?;
+            let load = |p: &Path| -> Result<(String, SceneConfig), Failure> {
+                Ok((p.display().to_string(), SceneConfig::from_file(p)?))
+            };
+            let scenes = if scenes.is_empty() {
+                crate::frontier::DEFAULT_SCENES
+                    .iter()
+                    .map(|(n, t)| Ok((n.to_string(), SceneConfig::from_toml(t, n)?)))
+                    .collect::<Result<Vec<_>, Failure>>()?
+            } else {
+                scenes.iter().map(|p| load(p)).collect::<Result<Vec<_>, _>>()?
+            };
+            let map = if no_map {
+                None
+            } else {
+                let scene = match &map_scene {
+                    Some(p) => load(p)?,
+                    None => (crate::config::DEFAULT_SCENE_NAME.to_string(), SceneConfig::default_scene()),
+                };
+                Some(crate::frontier::map::MapOptions { scene, r_over_h: map_r_over_h, max_seconds: map_max_seconds })
+            };
+            let opts = FrontierOptions {
+                scenes,
+                configurations,
+                adapter,
+                out,
+                max_seconds,
+                lattice_levels: if no_lattices { Vec::new() } else { lattice_levels },
+                map,
+                quiet,
+            };
+            let rep = crate::frontier::frontier(&opts).map_err(|e| fail(EXIT_ERROR, e))?;
+            println!(
+                "frontier: {} scenes{}, {} files in {}",
+                rep.scenes.len(),
+                if rep.map.is_some() { " and the stability map" } else { "" },
+                rep.files.len(),
+                opts.out.display()
+            );
             Ok(EXIT_OK)
         }
         Command::Sweep {

@@ -43,6 +43,41 @@ pub struct RunOptions {
     /// times to step along a negative mode and re-minimize when it is a saddle.
     pub certify: bool,
     pub escapes: u32,
+    /// Watches the run between batches (frontier snapshots, `--stop-when`); its time is
+    /// kept out of the run's clock.
+    pub observer: Option<SharedObserver>,
+}
+
+/// What an [`Observer`] sees between batches of iterations.
+pub struct Observation<'a> {
+    pub iteration: u64,
+    pub evaluations: u64,
+    /// Wall seconds of the run so far, without the time spent observing.
+    pub seconds: f64,
+    pub energy: f64,
+    pub max_force: f64,
+    pub rms_force: f64,
+    /// Whether the run ends after this batch anyway (converged, failed, at a limit).
+    pub last: bool,
+    pub x: &'a [f64],
+}
+
+/// Watches a relaxation: `due` says whether the state after a batch (its iteration count
+/// and force norms) is worth downloading the positions for; `observe` sees them and may end
+/// the run, saying why ([`StopReason::Stable`]).
+pub trait Observer: Send {
+    fn due(&self, iteration: u64, max_force: f64, rms_force: f64) -> bool;
+    fn observe(&mut self, o: &Observation) -> Option<String>;
+}
+
+/// An observer shared between the caller (who reads what it gathered) and the run.
+#[derive(Clone)]
+pub struct SharedObserver(pub std::sync::Arc<std::sync::Mutex<dyn Observer>>);
+
+impl std::fmt::Debug for SharedObserver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("SharedObserver")
+    }
 }
 
 impl RunOptions {
@@ -71,6 +106,7 @@ impl RunOptions {
             write: true,
             certify: true,
             escapes: 0,
+            observer: None,
         }
     }
 }
@@ -358,6 +394,9 @@ pub enum StopReason {
     /// An output (a checkpoint, convergence.csv, state.vtu) could not be written; the run
     /// ends there with exit 1, its last written checkpoint intact.
     WriteFailed(String),
+    /// An observer found the observables it watches stable (`--stop-when`): stopped before
+    /// the force tolerance, on purpose.
+    Stable(String),
 }
 
 impl std::fmt::Display for StopReason {
@@ -371,6 +410,7 @@ impl std::fmt::Display for StopReason {
             StopReason::TimeLimit(s) => write!(f, "time limit {s} s reached"),
             StopReason::Diverged => f.write_str("diverged: the energy became non-finite (time step too large?)"),
             StopReason::Failed(why) | StopReason::WriteFailed(why) => f.write_str(why),
+            StopReason::Stable(why) => write!(f, "stopped: {why}"),
         }
     }
 }
@@ -389,6 +429,9 @@ struct RunBook {
     /// `elapsed` as the checkpoint this session resumed from recorded it.
     #[serde(skip)]
     elapsed_at_resume: f64,
+    /// Seconds this session spent in the observer (kept out of `elapsed`).
+    #[serde(skip)]
+    observing: f64,
 }
 
 pub fn run_with<B: Backend>(
@@ -441,6 +484,7 @@ pub fn run_with<B: Backend>(
         iteration_offset: 0,
         evaluation_offset: 0,
         elapsed_at_resume: 0.0,
+        observing: 0.0,
     };
     let mut resume = opts.resume;
     let t0 = Instant::now();
@@ -513,7 +557,7 @@ pub fn run_with<B: Backend>(
     } else {
         Status::NotConverged
     };
-    book.elapsed = book.elapsed_at_resume + t0.elapsed().as_secs_f64();
+    book.elapsed = book.elapsed_at_resume + t0.elapsed().as_secs_f64() - book.observing;
     let positions = b.download(m.x());
     let gradient = b.download(m.g());
     let rim = cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0);
@@ -623,7 +667,7 @@ fn relax<B: Backend>(
     ck_path: &Path,
 ) -> Result<(Progress, StopReason), RunError> {
     let sol = &scene.config.solver;
-    let secs = |book: &RunBook| book.elapsed_at_resume + t0.elapsed().as_secs_f64();
+    let secs = |book: &RunBook| book.elapsed_at_resume + t0.elapsed().as_secs_f64() - book.observing;
     let batch = m.batch();
     let it0 = m.iterations();
     let mut last_ck_iter = it0;
@@ -665,26 +709,30 @@ fn relax<B: Backend>(
                 opts.out.display()
             )));
         }
-        if !p.eval.energy.is_finite() {
-            return Ok((p, StopReason::Diverged));
-        }
-        if p.failed {
+        let stop = if !p.eval.energy.is_finite() {
+            Some(StopReason::Diverged)
+        } else if p.failed {
             let why = m
                 .failure()
                 .unwrap_or_else(|| "minimizer failed: no descent step found / persistent uphill motion".to_string());
-            return Ok((p, StopReason::Failed(why)));
-        }
-        if p.converged {
-            return Ok((p, StopReason::Converged { force_tol: sol.force_tol, rms_tol: sol.rms_tol }));
-        }
-        if it as usize >= sol.max_iters {
-            return Ok((p, StopReason::IterationLimit(sol.max_iters)));
-        }
-        if evals as usize >= sol.max_evals {
-            return Ok((p, StopReason::EvaluationLimit(sol.max_evals)));
-        }
-        if sol.max_seconds > 0.0 && secs(book) >= sol.max_seconds {
-            return Ok((p, StopReason::TimeLimit(sol.max_seconds)));
+            Some(StopReason::Failed(why))
+        } else if p.converged {
+            Some(StopReason::Converged { force_tol: sol.force_tol, rms_tol: sol.rms_tol })
+        } else if it as usize >= sol.max_iters {
+            Some(StopReason::IterationLimit(sol.max_iters))
+        } else if evals as usize >= sol.max_evals {
+            Some(StopReason::EvaluationLimit(sol.max_evals))
+        } else if sol.max_seconds > 0.0 && secs(book) >= sol.max_seconds {
+            Some(StopReason::TimeLimit(sol.max_seconds))
+        } else {
+            None
+        };
+        let seen = match &opts.observer {
+            Some(o) => observe(b, m, o, &row, stop.is_some(), book),
+            None => None,
+        };
+        if let Some(stop) = stop.or(seen.map(StopReason::Stable)) {
+            return Ok((p, stop));
         }
         let due_iter = sol.checkpoint_iters > 0 && m.iterations() - last_ck_iter >= sol.checkpoint_iters as u64;
         let due_time = last_ck_time.elapsed().as_secs_f64() >= sol.checkpoint_seconds;
@@ -700,6 +748,36 @@ fn relax<B: Backend>(
             last_ck_time = Instant::now();
         }
     }
+}
+
+/// Shows the observer the state after a batch when it asks for it (or the run ends); the
+/// download and the observer's own work are kept out of the run's clock.
+fn observe<B: Backend>(
+    b: &mut B,
+    m: &mut dyn Solver<B>,
+    observer: &SharedObserver,
+    row: &HistoryRow,
+    last: bool,
+    book: &mut RunBook,
+) -> Option<String> {
+    let mut o = observer.0.lock().unwrap_or_else(|e| e.into_inner());
+    if !(last || o.due(row.iteration, row.max_force, row.rms_force)) {
+        return None;
+    }
+    let t = Instant::now();
+    let x = b.download(m.x());
+    let seen = o.observe(&Observation {
+        iteration: row.iteration,
+        evaluations: row.evaluations,
+        seconds: row.seconds,
+        energy: row.energy,
+        max_force: row.max_force,
+        rms_force: row.rms_force,
+        last,
+        x: &x,
+    });
+    book.observing += t.elapsed().as_secs_f64();
+    seen
 }
 
 fn restore_checkpoint<B: Backend>(

@@ -21,6 +21,7 @@ const ROAD: &[(&str, u32)] = &[
     ("analysis", 9),
     ("bench", 10),
     ("study", 10),
+    ("frontier", 10),
     ("cli", 11),
 ];
 

@@ -152,8 +152,10 @@ impl NewtonState {
         // search, driven by the growing |φ′|, can begin.
         let slope0 = slope0.min(-f64::MIN_POSITIVE);
         let ls = LineSearch { c: 0.9, max_evals: 30 };
-        // The mode has max point norm 1: trials from 0.1 to 30 caps.
-        ls.search(b, self.x, self.d, self.xt, self.gt, slope0, 0.1 * self.max_move, 30.0 * self.max_move)
+        // The mode has max point norm 1: trials from 0.1 to 30 caps, never through the wall.
+        let wall = b.model().wall_step_limit(xh, &mode);
+        let alpha_max = (30.0 * self.max_move).min(wall);
+        ls.search(b, self.x, self.d, self.xt, self.gt, slope0, (0.1 * self.max_move).min(alpha_max), alpha_max)
     }
 }
 
@@ -225,8 +227,10 @@ impl<B: Backend> super::Solver<B> for NewtonState {
                     // A Gauss–Newton step overestimates the curvature along the directions
                     // that are softening, so let the line search stretch it further.
                     let reach = if gauss_newton { GN_REACH } else { 1.0 };
-                    let alpha_max = (reach * self.max_move / dmax).max(1.0);
-                    let alpha0 = 1.0f64.min(self.max_move / dmax);
+                    let dh = b.download(self.d);
+                    let wall = b.model().wall_step_limit(&xh, &dh);
+                    let alpha_max = (reach * self.max_move / dmax).max(1.0).min(wall);
+                    let alpha0 = 1.0f64.min(self.max_move / dmax).min(alpha_max);
                     if let Some(acc) = ls.search(b, self.x, self.d, self.xt, self.gt, slope0, alpha0, alpha_max) {
                         break Some((acc, m));
                     }

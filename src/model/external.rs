@@ -20,6 +20,13 @@ pub struct Wall {
 }
 
 impl Wall {
+    /// Distance s of a point from the rim circle.
+    #[inline]
+    pub fn distance(&self, x: V3) -> f64 {
+        let rho = (x[0] * x[0] + x[1] * x[1]).sqrt();
+        ((rho - self.radius).powi(2) + x[2] * x[2]).sqrt()
+    }
+
     /// Energy and gradient at one point. On the axis (ρ = 0) the radial direction is
     /// undefined; the wall's in-plane force there is C_p/R⁹-small and set to zero.
     #[inline]

@@ -121,6 +121,26 @@ impl Model {
         })
     }
 
+    /// The largest step length α along `d` at which no point of `x` moves more than half its
+    /// distance to the rim circle (∞ without a wall). Energies are evaluated only at a step's
+    /// ends, so a longer step can carry a point across the wall's r⁻⁸ core — through the
+    /// wire — to a state below the ring that is a minimum of the energy but not of the
+    /// problem (measured: Newton's stretched steps did so on the default d-cone at R/h = 300).
+    pub fn wall_step_limit(&self, x: &[f64], d: &[f64]) -> f64 {
+        let Some(w) = &self.wall else { return f64::INFINITY };
+        (0..self.n_points)
+            .map(|i| {
+                let p = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
+                let n = (d[3 * i].powi(2) + d[3 * i + 1].powi(2) + d[3 * i + 2].powi(2)).sqrt();
+                if n > 0.0 {
+                    0.5 * w.distance(p) / n
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     pub fn n_edges(&self) -> usize {
         self.edges.len()
     }

@@ -226,10 +226,15 @@ pub fn mean_spread(v: &[f64]) -> (f64, f64) {
 fn sector_values(dir: &Path, summary: &Value, k: usize) -> Result<SectorValues, String> {
     let state = dir.join("state.vtu");
     let cache = dir.join(SECTORS_FILE);
+    // A case kept without its state (a committed study keeps only the small files) uses
+    // its cache as it is.
     let fresh = |c: &Path| -> Option<SectorValues> {
-        let (tc, ts) = (std::fs::metadata(c).ok()?.modified().ok()?, std::fs::metadata(&state).ok()?.modified().ok()?);
         let v: SectorValues = serde_json::from_str(&std::fs::read_to_string(c).ok()?).ok()?;
-        (tc >= ts && v.sectors == k).then_some(v)
+        let newer = match std::fs::metadata(&state) {
+            Ok(ms) => std::fs::metadata(c).ok()?.modified().ok()? >= ms.modified().ok()?,
+            Err(_) => true,
+        };
+        (newer && v.sectors == k).then_some(v)
     };
     if let Some(v) = fresh(&cache) {
         return Ok(v);
