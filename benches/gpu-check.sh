@@ -4,7 +4,9 @@
 #   2. run tests/gpu_consistency.rs (GPU vs CPU, every shader variant, built-ins, limits);
 #   3. run benches/gpu.rs: evaluations/s and FIRE iterations/s for d-cones of ~10k, 68k,
 #      270k and 1M points in f32 and f64, beside the memory floor (bytes one evaluation must
-#      move ÷ memory bandwidth), written to one table file.
+#      move ÷ memory bandwidth), written to one table file;
+#   4. the speed/accuracy frontier of the thick d-cone with every configuration, the GPU
+#      ones included (thinsheet frontier --gpu; charts and runs.csv in target/gpu-frontier).
 #
 # Usage: benches/gpu-check.sh [BANDWIDTH_GBS] [OUT_FILE]
 #   BANDWIDTH_GBS  device memory bandwidth for the floor (default $THINSHEET_BANDWIDTH_GBS,
@@ -33,11 +35,13 @@ if [ -n "${THINSHEET_PREBUILT:-}" ]; then
   BENCH="$THINSHEET_PREBUILT/gpu_bench"
 else
   echo "== build (release)"
-  cargo build --release --test gpu_consistency --bench gpu 2>&1 | tail -n 3
+  cargo build --release --test gpu_consistency --bench gpu --bin thinsheet 2>&1 | tail -n 3
   pick() { ls -t target/release/deps/"$1"-* | grep -v '\.d$' | head -n 1; }
   CONSISTENCY="$(pick gpu_consistency)"
   BENCH="$(pick gpu)"
 fi
+THINSHEET="${THINSHEET_PREBUILT:+$THINSHEET_PREBUILT/thinsheet}"
+THINSHEET="${THINSHEET:-target/release/thinsheet}"
 echo "build done after $(( $(date +%s) - t0 )) s"
 
 echo "== tests/gpu_consistency.rs"
@@ -49,5 +53,9 @@ echo "consistency tests: exit status $status, done after $(( $(date +%s) - t0 ))
 
 echo "== benchmark ($POINTS, f32 and f64, floor at $BW GB/s)"
 "$BENCH" --bench --points "$POINTS" --precision f32,f64 --bandwidth "$BW" --budget "$BUDGET" --out "$OUT"
+echo "== frontier of the thick d-cone (every configuration, GPU ones included)"
+"$THINSHEET" frontier configs/dcone.toml --gpu --no-map --no-lattices --max-seconds 30 \
+  --out target/gpu-frontier --quiet || status=$?
+cat target/gpu-frontier/dcone/runs.csv || true
 echo "== done after $(( $(date +%s) - t0 )) s; table in $OUT"
 exit "$status"

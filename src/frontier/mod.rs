@@ -151,8 +151,9 @@ fn r_over_h(cfg: &SceneConfig) -> f64 {
 /// tolerance in the time given.
 pub fn reference(cfg: &SceneConfig, name: &str, max_seconds: f64) -> Result<Reference, String> {
     let tight = with_solver(cfg, REFERENCE_TIGHTENING, max_seconds);
-    let scene = build(&tight, name)?;
+    let scene = Arc::new(build(&tight, name)?);
     let scale = scene.resolved.force_scale;
+    let tol = (cfg.solver.force_tol * scale, cfg.solver.rms_tol * scale);
     let mut tries = Vec::new();
     let mut start = None;
     let mut elapsed = 0.0;
@@ -161,6 +162,9 @@ pub fn reference(cfg: &SceneConfig, name: &str, max_seconds: f64) -> Result<Refe
         let c = Configuration::parse(c)?;
         let mut o = RunOptions::new(PathBuf::new());
         (o.method, o.preconditioner, o.write, o.start) = (c.method, c.preconditioner, false, start.take());
+        // Where rounding stops it above the tight tolerance, it ends as long again past the
+        // default one (the trajectory's rule) instead of at the time limit.
+        o.observer = Some(SharedObserver(Arc::new(Mutex::new(Trajectory::new(scene.clone(), tol)))));
         let r = run(&scene, name, &o).map_err(|e| format!("{name}: reference run ({}): {e}", c.name()))?;
         elapsed += r.summary.wall_seconds;
         iterations += r.summary.iterations;
@@ -176,7 +180,7 @@ pub fn reference(cfg: &SceneConfig, name: &str, max_seconds: f64) -> Result<Refe
                 )
             } else {
                 format!(
-                    "{} (rounding stopped it above {:e}; meets the default tolerance)",
+                    "{} (rounding kept it from the tight tolerance, {:e} × the force scale in max and a tenth of it in RMS: it ran as long again past the default tolerance)",
                     tries.join(", then "),
                     cfg.solver.force_tol * REFERENCE_TIGHTENING
                 )
