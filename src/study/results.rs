@@ -192,6 +192,9 @@ fn ratio_of(a: &Value, b: &Value) -> Value {
 /// The multi-sector rim values of a case.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SectorValues {
+    /// The sectors asked for (the cache's key) and those the rim analysis used.
+    #[serde(default)]
+    pub asked: usize,
     pub sectors: usize,
     pub ratios: Vec<f64>,
     pub c_rr_rim: f64,
@@ -234,7 +237,7 @@ fn sector_values(dir: &Path, summary: &Value, k: usize) -> Result<SectorValues, 
             Ok(ms) => std::fs::metadata(c).ok()?.modified().ok()? >= ms.modified().ok()?,
             Err(_) => true,
         };
-        (newer && v.sectors == k).then_some(v)
+        (newer && v.asked == k).then_some(v)
     };
     if let Some(v) = fresh(&cache) {
         return Ok(v);
@@ -246,6 +249,7 @@ fn sector_values(dir: &Path, summary: &Value, k: usize) -> Result<SectorValues, 
     let settings = RimSettings { sectors: k, ..Default::default() };
     let (rep, _) = report(&scene, &x, settings, summary["pushing_force"].as_f64(), summary["reaction_force"].as_f64())?;
     let v = SectorValues {
+        asked: k,
         sectors: rep.sector_ratios.len(),
         ratios: rep.sector_ratios,
         c_rr_rim: rep.c_rr_rim,
