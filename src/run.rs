@@ -50,13 +50,9 @@ pub struct RunOptions {
 
 /// What an [`Observer`] sees between batches of iterations.
 pub struct Observation<'a> {
-    pub iteration: u64,
-    pub evaluations: u64,
-    /// Wall seconds of the run so far, without the time spent observing.
-    pub seconds: f64,
-    pub energy: f64,
-    pub max_force: f64,
-    pub rms_force: f64,
+    /// Counters, energy and force norms after the batch; its seconds exclude the time spent
+    /// observing.
+    pub row: HistoryRow,
     /// Whether the run ends after this batch anyway (converged, failed, at a limit).
     pub last: bool,
     pub x: &'a [f64],
@@ -766,16 +762,7 @@ fn observe<B: Backend>(
     }
     let t = Instant::now();
     let x = b.download(m.x());
-    let seen = o.observe(&Observation {
-        iteration: row.iteration,
-        evaluations: row.evaluations,
-        seconds: row.seconds,
-        energy: row.energy,
-        max_force: row.max_force,
-        rms_force: row.rms_force,
-        last,
-        x: &x,
-    });
+    let seen = o.observe(&Observation { row: *row, last, x: &x });
     book.observing += t.elapsed().as_secs_f64();
     seen
 }

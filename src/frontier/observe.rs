@@ -84,6 +84,7 @@ impl Observer for Trajectory {
     }
 
     fn observe(&mut self, o: &Observation) -> Option<String> {
+        let (o, x) = (&o.row, o.x);
         let scale = self.scene.resolved.force_scale;
         self.snapshots.push(Snapshot {
             iteration: o.iteration,
@@ -91,7 +92,7 @@ impl Observer for Trajectory {
             seconds: o.seconds,
             max_force: o.max_force / scale,
             rms_force: o.rms_force / scale,
-            observables: Observables::of(&self.scene, o.x, o.energy),
+            observables: Observables::of(&self.scene, x, o.energy),
         });
         self.next = (o.iteration + 1).max((o.iteration as f64 * GROWTH).ceil() as u64);
         if self.at_default_tol.is_none() && self.meets_tol(o.max_force, o.rms_force) {
