@@ -392,9 +392,14 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             opts.dt0 = dt0;
             opts.max_step = max_step;
             opts.certify = !no_certify;
-            opts.escapes = escape.unwrap_or(if opts.method == Method::Newton { 3 } else { 0 });
             // Before the lattice is built: a run that cannot fit is refused, not OOM-killed.
             let limit = memory_limit.unwrap_or_else(MemoryLimit::available);
+            if let Some(why) = crate::run::resolve_auto(&cfg, &mut opts, &limit) {
+                if !quiet {
+                    eprintln!("thinsheet run: {why}");
+                }
+            }
+            opts.escapes = escape.unwrap_or(if opts.method == Method::Newton { 3 } else { 0 });
             let memory = crate::run::fit_memory(&cfg, &mut opts, &limit).map_err(|e| fail(EXIT_ERROR, e))?;
             if !quiet {
                 eprintln!("thinsheet run: {memory}");
@@ -414,8 +419,8 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                     "thinsheet run: {name}: {} points, {} triangles, method {} ({} preconditioner), backend {:?}",
                     scene.resolved.n_points,
                     scene.resolved.n_triangles,
-                    method.name(),
-                    preconditioner.name(),
+                    opts.method.name(),
+                    opts.preconditioner.name(),
                     backend
                 );
             }

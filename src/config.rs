@@ -23,6 +23,9 @@ pub enum Method {
     Lbfgs,
     /// Newton's method on the exact Hessian (shifted sparse Cholesky, line search).
     Newton,
+    /// Chosen by the run from the frontier's measurements (`run::resolve_auto`): L-BFGS +
+    /// Gauss–Newton where its factor fits the memory, else L-BFGS.
+    Auto,
 }
 
 impl Method {
@@ -32,6 +35,7 @@ impl Method {
             Method::Cg => "cg",
             Method::Lbfgs => "lbfgs",
             Method::Newton => "newton",
+            Method::Auto => "auto",
         }
     }
 }
@@ -62,7 +66,7 @@ pub const DEFAULT_REFRESH_ITERS: u64 = 10;
 /// L-BFGS's initial inverse Hessian), checked for scene files and again after `run`'s flags
 /// have overridden them; each caller names the rule in its own vocabulary (field or flag).
 pub fn solver_pair_ok(method: Method, pre: PreconditionerKind) -> bool {
-    pre != PreconditionerKind::GaussNewton || method == Method::Lbfgs
+    pre != PreconditionerKind::GaussNewton || matches!(method, Method::Lbfgs | Method::Auto)
 }
 
 /// The bending rigidity κ = Yh³/(12(1−ν²)) (§II, after equation (2)): the one place it is

@@ -267,6 +267,29 @@ impl MemoryEstimate {
 /// would not fit is refused; where only the stability certificate's factor would not, the
 /// certificate is dropped, saying so (as it is when its own factor check fails later).
 /// Returns the line to print.
+/// `method = "auto"`, resolved by the frontier's measurements (README, "Speed against
+/// accuracy"): L-BFGS + Gauss–Newton was the fastest configuration to every accuracy on every
+/// measured scene, so it is the choice wherever the run's estimate with its factor fits
+/// `limit`; where it does not, L-BFGS with the diagonal preconditioner, the fastest method
+/// without a factor. Returns what was chosen and why; other methods pass unchanged.
+pub fn resolve_auto(cfg: &SceneConfig, opts: &mut RunOptions, limit: &MemoryLimit) -> Option<String> {
+    if opts.method != Method::Auto {
+        return None;
+    }
+    (opts.method, opts.preconditioner) = (Method::Lbfgs, PreconditionerKind::GaussNewton);
+    let mut lean = opts.clone();
+    lean.certify = false;
+    match MemoryEstimate::for_run(cfg, &lean).check(limit) {
+        Ok(_) => Some("method auto: lbfgs + gauss-newton (its factor fits the memory)".into()),
+        Err(e) => {
+            opts.preconditioner = PreconditionerKind::Diagonal;
+            Some(format!(
+                "method auto: lbfgs with the diagonal preconditioner — the Gauss–Newton factor does not fit ({e})"
+            ))
+        }
+    }
+}
+
 pub fn fit_memory(cfg: &SceneConfig, opts: &mut RunOptions, limit: &MemoryLimit) -> Result<String, String> {
     let est = MemoryEstimate::for_run(cfg, opts);
     match est.check(limit) {
@@ -438,6 +461,18 @@ pub fn run_with<B: Backend>(
 ) -> Result<RunResult, RunError> {
     let cfg = &scene.config;
     let sol = &cfg.solver;
+    let auto;
+    let opts = if opts.method == Method::Auto {
+        let mut o = opts.clone();
+        let why = resolve_auto(cfg, &mut o, &MemoryLimit::available());
+        if !o.quiet {
+            eprintln!("{}", why.unwrap_or_default());
+        }
+        auto = o;
+        &auto
+    } else {
+        opts
+    };
     // The backend was built from this scene's model; read the host copy, not the backend's.
     let model = &scene.model;
     let n = b.len();

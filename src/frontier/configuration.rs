@@ -33,6 +33,7 @@ const METHODS: &[(&str, Method, PreconditionerKind)] = &[
     ("lbfgs", Method::Lbfgs, PreconditionerKind::Diagonal),
     ("lbfgs-gn", Method::Lbfgs, PreconditionerKind::GaussNewton),
     ("newton", Method::Newton, PreconditionerKind::Diagonal),
+    ("auto", Method::Auto, PreconditionerKind::Diagonal),
 ];
 
 /// The CPU configurations every frontier runs: every method in f64.
