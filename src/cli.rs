@@ -99,6 +99,12 @@ pub enum Command {
         /// 500M, 8G); default: the memory available.
         #[arg(long)]
         memory_limit: Option<MemoryLimit>,
+        /// Stop once the energy and the rim ratio have each changed by less than TOL
+        /// (relative) over two successive log-spaced intervals (README, "Speed against
+        /// accuracy": in f64 the stopped state was within TOL of the converged one on every
+        /// measured run); the force tolerance still ends a run that gets there first.
+        #[arg(long, value_name = "TOL")]
+        stop_when_stable: Option<f64>,
     },
     /// Print the energy split and gradient norms of a scene's initial state or of a state file.
     Eval {
@@ -326,7 +332,11 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             escape,
             no_certify,
             memory_limit,
+            stop_when_stable,
         } => {
+            if stop_when_stable.is_some_and(|t| !(t.is_finite() && t > 0.0 && t < 1.0)) {
+                return Err(fail(EXIT_BAD_INPUT, "--stop-when-stable: must be a number in (0, 1)"));
+            }
             let (mut cfg, name) = load(config.as_deref())?;
             if let Some(n) = max_iters {
                 if n == 0 {
@@ -404,7 +414,14 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if !quiet {
                 eprintln!("thinsheet run: {memory}");
             }
-            let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
+            let scene = std::sync::Arc::new(Scene::build(&cfg).map_err(|e| e.in_file(&name))?);
+            if let Some(tol) = stop_when_stable {
+                if matches!(opts.backend, BackendChoice::Gpu { precision: Precision::F32, .. }) && !quiet {
+                    eprintln!("thinsheet run: warning: in f32 the measured frontier stopped this rule with errors above its tolerance (FIRE f32: rim ratio 4.6% off at 1e-2)");
+                }
+                let watch = crate::frontier::observe::StableStop::new(scene.clone(), tol);
+                opts.observer = Some(crate::run::SharedObserver(std::sync::Arc::new(std::sync::Mutex::new(watch))));
+            }
             if let Some(p) = &start {
                 opts.start = Some(
                     crate::io::state::read_positions(p, scene.resolved.n_points)
@@ -431,6 +448,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 name,
                 match s.status {
                     Status::Converged => "converged",
+                    Status::NotConverged if matches!(s.stop, crate::run::StopReason::Stable(_)) => "stopped (observables stable)",
                     Status::NotConverged => "NOT CONVERGED",
                     Status::Diverged => "DIVERGED",
                 },
@@ -480,6 +498,8 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             Ok(match status {
                 Status::Converged if saddle => EXIT_SADDLE,
                 Status::Converged => EXIT_OK,
+                // Stopped as asked (--stop-when-stable), not on a limit.
+                Status::NotConverged if matches!(res.summary.stop, crate::run::StopReason::Stable(_)) => EXIT_OK,
                 Status::NotConverged => EXIT_NOT_CONVERGED,
                 Status::Diverged => EXIT_DIVERGED,
             })

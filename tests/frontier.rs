@@ -183,3 +183,35 @@ fn auto_takes_gauss_newton_where_its_factor_fits_and_the_diagonal_where_it_does_
     let m = s["method"].as_str().unwrap();
     assert!(m.starts_with("lbfgs") && !m.contains("gauss"), "{m}");
 }
+
+/// `--stop-when-stable TOL` ends FIRE on the default d-cone before the force tolerance
+/// would, with exit 0 and stop kind "stable", and the state it stops at is within TOL of the
+/// converged one in energy and rim ratio (the rule's measured promise in f64).
+#[test]
+fn stop_when_stable_ends_early_within_its_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |out: &Path, extra: &[&str]| {
+        let st = Command::new(env!("CARGO_BIN_EXE_thinsheet"))
+            .args(["run", "--method", "fire", "--no-certify", "--quiet", "--out", out.to_str().unwrap()])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert_eq!(st.status.code(), Some(0), "{}", String::from_utf8_lossy(&st.stderr));
+        (json(&out.join("summary.json")), json(&out.join("rim.json")))
+    };
+    let (full, full_rim) = run(&dir.path().join("full"), &[]);
+    let (early, early_rim) = run(&dir.path().join("early"), &["--stop-when-stable", "1e-2"]);
+    assert_eq!(full["status"], "converged");
+    assert_eq!(early["stop"]["kind"], "stable", "{}", early["stop"]);
+    assert!(early["iterations"].as_u64() < full["iterations"].as_u64());
+    let rel = |a: &Value, b: &Value| (a.as_f64().unwrap() / b.as_f64().unwrap() - 1.0).abs();
+    assert!(rel(&early["energy_total"], &full["energy_total"]) < 1e-2);
+    assert!(rel(&early_rim["ratio"], &full_rim["ratio"]) < 1e-2);
+
+    let st = thinsheet()
+        .args(["run", "--stop-when-stable", "2", "--out", dir.path().join("bad").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("--stop-when-stable"));
+}

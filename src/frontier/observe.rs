@@ -103,3 +103,47 @@ impl Observer for Trajectory {
             .then(|| format!("the default tolerance was met at iteration {first}; ran as long again past it"))
     }
 }
+
+/// `run --stop-when-stable TOL`: ends a run once the energy and the rim ratio have each
+/// changed by less than TOL (relative) between successive snapshots twice in a row, the
+/// snapshots [`GROWTH`]× apart in iterations. Measured on the frontier's d-cones (README):
+/// in f64 every run it stopped was within TOL of the reference in both, up to half the
+/// iterations of the default tolerance for FIRE, CG and L-BFGS; in f32 it stopped with
+/// errors above TOL.
+pub struct StableStop {
+    scene: Arc<Scene>,
+    tol: f64,
+    next: u64,
+    last: Option<Observables>,
+    streak: u32,
+}
+
+impl StableStop {
+    pub fn new(scene: Arc<Scene>, tol: f64) -> StableStop {
+        StableStop { scene, tol, next: 0, last: None, streak: 0 }
+    }
+}
+
+impl Observer for StableStop {
+    fn due(&self, iteration: u64, _: f64, _: f64) -> bool {
+        iteration >= self.next
+    }
+
+    fn observe(&mut self, o: &Observation) -> Option<String> {
+        let now = Observables::of(&self.scene, o.x, o.row.energy);
+        self.next = (o.row.iteration + 1).max((o.row.iteration as f64 * GROWTH).ceil() as u64);
+        let change = self.last.map(|l| {
+            let rel = |a: f64, b: f64| ((a - b) / a).abs();
+            rel(now.energy, l.energy).max(rel(now.ratio, l.ratio))
+        });
+        self.last = Some(now);
+        // NaN (no rim ratio yet) is not stable.
+        self.streak = if change.is_some_and(|c| c < self.tol) { self.streak + 1 } else { 0 };
+        (self.streak >= 2).then(|| {
+            format!(
+                "energy and rim ratio changed by less than {:e} over two intervals (to iteration {})",
+                self.tol, o.row.iteration
+            )
+        })
+    }
+}
