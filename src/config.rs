@@ -330,7 +330,7 @@ fn default_fold_width() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverConfig {
-    /// Minimizer (the `run --method` flag overrides it); default FIRE.
+    /// Minimizer (the `run --method` flag overrides it); default "auto" (run::resolve_auto).
     #[serde(default)]
     pub method: Option<Method>,
     /// L-BFGS's preconditioner: "diagonal" (default) or "gauss-newton" (the factorized

@@ -78,10 +78,10 @@ impl std::fmt::Debug for SharedObserver {
 
 impl RunOptions {
     /// The defaults, with the method, preconditioner and refresh interval the scene's
-    /// `[solver]` table asks for (FIRE when it names none).
+    /// `[solver]` table asks for ("auto" when it names none).
     pub fn for_scene(out: PathBuf, solver: &crate::config::SolverConfig) -> RunOptions {
         let mut o = RunOptions::new(out);
-        o.method = solver.method.unwrap_or(Method::Fire);
+        o.method = solver.method.unwrap_or(Method::Auto);
         o.preconditioner = solver.preconditioner;
         o.refresh_iters = solver.refresh_iters as u64;
         o

@@ -120,7 +120,7 @@ fn the_cli_refuses_gauss_newton_without_lbfgs() {
     std::fs::write(&p, GOOD).unwrap();
     let out = dir.path().to_str().unwrap();
     for extra in [
-        vec!["--preconditioner", "gauss-newton"],
+        vec!["--method", "fire", "--preconditioner", "gauss-newton"],
         vec!["--method", "cg", "--preconditioner", "gauss-newton"],
         vec!["--refresh-iters", "0"],
     ] {

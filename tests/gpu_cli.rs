@@ -33,7 +33,10 @@ fn run_on_the_gpu_in_f64_reaches_the_cpu_answer() {
     let mut energies = Vec::new();
     for backend in ["cpu", "gpu"] {
         let out = dir.path().join(backend);
-        let o = common::run_command(&cfg, &out).args(["--backend", backend, "--precision", "f64"]).output().unwrap();
+        let o = common::run_command(&cfg, &out)
+            .args(["--method", "fire", "--backend", backend, "--precision", "f64"])
+            .output()
+            .unwrap();
         assert_eq!(o.status.code(), Some(0), "{backend}: {}", String::from_utf8_lossy(&o.stderr));
         let s: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

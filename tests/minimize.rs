@@ -128,7 +128,7 @@ fn an_absurd_time_step_is_reported_as_divergence_without_nan_outputs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
-    let o = run_command(&cfg, &out).args(["--dt0", "1e12", "--max-step", "1e12"]).output().unwrap();
+    let o = run_command(&cfg, &out).args(["--method", "fire", "--dt0", "1e12", "--max-step", "1e12"]).output().unwrap();
     assert_eq!(o.status.code(), Some(4), "{}", String::from_utf8_lossy(&o.stdout));
     assert!(String::from_utf8_lossy(&o.stdout).contains("DIVERGED"));
     for f in std::fs::read_dir(&out).unwrap() {

@@ -368,7 +368,10 @@ fn a_run_whose_estimated_memory_exceeds_the_limit_is_refused_before_it_builds_an
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
 
     // A generous limit runs, and summary.json has the estimate beside the measured peak.
-    let st = run_command(&cfg, &out).args(["--memory-limit", "8G", "--max-iters", "30"]).status().unwrap();
+    let st = run_command(&cfg, &out)
+        .args(["--method", "fire", "--memory-limit", "8G", "--max-iters", "30"])
+        .status()
+        .unwrap();
     assert_eq!(st.code(), Some(3));
     let js = summary(&out);
     let est = &js["memory_estimate"];
@@ -379,7 +382,10 @@ fn a_run_whose_estimated_memory_exceeds_the_limit_is_refused_before_it_builds_an
     assert_eq!(bytes("total_bytes"), bytes("lattice_model_bytes") + bytes("certificate_factor_bytes"));
     assert!(js["peak_memory_bytes"].as_u64().unwrap() > 0);
     // A limit that holds the relaxation but not the certificate's factor drops the certificate.
-    let st = run_command(&cfg, &out).args(["--memory-limit", "10M", "--max-iters", "30"]).status().unwrap();
+    let st = run_command(&cfg, &out)
+        .args(["--method", "fire", "--memory-limit", "10M", "--max-iters", "30"])
+        .status()
+        .unwrap();
     assert_eq!(st.code(), Some(3));
     let est = &summary(&out)["memory_estimate"];
     assert_eq!(est["certificate_factor_bytes"], 0, "{est}");
@@ -395,7 +401,10 @@ fn summary_json_records_whether_the_analysis_of_the_final_state_succeeded() {
     };
     // The default d-cone (1,261 points) analyzes, also when stopped on a limit.
     let ok = dir.path().join("ok");
-    let st = run_command(&configs.join("dcone.toml"), &ok).args(["--max-iters", "100"]).status().unwrap();
+    let st = run_command(&configs.join("dcone.toml"), &ok)
+        .args(["--method", "fire", "--max-iters", "100"])
+        .status()
+        .unwrap();
     assert_eq!(st.code(), Some(3));
     assert_eq!(analysis(&ok), ("ok".to_string(), None));
     assert!(ok.join("rim.json").exists() && ok.join("profile.csv").exists());
@@ -403,7 +412,7 @@ fn summary_json_records_whether_the_analysis_of_the_final_state_succeeded() {
     // relaxation's status (3), says why on the terminal, and records it.
     let coarse = dir.path().join("coarse");
     let cfg = write_scene(dir.path(), "coarse.toml", &dcone(6, 0.03, ""));
-    let o = run_command(&cfg, &coarse).args(["--max-iters", "60"]).output().unwrap();
+    let o = run_command(&cfg, &coarse).args(["--method", "fire", "--max-iters", "60"]).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(3), "{err}");
     let (status, reason) = analysis(&coarse);
@@ -414,7 +423,10 @@ fn summary_json_records_whether_the_analysis_of_the_final_state_succeeded() {
     assert!(!coarse.join("rim.json").exists());
     // A scene without a container has no rim to analyze.
     let plate = dir.path().join("plate");
-    let st = run_command(&configs.join("plate.toml"), &plate).args(["--max-iters", "20"]).status().unwrap();
+    let st = run_command(&configs.join("plate.toml"), &plate)
+        .args(["--method", "fire", "--max-iters", "20"])
+        .status()
+        .unwrap();
     assert_eq!(st.code(), Some(3));
     let (status, reason) = analysis(&plate);
     assert_eq!(status, "skipped");
@@ -426,7 +438,10 @@ fn analyze_exits_1_when_it_cannot_produce_the_observables_and_2_on_bad_input() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/dcone.toml");
-    assert_eq!(run_command(&cfg, &out).args(["--max-iters", "100"]).status().unwrap().code(), Some(3));
+    assert_eq!(
+        run_command(&cfg, &out).args(["--method", "fire", "--max-iters", "100"]).status().unwrap().code(),
+        Some(3)
+    );
     let analyze = |dir: &Path, args: &[&str]| {
         let o = thinsheet().arg("analyze").arg(dir).args(args).output().unwrap();
         (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())
