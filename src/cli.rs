@@ -409,6 +409,15 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                     eprintln!("thinsheet run: {why}");
                 }
             }
+            if dt0.is_some() && opts.method != Method::Fire {
+                return Err(fail(
+                    EXIT_BAD_INPUT,
+                    format!(
+                        "--dt0 is FIRE's initial time step, but the method is {}: pass --method fire",
+                        opts.method.name()
+                    ),
+                ));
+            }
             opts.escapes = escape.unwrap_or(if opts.method == Method::Newton { 3 } else { 0 });
             let memory = crate::run::fit_memory(&cfg, &mut opts, &limit).map_err(|e| fail(EXIT_ERROR, e))?;
             if !quiet {

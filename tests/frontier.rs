@@ -215,3 +215,15 @@ fn stop_when_stable_ends_early_within_its_tolerance() {
     assert_eq!(st.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&st.stderr).contains("--stop-when-stable"));
 }
+
+/// With `auto` the default, `--dt0` (FIRE's time step) would be ignored without a word:
+/// it is refused unless the method is FIRE.
+#[test]
+fn dt0_without_fire_is_refused_not_ignored() {
+    let dir = tempfile::tempdir().unwrap();
+    let st =
+        thinsheet().args(["run", "--dt0", "0.1", "--out", dir.path().join("o").to_str().unwrap()]).output().unwrap();
+    assert_eq!(st.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert!(err.contains("--dt0") && err.contains("--method fire"), "{err}");
+}
