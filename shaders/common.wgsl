@@ -2,6 +2,7 @@
 //     alias real = f32|f64;   // storage and arithmetic type of the kernel
 //     alias acc  = f32|f64;   // accumulation type of reductions and FIRE scalars
 //     const REAL_MAX / ACC_MAX
+//     const U_*, R_*, P_*     // slots shared with Rust, from its tables (kernels::header)
 // and then this file, then the kernel's own source (see src/backend/gpu/kernels.rs).
 // f64 needs no `enable` directive in naga's WGSL: the SHADER_F64 device feature alone
 // allows the type.
@@ -13,6 +14,24 @@
 
 const WG: u32 = 256u;
 const NONE: u32 = 0xffffffffu;
+
+// Anchored positions. A vector of positions holds u = x − X, where the anchor X (f32
+// values, chosen and moved by the host: src/backend/gpu/anchor.rs) is kept apart. Nearby
+// points then differ by E + δ, E the anchor's edge vector and δ = u_q − u_p both small
+// against |x|, so f32 loses rounding of |δ| and |E|, not of |x| (the f32 floor of issue 11).
+// `eref` holds, for E edges: ℓ₀ of every edge, then |E(p→q)|² − ℓ₀², then E(p→q), E(p→a),
+// E(p→b) (9 reals per edge); `anchor` holds per point X, Y, Z and X² + Y² − R² of the rim
+// wall (host f64, then rounded). Without an anchor (f64: dims.anchored = 0) the kernels read
+// only ℓ₀ and compute what the CPU computes, operation for operation.
+fn eref_l0(e: u32) -> u32 {
+    return e;
+}
+fn eref_q(e: u32) -> u32 {
+    return dims.n_edges + e;
+}
+fn eref_vec(e: u32, k: u32) -> u32 {
+    return 2u * dims.n_edges + 9u * e + 3u * k;
+}
 
 // Uniform block of sizes and offsets (layout mirrored by `Dims` in layout.rs).
 struct Dims {
@@ -29,7 +48,7 @@ struct Dims {
     n_wg_tri: u32,   // workgroups dispatched over triangles (= partials written)
     n_wg_pts: u32,   // workgroups dispatched over points
     n_free: u32,
-    pad0: u32,
+    anchored: u32,   // positions are anchored (f32): the wall takes its gap from the anchor
     pad1: u32,
     pad2: u32,
 }
@@ -40,56 +59,11 @@ struct Fire {
     u: array<u32, 16>,
     r: array<acc, 32>,
 }
-const U_ACTIVE: u32 = 0u;    // 0: every kernel of the batch is a no-op
-const U_UPHILL: u32 = 1u;    // this iteration: half step back and v = 0
-const U_MIX: u32 = 2u;       // this iteration: mix v with the force direction
-const U_CONV: u32 = 3u;
-const U_FAILED: u32 = 4u;
-const U_NPOS: u32 = 5u;
-const U_NNEG: u32 = 6u;
-const U_STEPS: u32 = 7u;     // iterations done in this batch
-const U_ITER_LO: u32 = 8u;   // FireScalars::iteration (u64)
-const U_ITER_HI: u32 = 9u;
-const U_COUNT: u32 = 10u;    // the next evaluation counts as an iteration
-const U_NDELAY: u32 = 11u;
-const U_NNEGMAX: u32 = 12u;
+// Its slots U_* (u32) and R_* (accumulators) are constants generated from the Rust table
+// fire::CTRL_INDICES and prepended with the type header (kernels::header).
 
-const R_DT: u32 = 0u;
-const R_ALPHA: u32 = 1u;
-const R_FMAX: u32 = 2u;
-const R_FRMS: u32 = 3u;
-const R_GN: u32 = 4u;
-const R_MIXA: u32 = 5u;
-const R_MIXB: u32 = 6u;
-const R_ES: u32 = 7u;        // energy terms: stretching, bending mean, bending gauss,
-const R_EM: u32 = 8u;        // rim, push, then the reaction
-const R_EG: u32 = 9u;
-const R_ER: u32 = 10u;
-const R_EP: u32 = 11u;
-const R_REACT: u32 = 12u;
-const R_DT0: u32 = 13u;
-const R_DTMAXF: u32 = 14u;
-const R_DTMINF: u32 = 15u;
-const R_FINC: u32 = 16u;
-const R_FDEC: u32 = 17u;
-const R_ALPHA0: u32 = 18u;
-const R_FALPHA: u32 = 19u;
-const R_TOLMAX: u32 = 20u;
-const R_TOLRMS: u32 = 21u;
-const R_NF: u32 = 22u;       // max(number of free points, 1)
-const R_VN: u32 = 23u;
-const R_POWER: u32 = 24u;
-
-// Material and external parameters (prm buffer, type real; layout in layout.rs).
-const P_STRETCH: u32 = 0u;
-const P_POISSON: u32 = 1u;
-const P_KAPPA: u32 = 2u;
-const P_KAPPAG: u32 = 3u;
-const P_WALL_R: u32 = 4u;
-const P_WALL_CP: u32 = 5u;
-const P_PUSH_F: u32 = 6u;
-const P_PUSH_XI: u32 = 7u;
-const P_PUSH_OFF: u32 = 8u;
+// Material and external parameters: the prm buffer (type real), slots P_* generated from
+// layout::PRM_INDICES.
 
 // Invocation index on a 2-D grid of workgroups (more than 65535 workgroups are laid out
 // as rows of nwg.x).

@@ -1,19 +1,32 @@
 // Pass 1, one invocation per edge (mirrors pass 1 of src/backend/cpu_eval.rs):
 // strain measure Δ = (ℓ² − ℓ₀²)/(2ℓ₀), hinge angle θ and ∂θ/∂(x_p, x_q, x_a, x_b).
-// Edge vectors are differences of positions taken here, so f32 loses no more than the
-// rounding of the positions themselves (no large intermediate is cancelled).
+//
+// Positions are an anchor plus the stored vector: x = X + u (common.wgsl, "anchored
+// positions"). Edge vectors are the anchor's edge vector plus the difference of the u's,
+// e = E + δ, and the strain is taken without cancelling large terms:
+//     ℓ² − ℓ₀² = (|E|² − ℓ₀²) + 2E·δ + δ·δ,
+// with |E|² − ℓ₀² computed by the host in f64. With a zero anchor (f64) this is the CPU's
+// (ℓ² − ℓ₀²)/(2ℓ₀) operation for operation.
 
 @group(0) @binding(0) var<uniform> dims: Dims;
 @group(0) @binding(1) var<storage, read> ctrl: Fire;
 @group(0) @binding(2) var<storage, read> x: array<real>;
 @group(0) @binding(3) var<storage, read> edge_pts: array<vec4<u32>>;   // p, q, a, b
-@group(0) @binding(4) var<storage, read> rest: array<real>;
+@group(0) @binding(4) var<storage, read> eref: array<real>;           // EREF reals per edge
 @group(0) @binding(5) var<storage, read_write> edge_val: array<real>;  // Δ, θ per edge
 @group(0) @binding(6) var<storage, read_write> dth: array<real>;       // 12 per edge
 
 fn pt(v: u32) -> vec3<real> {
     let i = 3u * v;
     return vec3<real>(x[i], x[i + 1u], x[i + 2u]);
+}
+// The anchor's edge vector k of edge e (0: p→q, 1: p→a, 2: p→b); zero without an anchor.
+fn ref_vec(e: u32, k: u32) -> vec3<real> {
+    if dims.anchored == 0u {
+        return vec3<real>(real(0.0));
+    }
+    let i = eref_vec(e, k);
+    return vec3<real>(eref[i], eref[i + 1u], eref[i + 2u]);
 }
 
 @compute @workgroup_size(256)
@@ -23,12 +36,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
         return;
     }
     let ed = edge_pts[e];
-    let xp = pt(ed.x);
-    let xq = pt(ed.y);
-    let l0 = rest[e];
-    let ev = xq - xp;
-    let l2 = dot3(ev, ev);
-    edge_val[2u * e] = (l2 - l0 * l0) / (real(2.0) * l0);
+    let up = pt(ed.x);
+    let d = pt(ed.y) - up;
+    let ref_e = ref_vec(e, 0u);
+    let ev = ref_e + d;
+    let l0 = eref[eref_l0(e)];
+    var q = -(l0 * l0);
+    if dims.anchored != 0u {
+        q = eref[eref_q(e)];
+    }
+    edge_val[2u * e] = ((q + real(2.0) * dot3(ref_e, d)) + dot3(d, d)) / (real(2.0) * l0);
 
     var theta = real(0.0);
     var g: array<vec3<real>, 4>;
@@ -38,10 +55,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     g[3] = g[0];
     if ed.w != NONE {
         // geometry::hinge_angle, operation for operation.
-        let xa = pt(ed.z);
-        let xb = pt(ed.w);
-        let n1 = cross3(ev, xa - xp);
-        let n2 = cross3(xb - xp, ev);
+        let ea = ref_vec(e, 1u) + (pt(ed.z) - up);   // x_a − x_p
+        let eb = ref_vec(e, 2u) + (pt(ed.w) - up);   // x_b − x_p
+        let n1 = cross3(ev, ea);
+        let n2 = cross3(eb, ev);
         let le2 = dot3(ev, ev);
         let le = sqrt(le2);
         let n1n = dot3(n1, n1);
@@ -51,8 +68,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
         theta = atan2r(sin_part, cos_part);
         let ua = n1 * (le / n1n);
         let ub = n2 * (le / n2n);
-        let aa = dot3(xa - xp, ev) / le2;
-        let ab = dot3(xb - xp, ev) / le2;
+        let aa = dot3(ea, ev) / le2;
+        let ab = dot3(eb, ev) / le2;
         g[0] = -(real(1.0) - aa) * ua - (real(1.0) - ab) * ub;
         g[1] = -aa * ua - ab * ub;
         g[2] = ua;

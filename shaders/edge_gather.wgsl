@@ -10,7 +10,7 @@
 @group(0) @binding(1) var<storage, read> ctrl: Fire;
 @group(0) @binding(2) var<storage, read> x: array<real>;
 @group(0) @binding(3) var<storage, read> edge_pts: array<vec4<u32>>;
-@group(0) @binding(4) var<storage, read> rest: array<real>;
+@group(0) @binding(4) var<storage, read> eref: array<real>;
 @group(0) @binding(5) var<storage, read> edge_slots: array<vec2<u32>>;  // 6t + k, or NONE
 @group(0) @binding(6) var<storage, read> tri_grad: array<real>;
 @group(0) @binding(7) var<storage, read_write> dth: array<real>;
@@ -39,9 +39,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     }
     let ed = edge_pts[e];
     let w = select(real(0.0), gt, ed.w != NONE);
-    // geometry::edge_strain: ∂Δ/∂x_q = (x_q − x_p)/ℓ₀.
-    let ev = pt(ed.y) - pt(ed.x);
-    let dq = ev * (real(1.0) / rest[e]);
+    // geometry::edge_strain: ∂Δ/∂x_q = (x_q − x_p)/ℓ₀, the edge vector anchored as in pass 1.
+    var ev = pt(ed.y) - pt(ed.x);
+    if dims.anchored != 0u {
+        let o = eref_vec(e, 0u);
+        ev = vec3<real>(eref[o], eref[o + 1u], eref[o + 2u]) + ev;
+    }
+    let dq = ev * (real(1.0) / eref[eref_l0(e)]);
     let base = 12u * e;
     for (var r = 0u; r < 4u; r = r + 1u) {
         let o = base + 3u * r;

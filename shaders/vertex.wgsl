@@ -3,6 +3,8 @@
 // add the rim wall and the push, record the centre's z reaction before masking, zero held
 // points, and write per-workgroup partial sums of the wall energy. The last two entries
 // of `rpart` (after n_wg_pts partials) receive the push energy and the reaction.
+// The wall and the push see absolute positions, anchor + u; with anchored positions the
+// wall's radial gap ρ − R comes from the anchor's (model::external::Wall::gap_from_anchor).
 
 @group(0) @binding(0) var<uniform> dims: Dims;
 @group(0) @binding(1) var<storage, read> ctrl: Fire;
@@ -12,6 +14,7 @@
 @group(0) @binding(5) var<storage, read> dth: array<real>;
 @group(0) @binding(6) var<storage, read_write> g: array<real>;
 @group(0) @binding(7) var<storage, read_write> rpart: array<acc>;
+@group(0) @binding(8) var<storage, read> anchor: array<real>;
 
 @compute @workgroup_size(256)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
@@ -33,11 +36,22 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
             let o = 12u * (ent >> 2u) + 3u * (ent & 3u);
             s = s + vec3<real>(dth[o], dth[o + 1u], dth[o + 2u]);
         }
-        let p = vec3<real>(x[3u * v], x[3u * v + 1u], x[3u * v + 2u]);
+        let i = 3u * v;
+        let ia = 4u * v;
+        var ap = vec3<real>(real(0.0));
+        if dims.anchored != 0u {
+            ap = vec3<real>(anchor[ia], anchor[ia + 1u], anchor[ia + 2u]);
+        }
+        let up = vec3<real>(x[i], x[i + 1u], x[i + 2u]);
+        let p = ap + up;
         if dims.wall_on != 0u {
             // Wall::point
             let rho = sqrt(p.x * p.x + p.y * p.y);
-            let dr = rho - prm[P_WALL_R];
+            var dr = rho - prm[P_WALL_R];
+            if dims.anchored != 0u {
+                dr = ((anchor[ia + 3u] + real(2.0) * (ap.x * up.x + ap.y * up.y)) + (up.x * up.x + up.y * up.y))
+                    / (rho + prm[P_WALL_R]);
+            }
             let s2 = dr * dr + p.z * p.z;
             let s4 = s2 * s2;
             let u = prm[P_WALL_CP] / (s4 * s4);

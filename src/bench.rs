@@ -20,7 +20,7 @@ pub fn dcone_scene(rings: usize, thickness: f64) -> Scene {
 pub fn cpu_evals_per_second(scene: &Scene, seconds: f64) -> f64 {
     let mut b = CpuBackend::new(scene.model.clone());
     let (x, g) = (b.alloc(), b.alloc());
-    b.upload(x, &scene.initial);
+    b.upload_positions(x, &scene.initial);
     b.evaluate(x, g);
     let t = Instant::now();
     let mut n = 0;

@@ -34,6 +34,14 @@ pub enum BackendKind {
     Gpu,
 }
 
+/// `run --precision`: the GPU's precision, or `auto` (run::resolve_precision).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum PrecisionArg {
+    Auto,
+    F32,
+    F64,
+}
+
 #[derive(Subcommand)]
 pub enum Command {
     /// Relax a scene to equilibrium and write state.vtu, summary.json, convergence.csv.
@@ -57,8 +65,10 @@ pub enum Command {
         /// GPU adapter name (substring); also WGPU_ADAPTER_NAME.
         #[arg(long)]
         adapter: Option<String>,
-        #[arg(long, value_enum, default_value = "f64")]
-        precision: Precision,
+        /// GPU precision; auto: f64 where the adapter has it unless the tolerance is far above
+        /// f32's floor at the scene's thickness (run::resolve_precision).
+        #[arg(long, value_enum, default_value = "auto")]
+        precision: PrecisionArg,
         /// Override solver.max_iters.
         #[arg(long)]
         max_iters: Option<usize>,
@@ -395,7 +405,22 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             }
             opts.backend = match backend {
                 BackendKind::Cpu => BackendChoice::Cpu,
-                BackendKind::Gpu => BackendChoice::Gpu { adapter, precision },
+                BackendKind::Gpu => {
+                    let precision = match precision {
+                        PrecisionArg::F32 => Precision::F32,
+                        PrecisionArg::F64 => Precision::F64,
+                        PrecisionArg::Auto => {
+                            let has_f64 = crate::backend::gpu::adapter::has_f64(&adapter)
+                                .map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
+                            let (p, why) = crate::run::resolve_precision(&cfg, has_f64);
+                            if !quiet {
+                                eprintln!("thinsheet run: {why}");
+                            }
+                            p
+                        }
+                    };
+                    BackendChoice::Gpu { adapter, precision, absolute_f32: false }
+                }
             };
             opts.resume = resume;
             opts.quiet = quiet;
@@ -425,9 +450,6 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             }
             let scene = std::sync::Arc::new(Scene::build(&cfg).map_err(|e| e.in_file(&name))?);
             if let Some(tol) = stop_when_stable {
-                if matches!(opts.backend, BackendChoice::Gpu { precision: Precision::F32, .. }) && !quiet {
-                    eprintln!("thinsheet run: warning: in f32 the measured frontier stopped this rule with errors above its tolerance (FIRE f32: rim ratio 4.6% off at 1e-2)");
-                }
                 let watch = crate::frontier::observe::StableStop::new(scene.clone(), tol);
                 opts.observer = Some(crate::run::SharedObserver(std::sync::Arc::new(std::sync::Mutex::new(watch))));
             }

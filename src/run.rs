@@ -19,7 +19,12 @@ pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
 #[derive(Debug, Clone)]
 pub enum BackendChoice {
     Cpu,
-    Gpu { adapter: Option<String>, precision: crate::backend::Precision },
+    /// `absolute_f32`: f32 positions stored as they are, not anchored (for comparison).
+    Gpu {
+        adapter: Option<String>,
+        precision: crate::backend::Precision,
+        absolute_f32: bool,
+    },
 }
 
 #[derive(Debug, Clone)]
@@ -290,6 +295,45 @@ pub fn resolve_auto(cfg: &SceneConfig, opts: &mut RunOptions, limit: &MemoryLimi
     }
 }
 
+/// The f32 floor of the GPU's anchored f32 evaluation: the smallest max force (× the
+/// scene's force scale) f32 holds at a relaxed d-cone, ≈ F32_FLOOR_AT_33·(R/h / 33)^F32_FLOOR_POWER,
+/// fitted to the stability map's "held" runs (docs/frontier/f32-floor.csv: L-BFGS + Gauss–Newton
+/// and FIRE restarted at the f64 reference, R/h = 33 … 3464, lavapipe).
+pub const F32_FLOOR_AT_33: f64 = 4e-6;
+pub const F32_FLOOR_POWER: f64 = 1.0;
+/// f32 is chosen only where the asked tolerance is this many times above its floor.
+const F32_MARGIN: f64 = 10.0;
+
+pub fn f32_floor(r_over_h: f64) -> f64 {
+    F32_FLOOR_AT_33 * (r_over_h / 33.0).powf(F32_FLOOR_POWER)
+}
+
+/// `--precision auto` on the GPU: f64 where the adapter has it, unless the asked max-force
+/// tolerance is well above the f32 floor at the scene's thickness (then f32, the full-rate
+/// precision of most GPUs); f32 where the adapter has no f64 (Metal), with a warning when
+/// the tolerance is below the floor. Returns the choice and why.
+pub fn resolve_precision(cfg: &SceneConfig, has_f64: bool) -> (crate::backend::Precision, String) {
+    use crate::backend::Precision;
+    let r_over_h = cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0) / cfg.material.thickness;
+    let floor = f32_floor(r_over_h);
+    let tol = cfg.solver.force_tol;
+    let enough = tol >= F32_MARGIN * floor;
+    match (has_f64, enough) {
+        (_, true) => (
+            Precision::F32,
+            format!("precision auto: f32 (the tolerance {tol:.1e} is above {F32_MARGIN}× the f32 floor {floor:.1e} at R/h = {r_over_h:.0})"),
+        ),
+        (true, false) => (
+            Precision::F64,
+            format!("precision auto: f64 (the tolerance {tol:.1e} is below {F32_MARGIN}× the f32 floor {floor:.1e} at R/h = {r_over_h:.0})"),
+        ),
+        (false, false) => (
+            Precision::F32,
+            format!("precision auto: f32, the adapter has no f64 — warning: the tolerance {tol:.1e} is below {F32_MARGIN}× the f32 floor {floor:.1e} at R/h = {r_over_h:.0}; expect the run to stall above it (raise --force-tol or use --stop-when-stable)"),
+        ),
+    }
+}
+
 pub fn fit_memory(cfg: &SceneConfig, opts: &mut RunOptions, limit: &MemoryLimit) -> Result<String, String> {
     let est = MemoryEstimate::for_run(cfg, opts);
     match est.check(limit) {
@@ -379,10 +423,11 @@ pub fn run(scene: &Scene, scene_name: &str, opts: &RunOptions) -> Result<RunResu
             let mut b = CpuBackend::new(scene.model.clone());
             run_with(&mut b, scene, scene_name, opts)
         }
-        BackendChoice::Gpu { adapter, precision } => {
+        BackendChoice::Gpu { adapter, precision, absolute_f32 } => {
             let gopts = crate::backend::gpu::GpuOptions {
                 adapter: adapter.clone(),
                 precision: *precision,
+                absolute_f32: *absolute_f32,
                 ..Default::default()
             };
             let mut b = crate::backend::gpu::GpuBackend::new(scene.model.clone(), &gopts)
@@ -523,7 +568,7 @@ pub fn run_with<B: Backend>(
     // One relaxation per pass; a saddle that is escaped starts the next pass from beside it.
     let (m, p, stop, certificate) = loop {
         let xv = b.alloc();
-        b.upload(xv, &start);
+        b.upload_positions(xv, &start);
         let setup = Setup {
             method: opts.method,
             preconditioner: opts.preconditioner,
@@ -710,7 +755,16 @@ fn relax<B: Backend>(
         // stops FIRE (one per iteration) exactly at max_evals, not up to a batch past it.
         let evals_done = book.evaluation_offset + m.evaluations();
         let evals_left = (sol.max_evals as u64).saturating_sub(evals_done) as usize;
-        let p = m.steps(b, batch.min(left.max(1)).min(evals_left.max(1)), tol);
+        // A backend that anchors positions moves its anchor on fixed iterations: batches
+        // end there, so that a cut and resumed run moves it where an uninterrupted one does.
+        let recenter = b.recenter_interval();
+        let to_recenter = recenter.map(|k| (k - m.iterations() % k) as usize).unwrap_or(usize::MAX);
+        let p = m.steps(b, batch.min(left.max(1)).min(evals_left.max(1)).min(to_recenter), tol);
+        if let Some(k) = recenter {
+            if m.iterations() % k == 0 && p.eval.energy.is_finite() {
+                b.recenter(m.x());
+            }
+        }
         let it = book.iteration_offset + m.iterations();
         let evals = book.evaluation_offset + m.evaluations();
         let row = HistoryRow {
@@ -825,6 +879,7 @@ fn restore_checkpoint<B: Backend>(
         return Err(bad(format!("holds {} values, the scene needs {n}", ck.header.n_values)));
     }
     let vector = |name: &str| ck.vector(name).map(|v| v.to_vec()).ok_or_else(|| format!("lacks vector `{name}`"));
+    b.restore_representation(&|name: &str| ck.vector(name).map(|v| v.to_vec())).map_err(bad)?;
     m.restore(b, &vector, &ck.header.scalars).map_err(bad)?;
     let mut book: RunBook = serde_json::from_value(ck.header.run.clone()).map_err(|e| bad(e.to_string()))?;
     book.elapsed_at_resume = book.elapsed;
@@ -838,7 +893,8 @@ fn write_checkpoint<B: Backend>(
     book: &RunBook,
     path: &Path,
 ) -> Result<(), RunError> {
-    let saved = m.save(b);
+    let mut saved = m.save(b);
+    saved.vectors.extend(b.representation(m.x()));
     if saved.vectors.iter().any(|(_, v)| v.iter().any(|x| !x.is_finite())) {
         return Ok(()); // never checkpoint a non-finite state
     }
@@ -908,5 +964,26 @@ mod tests {
         for bad in ["", "G", "10x", "0", "-1G", "nan", "inf", "1e30T"] {
             assert!(bytes(bad).is_err(), "{bad:?} accepted");
         }
+    }
+}
+
+#[cfg(test)]
+mod precision_tests {
+    use super::*;
+    use crate::backend::Precision;
+
+    #[test]
+    fn precision_auto_takes_f32_only_well_above_its_floor() {
+        let mut cfg = SceneConfig::default_scene();
+        // The default tolerance (1e-6) is below f32's floor at every thickness.
+        assert_eq!(resolve_precision(&cfg, true).0, Precision::F64);
+        let (p, why) = resolve_precision(&cfg, false);
+        assert!(p == Precision::F32 && why.contains("warning"), "{why}");
+        // A tolerance far above the floor at R/h = 33 takes f32; the same at R/h = 3300 not.
+        cfg.solver.force_tol = 1e-3;
+        assert_eq!(resolve_precision(&cfg, true).0, Precision::F32);
+        cfg.material.thickness /= 100.0;
+        assert!(f32_floor(3300.0) * F32_MARGIN > 1e-3);
+        assert_eq!(resolve_precision(&cfg, true).0, Precision::F64);
     }
 }

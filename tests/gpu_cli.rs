@@ -70,11 +70,14 @@ fn a_gpu_run_stopped_and_resumed_reaches_the_uninterrupted_state_bit_for_bit() {
     // tests/gpu_consistency.rs). Both runs end on the same iteration limit, well before
     // convergence (thousands of iterations on lavapipe), which keeps the test short; f32
     // could not converge anyway (its gradient's rounding is above the force tolerance).
+    // In f32 positions are anchored and the anchor moves every 200 iterations
+    // (backend::gpu::anchor): both f32 cuts fall after a move, and the resumed runs move it
+    // again, so the checkpoint must carry the anchor and x's offset from it.
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("scene.toml");
     std::fs::write(&cfg, common::dcone(6, 0.05, "")).unwrap();
     for (method, precision, cut_at, end) in
-        [("fire", "f64", 450, 900), ("lbfgs", "f64", 60, 200), ("fire", "f32", 450, 900)]
+        [("fire", "f64", 450, 900), ("lbfgs", "f64", 60, 200), ("fire", "f32", 450, 900), ("lbfgs", "f32", 260, 420)]
     {
         let end = end.to_string();
         let args = ["--backend", "gpu", "--precision", precision, "--method", method];
@@ -93,5 +96,23 @@ fn a_gpu_run_stopped_and_resumed_reaches_the_uninterrupted_state_bit_for_bit() {
         assert!(a.0 > cut_at, "{tag}: the cut must fall before the end");
         assert_eq!((a.0, a.1), (b.0, b.1), "{tag}: iterations or energy differ after resume");
         assert!(a.2 == b.2, "{tag}: positions differ after resume");
+    }
+}
+
+#[test]
+fn precision_auto_keeps_f64_at_the_default_tolerance_and_takes_f32_far_above_its_floor() {
+    // R/h = 20: the f32 floor (run::f32_floor) is ≈ 2.4e-6 × the force scale, above the
+    // default tolerance 1e-6 and far below 1e-3.
+    let dir = tempfile::tempdir().unwrap();
+    for (tol, want) in [("", "f64"), ("[solver]\nforce_tol = 1e-3\nrms_tol = 1e-4\n", "f32")] {
+        let cfg = dir.path().join(format!("scene-{want}.toml"));
+        std::fs::write(&cfg, common::dcone(6, 0.05, "") + tol).unwrap();
+        let out = dir.path().join(want);
+        let o = common::run_command(&cfg, &out).args(["--backend", "gpu"]).output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{want}: {}", String::from_utf8_lossy(&o.stderr));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(s["backend"]["precision"], want, "precision auto at force_tol {tol:?}");
+        assert_eq!(s["converged"], true, "{want}: {}", s["stop_reason"]);
     }
 }

@@ -608,3 +608,79 @@ fn missing_adapters_fail_with_the_how_to_message() {
     }
     assert!(!adapters.is_empty(), "{}", gpu::HOW_TO_GET_AN_ADAPTER);
 }
+
+/// Max over free components of |a − b|, in units of the scene's force scale.
+fn force_error(s: &Scene, a: &[f64], b: &[f64]) -> f64 {
+    (0..a.len()).filter(|&i| !s.model.held[i / 3]).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max)
+        / s.resolved.force_scale
+}
+
+#[test]
+fn anchored_f32_positions_cut_the_gradient_error_of_a_thin_sheet() {
+    // R/h = 1000 on a 10-ring d-cone: strains ~1e-4 of the spacing's rounding in absolute
+    // f32 coordinates. Two states: the anchor itself (taken at the first upload) and a
+    // state moved from it by ~1e-3 of the spacing (what the anchor sees between moves).
+    let s = scene(&dcone(10, 0.001, 0.01, 21));
+    let spacing = s.model.local_spacing();
+    let mut rng = Lcg(99);
+    let moved: Vec<f64> = s.initial.iter().enumerate().map(|(i, &x)| x + 1e-3 * spacing[i / 3] * rng.next()).collect();
+    let mut anchored = open(&s, opts(Precision::F32));
+    let mut absolute = open(&s, GpuOptions { precision: Precision::F32, absolute_f32: true, ..Default::default() });
+    for (label, x) in [("at the anchor", &s.initial), ("moved from it", &moved)] {
+        let (ec, gc) = cpu_eval(&s, x);
+        let one = |b: &mut GpuBackend| {
+            let (xv, gv) = (b.alloc(), b.alloc());
+            b.upload_positions(xv, &s.initial); // fixes the anchor
+            b.upload_positions(xv, x);
+            let e = b.evaluate(xv, gv);
+            let g = b.download(gv);
+            b.health().unwrap();
+            ((e.energy.total() - ec.energy.total()).abs() / ec.energy.total().abs(), force_error(&s, &g, &gc))
+        };
+        let (ea, ga) = one(&mut anchored);
+        let (eb, gb) = one(&mut absolute);
+        println!("{label}: anchored f32 E rel {ea:.2e}, |Δg| {ga:.2e} F; absolute f32 E rel {eb:.2e}, |Δg| {gb:.2e} F");
+        assert!(ea <= 1e-6, "{label}: anchored f32 energy off by {ea:e}");
+        assert!(ga * 10.0 <= gb, "{label}: the anchor should cut the gradient error tenfold: {ga:e} vs {gb:e}");
+    }
+}
+
+#[test]
+fn anchored_vectors_keep_differences_exact_and_survive_a_move_of_the_anchor() {
+    // Two states 1e-6 apart on coordinates of order 1: their difference (an L-BFGS step) in
+    // absolute f32 would be rounded to ~6e-8, i.e. 6% of it; anchored it is exact to f32
+    // relative to itself. Moving the anchor keeps every vector's value.
+    let s = scene(&dcone(6, 0.01, 0.01, 5));
+    let mut b = open(&s, opts(Precision::F32));
+    let mut rng = Lcg(7);
+    let step: Vec<f64> = s.initial.iter().map(|_| 1e-6 * rng.next()).collect();
+    let x2: Vec<f64> = s.initial.iter().zip(&step).map(|(x, d)| x + d).collect();
+    let (xa, xb, d, tmp) = (b.alloc(), b.alloc(), b.alloc(), b.alloc());
+    b.upload_positions(xa, &s.initial);
+    b.upload_positions(xb, &x2);
+    b.copy(xb, d);
+    b.axpby(-1.0, xa, 1.0, d); // d = xb − xa: a plain vector
+    let got = b.download(d);
+    let worst = got.iter().zip(&step).map(|(g, w)| (g - w).abs() / 1e-6).fold(0.0, f64::max);
+    println!("difference of two anchored states: worst error {worst:.2e} of the step");
+    assert!(worst <= 1e-6, "the difference of two anchored states lost {worst:e} of the step");
+    // dot and norms of a plain vector built from positions
+    let dd = b.dot(d, d);
+    let want: f64 = step.iter().map(|v| v * v).sum();
+    assert!((dd - want).abs() <= 1e-5 * want, "d·d {dd:e} vs {want:e}");
+    b.copy(xb, tmp);
+    let before = (b.download(xb), b.download(tmp));
+    b.upload_positions(xa, &x2.iter().map(|v| v + 3e-3).collect::<Vec<_>>());
+    b.recenter(xa);
+    let after = (b.download(xb), b.download(tmp));
+    for (u, v) in before.0.iter().zip(&after.0).chain(before.1.iter().zip(&after.1)) {
+        // The new stored part (≤ 3.1e-3 from the new anchor) is rounded once.
+        assert!((u - v).abs() <= U32 * 3.1e-3, "a vector changed by {:e} when the anchor moved", (u - v).abs());
+    }
+    // The moved anchor evaluates like a fresh one.
+    let g = b.alloc();
+    let e1 = b.evaluate(xb, g);
+    let (ec, _) = cpu_eval(&s, &x2);
+    let rel = (e1.energy.total() - ec.energy.total()).abs() / ec.energy.total().abs();
+    assert!(rel <= 1e-6, "energy after the anchor moved: rel error {rel:e}");
+}

@@ -47,6 +47,30 @@ pub trait Backend {
     /// A new zero-filled vector.
     fn alloc(&mut self) -> Vector;
     fn upload(&mut self, v: Vector, data: &[f64]);
+    /// Upload positions (x, y, z per point). A backend may store positions relative to an
+    /// anchor of its own (the f32 GPU backend does, `gpu::anchor`); `download` gives back
+    /// the positions either way.
+    fn upload_positions(&mut self, v: Vector, data: &[f64]) {
+        self.upload(v, data)
+    }
+    /// Move the anchor of stored positions to the positions in `x` (no-op where positions
+    /// are stored as they are). The run calls it every `recenter_interval()` iterations.
+    fn recenter(&mut self, _x: Vector) {}
+    /// Iterations between calls of `recenter`, where the backend anchors positions.
+    fn recenter_interval(&self) -> Option<u64> {
+        None
+    }
+    /// What a checkpoint keeps beside the solver's vectors so that a resume is bit for bit
+    /// (the anchor and x's stored part): named vectors, none where positions are stored as
+    /// they are.
+    fn representation(&mut self, _x: Vector) -> Vec<(String, Vec<f64>)> {
+        Vec::new()
+    }
+    /// Take back what `representation` gave, from a checkpoint's named vectors, before the
+    /// solver uploads its own.
+    fn restore_representation(&mut self, _part: &dyn Fn(&str) -> Option<Vec<f64>>) -> Result<(), String> {
+        Ok(())
+    }
     fn download(&mut self, v: Vector) -> Vec<f64>;
     /// Energy at `x` and its gradient into `g` (zero at held points).
     fn evaluate(&mut self, x: Vector, g: Vector) -> Eval;

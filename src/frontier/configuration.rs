@@ -10,6 +10,9 @@ use serde::Serialize;
 pub enum Device {
     Cpu,
     Gpu(#[serde(serialize_with = "precision_name")] Precision),
+    /// f32 with positions stored as they are (the formulation before anchored positions,
+    /// `backend::gpu::anchor`), to measure what the anchor gains.
+    GpuAbsoluteF32,
 }
 
 fn precision_name<S: serde::Serializer>(p: &Precision, s: S) -> Result<S::Ok, S::Error> {
@@ -52,8 +55,13 @@ impl Configuration {
         let device = match dev {
             "cpu" | "cpu-f64" => Device::Cpu,
             "gpu-f32" => Device::Gpu(Precision::F32),
+            "gpu-f32-absolute" => Device::GpuAbsoluteF32,
             "gpu" | "gpu-f64" => Device::Gpu(Precision::F64),
-            other => return Err(format!("configuration `{s}`: unknown backend `{other}` (cpu, gpu-f32, gpu-f64)")),
+            other => {
+                return Err(format!(
+                    "configuration `{s}`: unknown backend `{other}` (cpu, gpu-f32, gpu-f32-absolute, gpu-f64)"
+                ))
+            }
         };
         debug_assert!(solver_pair_ok(method, preconditioner));
         Ok(Configuration { method, preconditioner, device })
@@ -66,19 +74,21 @@ impl Configuration {
             Device::Cpu => m.to_string(),
             Device::Gpu(Precision::F32) => format!("{m}@gpu-f32"),
             Device::Gpu(Precision::F64) => format!("{m}@gpu-f64"),
+            Device::GpuAbsoluteF32 => format!("{m}@gpu-f32-absolute"),
         }
     }
 
     /// Whether this configuration computes in f64 (its converged states may serve as a
     /// reference).
     pub fn is_f64(&self) -> bool {
-        self.device != Device::Gpu(Precision::F32)
+        matches!(self.device, Device::Cpu | Device::Gpu(Precision::F64))
     }
 
     pub fn backend(&self, adapter: Option<String>) -> BackendChoice {
         match self.device {
             Device::Cpu => BackendChoice::Cpu,
-            Device::Gpu(precision) => BackendChoice::Gpu { adapter, precision },
+            Device::Gpu(precision) => BackendChoice::Gpu { adapter, precision, absolute_f32: false },
+            Device::GpuAbsoluteF32 => BackendChoice::Gpu { adapter, precision: Precision::F32, absolute_f32: true },
         }
     }
 }

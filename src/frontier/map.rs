@@ -1,6 +1,11 @@
 //! The stability map: each configuration on one scene over a range of thicknesses, every
 //! cell classified by the rules of [`Outcome::of`] and [`super::RunRecord::compare`], and the
 //! f32 floor — the smallest residual and the best rim-ratio error f32 reaches against R/h.
+//!
+//! A cold f32 run can end in another state of a multistable sheet for reasons that are not
+//! its precision (rounding sends it down another valley); so the floor is also measured
+//! from the reference: each f32 configuration restarted at the f64 reference state, where
+//! what it keeps of the answer is what f32 can represent ("held" columns).
 
 use super::{cell, reference, save, trajectory, FrontierOptions, Reference, RunRecord};
 use crate::analysis::plots::{write_chart, Chart, Series, Style};
@@ -18,6 +23,9 @@ pub const OTHER_MINIMUM: f64 = 1e-6;
 
 /// The rim ratio must be within this relative error for the f32 floor's "gives the ratio".
 pub const RATIO_ACCURACY: f64 = 0.01;
+
+/// Share of a cell's time limit given to an f32 configuration restarted at the reference.
+const HELD_SHARE: f64 = 0.25;
 
 #[derive(Clone)]
 pub struct MapOptions {
@@ -87,8 +95,14 @@ impl std::fmt::Display for Outcome {
 pub struct FloorRow {
     pub configuration: String,
     pub r_over_h: f64,
+    /// From the scene's start (the map's cell).
     pub min_max_force: f64,
     pub best_ratio_error: f64,
+    /// Restarted at the f64 reference: the smallest max force, and the rim ratio's and the
+    /// energy's errors where the run ended (NaN without a reference).
+    pub held_min_max_force: f64,
+    pub held_ratio_error: f64,
+    pub held_energy_error: f64,
 }
 
 #[derive(Debug, Serialize)]
@@ -102,8 +116,9 @@ pub struct MapReport {
     /// cells[row][column].
     pub cells: Vec<Vec<RunRecord>>,
     pub f32_floor: Vec<FloorRow>,
-    /// Per f32 configuration, the smallest R/h at which its best rim ratio misses
-    /// [`RATIO_ACCURACY`] (None: it gives the ratio at every thickness of the map).
+    /// Per f32 configuration, the smallest R/h at which, restarted at the reference, its rim
+    /// ratio ends more than [`RATIO_ACCURACY`] off (None: it holds the ratio at every
+    /// thickness of the map).
     pub f32_ratio_limit: Vec<(String, Option<f64>)>,
 }
 
@@ -126,7 +141,7 @@ pub fn run_map(m: &MapOptions, opts: &FrontierOptions) -> Result<MapReport, Stri
         }
         let r = reference(&cfg, &col, 4.0 * m.max_seconds);
         for (row, c) in opts.configurations.iter().enumerate() {
-            let mut rec = trajectory(&cfg, &col, c, 1.0, &cell_opts).unwrap_or_else(|e| RunRecord::error(c, e));
+            let mut rec = trajectory(&cfg, &col, c, 1.0, &cell_opts, None).unwrap_or_else(|e| RunRecord::error(c, e));
             if let Ok(r) = &r {
                 rec.compare(&r.observables);
             }
@@ -139,23 +154,54 @@ pub fn run_map(m: &MapOptions, opts: &FrontierOptions) -> Result<MapReport, Stri
     }
     let mut f32_floor = Vec::new();
     let mut f32_ratio_limit = Vec::new();
+    let held_opts = FrontierOptions { max_seconds: HELD_SHARE * m.max_seconds, ..cell_opts.clone() };
     for (row, c) in opts.configurations.iter().enumerate() {
         if c.is_f64() {
             continue;
         }
+        let mut limit = None;
         for (col, rec) in cells[row].iter().enumerate() {
+            let rh = m.r_over_h[col];
+            let mut cfg = base.clone();
+            cfg.material.thickness = radius / rh;
+            let col_name = format!("{name} at R/h = {rh} (held)");
+            let held = references[col].as_ref().ok().map(|r| {
+                trajectory(&cfg, &col_name, c, 1.0, &held_opts, Some(r.state.clone())).map(|mut h| {
+                    h.compare(&r.observables);
+                    let last = h.snapshots.last().map(|s| s.observables.errors(&r.observables));
+                    (h.min_max_force, last.unwrap_or([f64::NAN; 4]))
+                })
+            });
+            let (held_force, held_err) = match held {
+                Some(Ok(h)) => h,
+                Some(Err(e)) => {
+                    if !opts.quiet {
+                        eprintln!("  {} held at the reference: {e}", c.name());
+                    }
+                    (f64::NAN, [f64::NAN; 4])
+                }
+                None => (f64::NAN, [f64::NAN; 4]),
+            };
+            if !opts.quiet {
+                eprintln!(
+                    "  {} held at the reference R/h = {rh}: max force {held_force:.1e}, ratio error {:.1e}",
+                    c.name(),
+                    held_err[1]
+                );
+            }
+            if limit.is_none() && !(held_err[1] <= RATIO_ACCURACY) {
+                limit = Some(rh);
+            }
             f32_floor.push(FloorRow {
                 configuration: c.name(),
-                r_over_h: m.r_over_h[col],
+                r_over_h: rh,
                 min_max_force: rec.min_max_force,
                 best_ratio_error: rec.best_errors[1],
+                held_min_max_force: held_force,
+                held_ratio_error: held_err[1],
+                held_energy_error: held_err[0],
             });
         }
-        let limit = cells[row]
-            .iter()
-            .zip(&m.r_over_h)
-            .find(|(rec, _)| !(rec.best_errors[1] <= RATIO_ACCURACY))
-            .map(|(_, &rh)| rh);
         f32_ratio_limit.push((c.name(), limit));
     }
     Ok(MapReport {
@@ -202,16 +248,32 @@ pub fn write(out: &Path, rep: &MapReport) -> Result<Vec<String>, String> {
     );
     for (name, limit) in &rep.f32_ratio_limit {
         md += &match limit {
-            Some(rh) => format!("- {name}: the rim ratio misses {}% first at R/h = {rh:.0}\n", RATIO_ACCURACY * 100.0),
-            None => format!("- {name}: the rim ratio within {}% at every R/h of the map\n", RATIO_ACCURACY * 100.0),
+            Some(rh) => format!(
+                "- {name}: restarted at the f64 reference, the rim ratio ends more than {}% off first at R/h = {rh:.0}\n",
+                RATIO_ACCURACY * 100.0
+            ),
+            None => format!(
+                "- {name}: restarted at the f64 reference, the rim ratio stays within {}% at every R/h of the map\n",
+                RATIO_ACCURACY * 100.0
+            ),
         };
     }
     files.push(save(&out.join("map.md"), &md)?);
     files.push(save(&out.join("map.csv"), &csv)?);
-    let mut floor = String::from("configuration,r_over_h,min_max_force,best_ratio_error\n");
+    let mut floor = String::from(
+        "configuration,r_over_h,min_max_force,best_ratio_error,held_min_max_force,held_ratio_error,held_energy_error\n",
+    );
     for f in &rep.f32_floor {
-        floor +=
-            &format!("{},{},{},{}\n", f.configuration, f.r_over_h, cell(f.min_max_force), cell(f.best_ratio_error));
+        floor += &format!(
+            "{},{},{},{},{},{},{}\n",
+            f.configuration,
+            f.r_over_h,
+            cell(f.min_max_force),
+            cell(f.best_ratio_error),
+            cell(f.held_min_max_force),
+            cell(f.held_ratio_error),
+            cell(f.held_energy_error)
+        );
     }
     files.push(save(&out.join("f32-floor.csv"), &floor)?);
 

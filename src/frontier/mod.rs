@@ -67,6 +67,9 @@ pub struct Reference {
     pub points: usize,
     pub stability: Option<String>,
     pub observables: Observables,
+    /// The reference state (positions), for runs that start from it.
+    #[serde(skip)]
+    pub state: Vec<f64>,
 }
 
 /// One configuration's run on one scene.
@@ -194,6 +197,7 @@ pub fn reference(cfg: &SceneConfig, name: &str, max_seconds: f64) -> Result<Refe
                 points: scene.resolved.n_points,
                 stability,
                 observables: Observables::of(&scene, &r.positions, s.energy_total),
+                state: r.positions,
             });
         }
         start = Some(r.positions);
@@ -203,19 +207,21 @@ pub fn reference(cfg: &SceneConfig, name: &str, max_seconds: f64) -> Result<Refe
 
 /// Run configuration `c` on a scene to [`REFERENCE_TIGHTENING`] × the default tolerance (or
 /// twice the iterations it took to meet the default one), recording snapshots.
+/// `start`: the run's initial state (default: the scene's).
 pub fn trajectory(
     cfg: &SceneConfig,
     name: &str,
     c: &Configuration,
     tighten: f64,
     opts: &FrontierOptions,
+    start: Option<Vec<f64>>,
 ) -> Result<RunRecord, String> {
     let scene = Arc::new(build(&with_solver(cfg, tighten, opts.max_seconds), name)?);
     let scale = scene.resolved.force_scale;
     let tol = (cfg.solver.force_tol * scale, cfg.solver.rms_tol * scale);
     let watch = Arc::new(Mutex::new(Trajectory::new(scene.clone(), tol)));
     let mut o = RunOptions::new(PathBuf::new());
-    (o.method, o.preconditioner, o.write) = (c.method, c.preconditioner, false);
+    (o.method, o.preconditioner, o.write, o.start) = (c.method, c.preconditioner, false, start);
     o.backend = c.backend(opts.adapter.clone());
     o.observer = Some(SharedObserver(watch.clone()));
     let r = run(&scene, name, &o).map_err(|e| format!("{name}: {}: {e}", c.name()))?;
@@ -326,7 +332,7 @@ pub fn frontier(opts: &FrontierOptions) -> Result<FrontierReport, String> {
         }
         let mut runs = Vec::new();
         for c in &opts.configurations {
-            let mut r = match trajectory(cfg, name, c, REFERENCE_TIGHTENING, opts) {
+            let mut r = match trajectory(cfg, name, c, REFERENCE_TIGHTENING, opts, None) {
                 Ok(r) => r,
                 Err(e) => RunRecord::error(c, e),
             };

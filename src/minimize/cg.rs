@@ -145,7 +145,7 @@ impl<B: Backend> super::Solver<B> for CgState {
         scalars: &serde_json::Value,
     ) -> Result<(), String> {
         self.s = super::scalars_of(scalars, "cg")?;
-        b.upload(self.x, &vector("x")?);
+        b.upload_positions(self.x, &vector("x")?);
         b.upload(self.d, &vector("d")?);
         self.last = b.evaluate(self.x, self.g);
         precondition(b, self.w, self.g, self.z);

@@ -214,7 +214,7 @@ impl<B: Backend> super::Solver<B> for FireState {
     ) -> Result<(), String> {
         self.s = super::scalars_of(scalars, "fire")?;
         self.params = super::scalars_of(scalars, "params")?;
-        b.upload(self.x, &vector("x")?);
+        b.upload_positions(self.x, &vector("x")?);
         b.upload(self.v, &vector("v")?);
         self.last = b.evaluate(self.x, self.g);
         self.fresh = true;

@@ -207,7 +207,7 @@ impl<B: Backend> super::Solver<B> for LbfgsState {
         scalars: &serde_json::Value,
     ) -> Result<(), String> {
         self.s = super::scalars_of(scalars, "lbfgs")?;
-        b.upload(self.x, &vector("x")?);
+        b.upload_positions(self.x, &vector("x")?);
         for i in 0..self.s.rho.len() {
             b.upload(self.sv[i], &vector(&format!("s{i}"))?);
             b.upload(self.yv[i], &vector(&format!("y{i}"))?);

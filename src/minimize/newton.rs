@@ -288,7 +288,7 @@ impl<B: Backend> super::Solver<B> for NewtonState {
         scalars: &serde_json::Value,
     ) -> Result<(), String> {
         self.s = super::scalars_of(scalars, "newton")?;
-        b.upload(self.x, &vector("x")?);
+        b.upload_positions(self.x, &vector("x")?);
         self.last = b.evaluate(self.x, self.g);
         self.fresh = true;
         Ok(())

@@ -42,6 +42,17 @@ impl Wall {
         (u, [f * radial * x[0], f * radial * x[1], f * 2.0 * x[2]])
     }
 
+    /// The radial gap ρ − R at x = a + u from the anchor a and q = a_x² + a_y² − R²
+    /// computed apart: (q + 2(a_x u_x + a_y u_y) + u_x² + u_y²)/(ρ + R) has no cancellation
+    /// of two terms of size R, which in f32 would round the gap to ~6e-8 R — a relative
+    /// error of ~1e-5 in s and of ~1e-4 in the s⁻⁹ force at a spacing of R/100. The GPU's
+    /// f32 vertex kernel uses it (shaders/vertex.wgsl).
+    pub fn gap_from_anchor(&self, a: V3, q: f64, u: V3) -> f64 {
+        let (x, y) = (a[0] + u[0], a[1] + u[1]);
+        let rho = (x * x + y * y).sqrt();
+        ((q + 2.0 * (a[0] * u[0] + a[1] * u[1])) + (u[0] * u[0] + u[1] * u[1])) / (rho + self.radius)
+    }
+
     /// The PSD part U''(s) ∇s∇sᵀ of the wall's Hessian at one point (s: distance to the rim
     /// circle, U = C_p s⁻⁸, so U'' = 72 C_p s⁻¹⁰); the rest, U'(s)∇²s, is dropped by the
     /// Gauss–Newton preconditioner (model::hessian).
@@ -129,5 +140,21 @@ impl Push {
         let (f, zc) = (self.force, x[2] + self.offset);
         let (hxy, hxz, hyz) = (-zc * f * dgx * dgy, -f * dgx * gy, -f * gx * dgy);
         [[-zc * f * ddgx * gy, hxy, hxz], [hxy, -zc * f * gx * ddgy, hyz], [hxz, hyz, 0.0]]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_gap_from_the_anchor_is_the_gap() {
+        let w = Wall { radius: 1.0, cp: 1e-20 };
+        let a: V3 = [0.6012, -0.7901, -0.013];
+        let u: V3 = [3e-4, -2e-4, 1e-5];
+        let q = a[0] * a[0] + a[1] * a[1] - 1.0;
+        let x = [a[0] + u[0], a[1] + u[1], a[2] + u[2]];
+        let direct = (x[0] * x[0] + x[1] * x[1]).sqrt() - 1.0;
+        assert!((w.gap_from_anchor(a, q, u) - direct).abs() <= 1e-16);
     }
 }

@@ -34,6 +34,15 @@ pub fn edge_strain(xp: V3, xq: V3, l0: f64) -> (f64, V3) {
     ((l2 - l0 * l0) / (2.0 * l0), scale(e, 1.0 / l0))
 }
 
+/// The strain measure of [`edge_strain`] for an edge vector E + δ, E that of an anchor
+/// state and q = |E|² − ℓ₀² computed apart: ℓ² − ℓ₀² = q + 2E·δ + δ·δ adds terms of the
+/// size of the strain and of δ, where ℓ² − ℓ₀² cancels two terms of size ℓ₀². The GPU's
+/// f32 kernels use it (shaders/edge.wgsl, backend::gpu::anchor); in exact arithmetic it
+/// is `edge_strain`.
+pub fn edge_strain_from_anchor(e: V3, q: f64, d: V3, l0: f64) -> f64 {
+    ((q + 2.0 * dot(e, d)) + dot(d, d)) / (2.0 * l0)
+}
+
 /// Signed dihedral angle of hinge (p, q) with wing a (left of p→q, in the edge's first
 /// triangle) and wing b (right, second triangle). θ > 0 when each wing lies on the side of
 /// the other triangle's normal: the neighbour's opposite point sits at z ≈ d·θ in a
@@ -116,6 +125,35 @@ pub fn hinge_hessian(xp: V3, xq: V3, xa: V3, xb: V3) -> [[f64; 12]; 12] {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn the_anchored_strain_is_the_strain_and_f32_keeps_its_digits() {
+        // An edge of length 1e-2 at x ~ 1, strained by 1e-6, moved by δ ~ 1e-4 since the anchor.
+        let (xp, xq) = ([0.71, -0.43, 0.12], [0.717, -0.4371, 0.1201]);
+        let l0 = (dot(sub(xq, xp), sub(xq, xp))).sqrt() / (1.0 + 1e-6);
+        let (ap, aq) = ([0.7101, -0.4299, 0.1199], [0.7171, -0.4370, 0.1200]);
+        let e = sub(aq, ap);
+        let q = dot(e, e) - l0 * l0;
+        let d = sub(sub(xq, aq), sub(xp, ap));
+        let (direct, _) = edge_strain(xp, xq, l0);
+        assert!((edge_strain_from_anchor(e, q, d, l0) - direct).abs() <= 1e-15);
+        // The same two formulas in f32 arithmetic (what the GPU computes).
+        let f = |v: V3| v.map(|c| c as f32);
+        let (xp32, xq32) = (f(xp), f(xq));
+        let ev: Vec<f32> = (0..3).map(|k| xq32[k] - xp32[k]).collect();
+        let l2 = ev.iter().map(|c| c * c).sum::<f32>();
+        let absolute = ((l2 - (l0 * l0) as f32) / (2.0 * l0 as f32)) as f64;
+        let (e32, d32) = (f(e), f(d));
+        let ed: f32 = (0..3).map(|k| e32[k] * d32[k]).sum();
+        let dd: f32 = (0..3).map(|k| d32[k] * d32[k]).sum();
+        let anchored = (((q as f32 + 2.0 * ed) + dd) / (2.0 * l0 as f32)) as f64;
+        let (err_abs, err_anc) = ((absolute - direct).abs() / direct, (anchored - direct).abs() / direct);
+        assert!(
+            err_anc < 1e-3 && err_abs > 30.0 * err_anc,
+            "f32 strain errors: absolute {err_abs:e}, anchored {err_anc:e}"
+        );
+    }
+
     use super::*;
     fn fd_check(x: [V3; 4]) {
         let (_, g) = hinge_angle(x[0], x[1], x[2], x[3]);

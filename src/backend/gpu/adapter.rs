@@ -113,6 +113,16 @@ pub(crate) fn wanted_name(opt: &Option<String>) -> Option<String> {
     opt.clone().or_else(|| std::env::var("WGPU_ADAPTER_NAME").ok()).filter(|s| !s.trim().is_empty())
 }
 
+/// Whether the adapter a run would get (the option, else `WGPU_ADAPTER_NAME`, else the
+/// best) has f64; an error where there is no such adapter at all.
+pub fn has_f64(wanted: &Option<String>) -> Result<bool, GpuError> {
+    match choose(&instance(), wanted_name(wanted), Precision::F64) {
+        Ok(_) => Ok(true),
+        Err(GpuError::NoF64 { .. }) => Ok(false),
+        Err(e) => Err(e),
+    }
+}
+
 /// Choose an adapter for `precision` (see the module notes).
 pub(crate) fn choose(
     inst: &wgpu::Instance,

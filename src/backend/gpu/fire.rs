@@ -16,38 +16,48 @@ use crate::backend::Eval;
 use crate::minimize::fire::{FireBatch, FireState};
 use crate::model::Energy;
 
-pub const U_ACTIVE: usize = 0;
-pub const U_CONV: usize = 3;
-pub const U_FAILED: usize = 4;
-pub const U_NPOS: usize = 5;
-pub const U_NNEG: usize = 6;
-pub const U_STEPS: usize = 7;
-pub const U_ITER_LO: usize = 8;
-pub const U_ITER_HI: usize = 9;
-pub const U_COUNT: usize = 10;
-pub const U_NDELAY: usize = 11;
-pub const U_NNEGMAX: usize = 12;
-
-pub const R_DT: usize = 0;
-pub const R_ALPHA: usize = 1;
-pub const R_FMAX: usize = 2;
-pub const R_FRMS: usize = 3;
-pub const R_ES: usize = 7;
-pub const R_EM: usize = 8;
-pub const R_EG: usize = 9;
-pub const R_ER: usize = 10;
-pub const R_EP: usize = 11;
-pub const R_REACT: usize = 12;
-pub const R_DT0: usize = 13;
-pub const R_DTMAXF: usize = 14;
-pub const R_DTMINF: usize = 15;
-pub const R_FINC: usize = 16;
-pub const R_FDEC: usize = 17;
-pub const R_ALPHA0: usize = 18;
-pub const R_FALPHA: usize = 19;
-pub const R_TOLMAX: usize = 20;
-pub const R_TOLRMS: usize = 21;
-pub const R_NF: usize = 22;
+// The control block's slots, shared with the kernels: the WGSL constants of the same names
+// are generated from this table (kernels::header), so the two sides cannot drift apart.
+super::kernels::shared_indices! { CTRL_INDICES:
+    U_ACTIVE = 0,   // 0: every kernel of the batch is a no-op
+    U_UPHILL = 1,   // this iteration: half step back and v = 0
+    U_MIX = 2,      // this iteration: mix v with the force direction
+    U_CONV = 3,
+    U_FAILED = 4,
+    U_NPOS = 5,
+    U_NNEG = 6,
+    U_STEPS = 7,    // iterations done in this batch
+    U_ITER_LO = 8,  // FireScalars::iteration (u64)
+    U_ITER_HI = 9,
+    U_COUNT = 10,   // the next evaluation counts as an iteration
+    U_NDELAY = 11,
+    U_NNEGMAX = 12,
+    R_DT = 0,
+    R_ALPHA = 1,
+    R_FMAX = 2,
+    R_FRMS = 3,
+    R_GN = 4,
+    R_MIXA = 5,
+    R_MIXB = 6,
+    R_ES = 7,       // energy terms: stretching, bending mean, bending gauss, rim, push,
+    R_EM = 8,       // then the reaction
+    R_EG = 9,
+    R_ER = 10,
+    R_EP = 11,
+    R_REACT = 12,
+    R_DT0 = 13,
+    R_DTMAXF = 14,
+    R_DTMINF = 15,
+    R_FINC = 16,
+    R_FDEC = 17,
+    R_ALPHA0 = 18,
+    R_FALPHA = 19,
+    R_TOLMAX = 20,
+    R_TOLRMS = 21,
+    R_NF = 22,      // max(number of free points, 1)
+    R_VN = 23,
+    R_POWER = 24,
+}
 
 /// Iterations per command buffer (10 dispatches each): submitted as recorded, so the
 /// device starts while the host records the rest.
@@ -100,6 +110,12 @@ pub(super) fn fire_steps(b: &mut GpuBackend, st: &mut FireState, steps: usize) -
     if b.is_lost() {
         return failed_batch(st);
     }
+    // The batch moves x (positions) by v and writes g: weights as their kernels assume.
+    b.ensure_positions(st.x);
+    for v in [st.v, st.inv_mass, st.cap] {
+        b.ensure_plain(v);
+    }
+    b.weights[st.g.0] = 0.0;
     let p = &st.params;
     let mut c = Ctrl::new();
     c.u[U_ACTIVE] = 1;

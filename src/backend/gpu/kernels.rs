@@ -10,7 +10,7 @@
 //! All kernels use workgroups of 256 invocations (a multiple of every SIMD width in
 //! practice: 8 on lavapipe, 32 on NVIDIA, 32/64 on AMD, and the size of the shared-memory
 //! reduction trees; 256·4 accumulators of f64 = 8 KiB of workgroup memory, half the
-//! WebGPU default limit). Each kernel binds at most 7 storage buffers plus one uniform,
+//! WebGPU default limit). Each kernel binds at most 8 storage buffers plus one uniform,
 //! within the WebGPU default of 8 storage buffers per stage.
 
 use super::{Precision, PrecisionExt};
@@ -127,6 +127,22 @@ impl Kernel {
     }
 }
 
+/// Index constants shared by Rust and WGSL, defined once: `shared_indices! { TABLE: A = 0,
+/// B = 1 }` defines `pub const A: usize` … and `TABLE`, a list of (name, value) that
+/// [`header`] writes into every kernel as `const A: u32 = 0u;`.
+macro_rules! shared_indices {
+    ($table:ident: $($name:ident = $value:expr),* $(,)?) => {
+        $(#[allow(dead_code)] pub const $name: usize = $value;)*
+        pub const $table: &[(&str, usize)] = &[$((stringify!($name), $value)),*];
+    };
+}
+pub(crate) use shared_indices;
+
+/// Every table of shared indices.
+fn shared_tables() -> [&'static [(&'static str, usize)]; 2] {
+    [super::fire::CTRL_INDICES, super::layout::PRM_INDICES]
+}
+
 fn file(name: &str) -> &'static str {
     SHADER_FILES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s).expect("shader file listed")
 }
@@ -137,13 +153,17 @@ pub fn header(real: Precision, acc: Precision) -> String {
         Precision::F32 => "3.40282346638528859812e+38",
         Precision::F64 => "1.7976931348623157e+308",
     };
-    format!(
+    let mut h = format!(
         "alias real = {r};\nalias acc = {a};\nconst REAL_MAX: real = {rm};\nconst ACC_MAX: acc = {am};\n",
         r = real.wgsl(),
         a = acc.wgsl(),
         rm = max(real),
         am = max(acc)
-    )
+    );
+    for (name, value) in shared_tables().into_iter().flatten() {
+        h += &format!("const {name}: u32 = {value}u;\n");
+    }
+    h
 }
 
 /// Complete WGSL source of `kernel` for the (real, acc) variant.

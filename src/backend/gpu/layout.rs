@@ -3,14 +3,17 @@
 //!
 //! Read-only, uploaded once (reals in the evaluation precision):
 //! - `edge_pts`   4 u32 per edge: p, q, wing a, wing b (NONE on the boundary);
-//! - `rest`       ℓ₀ per edge;
+//! - `eref`       11 reals per edge: ℓ₀ (all edges), |E(p→q)|² − ℓ₀² (all edges), then the
+//!                anchor's edge vectors p→q, p→a, p→b (rewritten when the anchor moves,
+//!                `anchor.rs`; only ℓ₀ is read without an anchor);
+//! - `anchor`     4 reals per point: X, Y, Z, X² + Y² − R_wall² (zero anchor in f64);
 //! - `edge_slots` 2 u32 per edge: index 6t + k of its slots in `tri_grad`, or NONE;
 //! - `tri_edges`  3 u32 per triangle;
 //! - `tri_data`   20 reals per triangle: A_t, bending weight, O_t (9, row-major), K_t (9);
 //! - `csr`        u32: offsets (N+1) | held flags (N) | incidence (edge << 2 | role);
 //! - `prm`        material, wall and push constants.
 //!
-//! Packing keeps every kernel within 7 storage bindings (WebGPU's default limit is 8 per
+//! Packing keeps every kernel within 8 storage bindings (WebGPU's default limit per
 //! stage) and each triangle's operands in one contiguous 80/160-byte record.
 //! Scratch, written every evaluation: `edge_val` (Δ, θ per edge), `dth` (12 reals per
 //! edge: ∂θ/∂x of the four stencil points, then their gradient terms), `tri_grad`
@@ -41,7 +44,9 @@ pub struct Dims {
     pub n_wg_tri: u32,
     pub n_wg_pts: u32,
     pub n_free: u32,
-    pub pad: [u32; 3],
+    /// 1 where positions are anchored (see `anchor.rs`).
+    pub anchored: u32,
+    pub pad: [u32; 2],
 }
 
 /// Workgroup grid for `n` invocations: (x, y) with x ≤ `max_dim`.
@@ -81,7 +86,6 @@ pub fn real_from_bytes(b: &[u8], p: Precision) -> Vec<f64> {
 /// The packed read-only arrays of a model.
 pub struct Packed {
     pub edge_pts: Vec<u32>,
-    pub rest: Vec<f64>,
     pub edge_slots: Vec<u32>,
     pub tri_edges: Vec<u32>,
     pub tri_data: Vec<f64>,
@@ -120,8 +124,35 @@ pub fn pack(m: &Model) -> Packed {
     let (wr, wcp) = m.wall.map(|w| (w.radius, w.cp)).unwrap_or((0.0, 0.0));
     let (pf, pxi, poff) = m.push.map(|(_, p)| (p.force, p.xi, p.offset)).unwrap_or((0.0, 1.0, 0.0));
     let mt = &m.material;
-    let prm = vec![mt.stretch, mt.poisson, mt.kappa, mt.kappa_g, wr, wcp, pf, pxi, poff, 0.0, 0.0, 0.0];
-    Packed { edge_pts, rest: m.rest_length.clone(), edge_slots, tri_edges, tri_data, csr, prm, held_off, inc_off }
+    let mut prm = vec![0.0; 12];
+    for (i, v) in [
+        (P_STRETCH, mt.stretch),
+        (P_POISSON, mt.poisson),
+        (P_KAPPA, mt.kappa),
+        (P_KAPPAG, mt.kappa_g),
+        (P_WALL_R, wr),
+        (P_WALL_CP, wcp),
+        (P_PUSH_F, pf),
+        (P_PUSH_XI, pxi),
+        (P_PUSH_OFF, poff),
+    ] {
+        prm[i] = v;
+    }
+    Packed { edge_pts, edge_slots, tri_edges, tri_data, csr, prm, held_off, inc_off }
+}
+
+// Slots of the material and external parameters in `prm` (WGSL constants generated from
+// this table, kernels::header).
+super::kernels::shared_indices! { PRM_INDICES:
+    P_STRETCH = 0,
+    P_POISSON = 1,
+    P_KAPPA = 2,
+    P_KAPPAG = 3,
+    P_WALL_R = 4,
+    P_WALL_CP = 5,
+    P_PUSH_F = 6,
+    P_PUSH_XI = 7,
+    P_PUSH_OFF = 8,
 }
 
 /// Every device buffer of a model: (name, bytes). `vectors` counts the 3N-real vectors
@@ -135,7 +166,8 @@ pub fn buffer_plan(m: &Model, real: Precision, acc: Precision) -> Vec<(String, u
     vec![
         ("vector (x, v, g, ...: 3N reals each)".into(), 3 * n * r),
         ("edge_pts".into(), 16 * e),
-        ("rest".into(), e * r),
+        ("eref".into(), super::anchor::EREF as u64 * e * r),
+        ("anchor".into(), 4 * n * r),
         ("edge_slots".into(), 8 * e),
         ("edge_val".into(), 2 * e * r),
         ("dth".into(), 12 * e * r),
@@ -169,14 +201,63 @@ pub fn check_fits(plan: &[(String, u64)], adapter: &str, max_binding: u64, max_b
 
 /// Bytes one evaluation must move at least (each array touched by a pass read or written
 /// once per pass, perfect caching of the gathers): the numerator of the memory floor.
-pub fn eval_bytes(m: &Model, real: Precision) -> u64 {
+/// Anchored (f32) evaluations also read the anchor's edge and point data.
+pub fn eval_bytes(m: &Model, real: Precision, anchored: bool) -> u64 {
     let r = real.bytes();
     let (n, e, t) = (m.n_points as u64, m.n_edges() as u64, m.n_triangles() as u64);
     let inc = m.incidence.len() as u64;
     let x = 3 * n * r;
-    let pass1 = x + 16 * e + e * r + 2 * e * r + 12 * e * r;
+    let a = anchored as u64;
+    let eref = if anchored { super::anchor::EREF as u64 } else { 1 } * e * r;
+    let pass1 = x + 16 * e + eref + 2 * e * r + 12 * e * r;
     let pass2 = 12 * t + 20 * t * r + 2 * e * r + 6 * t * r;
-    let pass3 = 8 * e + 6 * t * r + x + 16 * e + e * r + 2 * 12 * e * r;
-    let pass4 = 4 * (2 * n + 1 + inc) + 12 * e * r + x + x;
+    let pass3 = 8 * e + 6 * t * r + x + 16 * e + (1 + 3 * a) * e * r + 2 * 12 * e * r;
+    let pass4 = 4 * (2 * n + 1 + inc) + 12 * e * r + x + x + 4 * a * n * r;
     pass1 + pass2 + pass3 + pass4
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `struct Dims` of shaders/common.wgsl, field by field, against the Rust struct the host
+    /// uploads: names in order, each a u32 at the offset the Rust layout gives it.
+    #[test]
+    fn the_wgsl_dims_block_is_the_rust_one() {
+        let src = super::super::kernels::COMMON;
+        let body = src.split("struct Dims {").nth(1).and_then(|s| s.split('}').next()).expect("struct Dims");
+        let wgsl: Vec<(String, String)> = body
+            .lines()
+            .map(|l| l.split("//").next().unwrap().trim())
+            .filter(|l| !l.is_empty())
+            .map(|l| {
+                let (n, t) = l.trim_end_matches(',').split_once(':').expect("name: type");
+                (n.trim().to_string(), t.trim().to_string())
+            })
+            .collect();
+        let rust: Vec<(&str, usize)> = vec![
+            ("n_points", std::mem::offset_of!(Dims, n_points)),
+            ("n_edges", std::mem::offset_of!(Dims, n_edges)),
+            ("n_tris", std::mem::offset_of!(Dims, n_tris)),
+            ("n_comp", std::mem::offset_of!(Dims, n_comp)),
+            ("center", std::mem::offset_of!(Dims, center)),
+            ("wall_on", std::mem::offset_of!(Dims, wall_on)),
+            ("push_on", std::mem::offset_of!(Dims, push_on)),
+            ("push_pt", std::mem::offset_of!(Dims, push_pt)),
+            ("held_off", std::mem::offset_of!(Dims, held_off)),
+            ("inc_off", std::mem::offset_of!(Dims, inc_off)),
+            ("n_wg_tri", std::mem::offset_of!(Dims, n_wg_tri)),
+            ("n_wg_pts", std::mem::offset_of!(Dims, n_wg_pts)),
+            ("n_free", std::mem::offset_of!(Dims, n_free)),
+            ("anchored", std::mem::offset_of!(Dims, anchored)),
+        ];
+        assert_eq!(std::mem::size_of::<Dims>(), 4 * wgsl.len(), "Dims: {} WGSL fields", wgsl.len());
+        for (i, (name, ty)) in wgsl.iter().enumerate() {
+            assert_eq!(ty, "u32", "Dims.{name}");
+            match rust.get(i) {
+                Some((n, off)) => assert_eq!((name.as_str(), 4 * i), (*n, *off), "Dims field {i}"),
+                None => assert!(name.starts_with("pad"), "Dims.{name} has no Rust field"),
+            }
+        }
+    }
 }

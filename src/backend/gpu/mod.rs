@@ -15,6 +15,10 @@
 //!   kernel mirroring `minimize::fire::update_scalars`; converged or failed runs switch the
 //!   remaining recorded kernels off by a flag; the host reads one status record per batch.
 //!
+//! Positions in f32 are stored relative to an anchor ([`anchor`]): f32 rounding then
+//! scales with how far points moved since the anchor, not with their distance from the
+//! origin. In f64 the anchor stays zero and the kernels compute what the CPU computes.
+//!
 //! Precision: f64 needs `Features::SHADER_F64` (Vulkan, DX12). Reductions and FIRE's
 //! scalars use f64 whenever the adapter has it, also with f32 evaluation. The kernels use
 //! only exactly rounded operations (see shaders/common.wgsl for the f64 atan2).
@@ -24,6 +28,7 @@
 //! return NaN and is reported by [`GpuBackend::health`].
 
 pub mod adapter;
+pub mod anchor;
 pub mod bench;
 pub mod error;
 mod fire;
@@ -92,12 +97,21 @@ pub struct GpuOptions {
     pub max_binding_size: Option<u64>,
     /// Accumulate reductions in f32 even where the adapter has f64 (for tests).
     pub f32_accumulation: bool,
+    /// f32 only: store positions as absolute coordinates, not relative to an anchor (the
+    /// formulation before issue 11, kept to measure what the anchor gains).
+    pub absolute_f32: bool,
 }
 
 impl Default for GpuOptions {
     /// Best adapter, f64.
     fn default() -> Self {
-        GpuOptions { adapter: None, precision: Precision::F64, max_binding_size: None, f32_accumulation: false }
+        GpuOptions {
+            adapter: None,
+            precision: Precision::F64,
+            max_binding_size: None,
+            f32_accumulation: false,
+            absolute_f32: false,
+        }
     }
 }
 
@@ -107,7 +121,10 @@ enum Buf {
     Dims,
     Prm,
     EdgePts,
-    Rest,
+    /// Per edge: the anchor's edge vectors, |E|² − ℓ₀², ℓ₀ (anchor::EREF reals).
+    ERef,
+    /// The anchor (3N reals).
+    Anchor,
     EdgeVal,
     Dth,
     TriEdges,
@@ -134,11 +151,12 @@ impl Buf {
         match self {
             Buf::V(i) => 100 + i as u32,
             b => {
-                const ORDER: [Buf; 19] = [
+                const ORDER: [Buf; 20] = [
                     Buf::Dims,
                     Buf::Prm,
                     Buf::EdgePts,
-                    Buf::Rest,
+                    Buf::ERef,
+                    Buf::Anchor,
                     Buf::EdgeVal,
                     Buf::Dth,
                     Buf::TriEdges,
@@ -177,6 +195,15 @@ pub struct GpuBackend {
     pipes: Vec<Option<wgpu::ComputePipeline>>,
     bufs: HashMap<Buf, wgpu::Buffer>,
     vecs: Vec<wgpu::Buffer>,
+    /// Affine weight of each vector: its value is stored + weight·anchor (see [`anchor`]).
+    weights: Vec<f64>,
+    /// Whether positions are anchored (f32 unless `absolute_f32`).
+    anchored: bool,
+    /// The anchor (f32 values), once positions were first uploaded.
+    anchor: Option<Vec<f64>>,
+    /// A checkpoint's stored part of x, used by the next `upload_positions` of exactly
+    /// the values it stands for (so that a resume is bit for bit).
+    pending_offset: Option<Vec<f64>>,
     staging: wgpu::Buffer,
     vec_staging: Option<wgpu::Buffer>,
     bind_cache: HashMap<(Kernel, Vec<u32>), wgpu::BindGroup>,
@@ -248,6 +275,7 @@ impl GpuBackend {
         let grid_p = grid(n, max_dim);
         let grid_c = grid(3 * n, max_dim);
         let packed = layout::pack(&model);
+        let p = opts.precision;
         let n_free = model.n_free();
         let dims = Dims {
             n_points: n as u32,
@@ -263,9 +291,9 @@ impl GpuBackend {
             n_wg_tri: groups(grid_t),
             n_wg_pts: groups(grid_p),
             n_free: n_free as u32,
-            pad: [0; 3],
+            anchored: (p == Precision::F32 && !opts.absolute_f32) as u32,
+            pad: [0; 2],
         };
-        let p = opts.precision;
         let st = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC;
         let init = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
@@ -285,7 +313,8 @@ impl GpuBackend {
         );
         bufs.insert(Buf::Prm, init("prm", &real_bytes(&packed.prm, p), st));
         bufs.insert(Buf::EdgePts, init("edge_pts", bytemuck::cast_slice(&packed.edge_pts), st));
-        bufs.insert(Buf::Rest, init("rest", &real_bytes(&packed.rest, p), st));
+        bufs.insert(Buf::ERef, init("eref", &real_bytes(&anchor::edge_reference(&model, None), p), st));
+        bufs.insert(Buf::Anchor, init("anchor", &real_bytes(&anchor::point_reference(&model, None), p), st));
         bufs.insert(Buf::EdgeSlots, init("edge_slots", bytemuck::cast_slice(&packed.edge_slots), st));
         bufs.insert(Buf::TriEdges, init("tri_edges", bytemuck::cast_slice(&packed.tri_edges), st));
         bufs.insert(Buf::TriData, init("tri_data", &real_bytes(&packed.tri_data, p), st));
@@ -321,6 +350,10 @@ impl GpuBackend {
             pipes,
             bufs,
             vecs: Vec::new(),
+            weights: Vec::new(),
+            anchored: p == Precision::F32 && !opts.absolute_f32,
+            anchor: None,
+            pending_offset: None,
             staging,
             vec_staging: None,
             bind_cache: HashMap::new(),
@@ -356,7 +389,7 @@ impl GpuBackend {
     }
     /// Bytes one evaluation must move at least (see `layout::eval_bytes`).
     pub fn eval_bytes(&self) -> u64 {
-        layout::eval_bytes(&self.model, self.precision)
+        layout::eval_bytes(&self.model, self.precision, self.anchored)
     }
 
     /// Ok while the device works; the loss or command error otherwise.
@@ -411,10 +444,10 @@ impl GpuBackend {
     fn record_eval(&mut self, pass: &mut wgpu::ComputePass<'_>, x: Buf, g: Buf, ctrl: Buf) {
         use Buf::*;
         let (ge, gt, gp) = (self.grid_e, self.grid_t, self.grid_p);
-        self.dispatch(pass, Kernel::Edge, &[Dims, ctrl, x, EdgePts, Rest, EdgeVal, Dth], ge);
+        self.dispatch(pass, Kernel::Edge, &[Dims, ctrl, x, EdgePts, ERef, EdgeVal, Dth], ge);
         self.dispatch(pass, Kernel::Triangle, &[Dims, ctrl, Prm, TriEdges, TriData, EdgeVal, TriGrad, TPart], gt);
-        self.dispatch(pass, Kernel::EdgeGather, &[Dims, ctrl, x, EdgePts, Rest, EdgeSlots, TriGrad, Dth], ge);
-        self.dispatch(pass, Kernel::Vertex, &[Dims, ctrl, Prm, x, Csr, Dth, g, RPart], gp);
+        self.dispatch(pass, Kernel::EdgeGather, &[Dims, ctrl, x, EdgePts, ERef, EdgeSlots, TriGrad, Dth], ge);
+        self.dispatch(pass, Kernel::Vertex, &[Dims, ctrl, Prm, x, Csr, Dth, g, RPart, Anchor], gp);
         self.dispatch(pass, Kernel::EnergyReduce, &[Dims, ctrl, TPart, RPart], (1, 1));
     }
 
@@ -583,7 +616,7 @@ pub fn check_model(
 
 fn check_limits(l: &wgpu::Limits, adapter: &str) -> Result<(), GpuError> {
     let need = [
-        (l.max_storage_buffers_per_shader_stage as u64, 7, "max_storage_buffers_per_shader_stage"),
+        (l.max_storage_buffers_per_shader_stage as u64, 8, "max_storage_buffers_per_shader_stage"),
         (l.max_compute_invocations_per_workgroup as u64, 256, "max_compute_invocations_per_workgroup"),
         (l.max_compute_workgroup_size_x as u64, 256, "max_compute_workgroup_size_x"),
         (l.max_compute_workgroup_storage_size as u64, 8 * 1024 + 16, "max_compute_workgroup_storage_size"),
@@ -627,36 +660,84 @@ impl Backend for GpuBackend {
             mapped_at_creation: false,
         });
         self.vecs.push(b);
+        self.weights.push(0.0);
         Vector(self.vecs.len() - 1)
     }
     fn upload(&mut self, v: Vector, data: &[f64]) {
         assert_eq!(data.len(), self.len(), "upload: wrong length");
-        self.queue.write_buffer(&self.vecs[v.0], 0, &real_bytes(data, self.precision));
+        self.write_stored(v, data, 0.0);
+    }
+    fn upload_positions(&mut self, v: Vector, data: &[f64]) {
+        assert_eq!(data.len(), self.len(), "upload: wrong length");
+        if !self.anchored {
+            return self.write_stored(v, data, 1.0);
+        }
+        if self.anchor.is_none() {
+            self.set_anchor(anchor::anchor_for(data));
+        }
+        let a = self.anchor.as_ref().unwrap();
+        let u = match self.pending_offset.take() {
+            Some(u) if anchor::value(&u, 1.0, Some(a)) == data => u,
+            _ => data.iter().zip(a).map(|(&x, &a)| anchor::round32(x - a)).collect(),
+        };
+        self.write_stored(v, &u, 1.0);
+    }
+    fn recenter(&mut self, x: Vector) {
+        if !self.anchored || self.anchor.is_none() || self.is_lost() {
+            return;
+        }
+        self.ensure_positions(x);
+        let old = self.anchor.clone().unwrap();
+        let value = self.download(x);
+        if value.iter().any(|v| !v.is_finite()) {
+            return; // a diverged state keeps its anchor; the run stops on it anyway
+        }
+        let new = anchor::anchor_for(&value);
+        for i in 0..self.vecs.len() {
+            let w = self.weights[i];
+            if w != 0.0 {
+                let u = self.download_stored(Vector(i));
+                self.write_stored(Vector(i), &anchor::rebased(&u, w, &old, &new), w);
+            }
+        }
+        self.set_anchor(new);
+    }
+    fn recenter_interval(&self) -> Option<u64> {
+        self.anchored.then_some(anchor::RECENTER_ITERS)
+    }
+    fn representation(&mut self, x: Vector) -> Vec<(String, Vec<f64>)> {
+        if !self.anchored || self.anchor.is_none() {
+            return Vec::new();
+        }
+        self.ensure_positions(x);
+        let a = self.anchor.clone().unwrap();
+        vec![(ANCHOR_NAME.into(), a), (OFFSET_NAME.into(), self.download_stored(x))]
+    }
+    fn restore_representation(&mut self, part: &dyn Fn(&str) -> Option<Vec<f64>>) -> Result<(), String> {
+        let (Some(a), Some(u)) = (part(ANCHOR_NAME), part(OFFSET_NAME)) else {
+            return Ok(()); // written by another backend: positions are anchored on upload
+        };
+        if !self.anchored {
+            return Ok(());
+        }
+        if a.len() != self.len() || u.len() != self.len() {
+            return Err(format!("its anchor holds {} values, the scene needs {}", a.len(), self.len()));
+        }
+        self.set_anchor(a);
+        self.pending_offset = Some(u);
+        Ok(())
     }
     fn download(&mut self, v: Vector) -> Vec<f64> {
-        let size = 3 * self.model.n_points as u64 * self.precision.bytes();
-        if self.vec_staging.is_none() {
-            self.vec_staging = Some(self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("vector staging"),
-                size: size.max(16),
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }));
-        }
-        let st = self.vec_staging.clone().unwrap();
-        let mut enc = self.encoder();
-        enc.copy_buffer_to_buffer(&self.vecs[v.0], 0, &st, 0, size);
-        self.queue.submit([enc.finish()]);
-        match self.map_read(&st, size) {
-            Some(b) => real_from_bytes(&b, self.precision),
-            None => vec![f64::NAN; self.len()],
-        }
+        let u = self.download_stored(v);
+        anchor::value(&u, self.weights[v.0], self.anchor.as_deref())
     }
     fn evaluate(&mut self, x: Vector, g: Vector) -> Eval {
         assert_ne!(x, g, "evaluate: x and g must differ");
         if self.is_lost() {
             return nan_eval();
         }
+        self.ensure_positions(x);
+        self.weights[g.0] = 0.0;
         let size = ctrl_bytes(self.acc);
         match self.run(|b, pass| b.record_eval(pass, Buf::V(x.0), Buf::V(g.0), Buf::ECtrl), Some((Buf::ECtrl, size))) {
             Some(bytes) => fire::Ctrl::from_bytes(&bytes, self.acc).eval(),
@@ -664,14 +745,18 @@ impl Backend for GpuBackend {
         }
     }
     fn dot(&mut self, a: Vector, b: Vector) -> f64 {
+        self.ensure_plain(a);
+        self.ensure_plain(b);
         self.reduce(a, b).map(|r| r[2]).unwrap_or(f64::NAN)
     }
     fn axpby(&mut self, a: f64, x: Vector, b: f64, y: Vector) {
         let gc = self.grid_c;
         if x == y {
+            self.weights[y.0] *= a + b;
             self.write_opp(&[a + b]);
             self.run(|s, pass| s.dispatch(pass, Kernel::Scale, &[Buf::Dims, Buf::Opp, Buf::V(y.0)], gc), None);
         } else {
+            self.weights[y.0] = a * self.weights[x.0] + b * self.weights[y.0];
             self.write_opp(&[a, b]);
             self.run(
                 |s, pass| s.dispatch(pass, Kernel::Axpby, &[Buf::Dims, Buf::Opp, Buf::V(x.0), Buf::V(y.0)], gc),
@@ -681,6 +766,8 @@ impl Backend for GpuBackend {
     }
     fn axpy_weighted(&mut self, a: f64, w: Vector, x: Vector, y: Vector) {
         assert!(w != y && x != y, "aliasing vector arguments");
+        self.ensure_plain(w);
+        self.ensure_plain(x);
         let gc = self.grid_c;
         self.write_opp(&[a]);
         self.run(
@@ -699,6 +786,7 @@ impl Backend for GpuBackend {
         if src == dst {
             return;
         }
+        self.weights[dst.0] = self.weights[src.0];
         let size = 3 * self.model.n_points as u64 * self.precision.bytes();
         let mut enc = self.encoder();
         enc.copy_buffer_to_buffer(&self.vecs[src.0], 0, &self.vecs[dst.0], 0, size);
@@ -706,6 +794,8 @@ impl Backend for GpuBackend {
     }
     fn step_capped(&mut self, x: Vector, v: Vector, dt: f64, cap: Vector) {
         assert!(x != v && x != cap, "aliasing vector arguments");
+        self.ensure_plain(v);
+        self.ensure_plain(cap);
         let gp = self.grid_p;
         self.write_opp(&[dt]);
         self.run(
@@ -741,7 +831,67 @@ impl Backend for GpuBackend {
     }
 }
 
+/// Checkpoint names of the anchor and of x's stored part (see [`Backend::representation`]).
+const ANCHOR_NAME: &str = "backend.anchor";
+const OFFSET_NAME: &str = "backend.x_minus_anchor";
+
+/// Anchored positions: the stored parts of vectors and the anchor (see [`anchor`]).
 impl GpuBackend {
+    /// Write `data` as v's stored part, with affine weight w.
+    fn write_stored(&mut self, v: Vector, data: &[f64], w: f64) {
+        self.weights[v.0] = w;
+        self.queue.write_buffer(&self.vecs[v.0], 0, &real_bytes(data, self.precision));
+    }
+
+    /// v's stored part, as the device holds it (one sync).
+    fn download_stored(&mut self, v: Vector) -> Vec<f64> {
+        let size = 3 * self.model.n_points as u64 * self.precision.bytes();
+        if self.vec_staging.is_none() {
+            self.vec_staging = Some(self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("vector staging"),
+                size: size.max(16),
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }));
+        }
+        let st = self.vec_staging.clone().unwrap();
+        let mut enc = self.encoder();
+        enc.copy_buffer_to_buffer(&self.vecs[v.0], 0, &st, 0, size);
+        self.queue.submit([enc.finish()]);
+        match self.map_read(&st, size) {
+            Some(b) => real_from_bytes(&b, self.precision),
+            None => vec![f64::NAN; self.len()],
+        }
+    }
+
+    /// Make `a` the anchor: upload it and the anchor's edge vectors.
+    fn set_anchor(&mut self, a: Vec<f64>) {
+        let p = self.precision;
+        let eref = anchor::edge_reference(&self.model, Some(&a));
+        self.queue.write_buffer(self.buffer(Buf::ERef), 0, &real_bytes(&eref, p));
+        let pref = anchor::point_reference(&self.model, Some(&a));
+        self.queue.write_buffer(self.buffer(Buf::Anchor), 0, &real_bytes(&pref, p));
+        self.anchor = Some(a);
+    }
+
+    /// Give v weight 1 (positions), keeping its value; a vector of positions uploaded as a
+    /// plain vector is converted here once.
+    fn ensure_positions(&mut self, v: Vector) {
+        if self.anchored && (self.weights[v.0] != 1.0 || self.anchor.is_none()) {
+            let value = self.download(v);
+            self.upload_positions(v, &value);
+        }
+    }
+
+    /// Give v weight 0 (a plain vector), keeping its value, for operations that are not
+    /// linear in the anchor (norms, dot products, capped steps).
+    fn ensure_plain(&mut self, v: Vector) {
+        if self.anchored && self.weights[v.0] != 0.0 {
+            let value = self.download(v);
+            self.write_stored(v, &value, 0.0);
+        }
+    }
+
     /// (max free |a_p|², Σ free |a_p|², a·b, a·a) — one sync.
     fn reduce(&mut self, a: Vector, b: Vector) -> Option<[f64; 4]> {
         if self.is_lost() {
