@@ -15,6 +15,9 @@
 //! the cancellation of ℓ² against ℓ₀² that made f32 strains 28% wrong on a thin sheet is
 //! done by the host.
 
+use super::layout::{real_bytes, real_from_bytes};
+use super::{Buf, GpuBackend, PrecisionExt, Vector};
+use crate::backend::Backend;
 use crate::lattice::NONE;
 use crate::model::Model;
 
@@ -93,6 +96,68 @@ pub fn value(u: &[f64], w: f64, anchor: Option<&[f64]>) -> Vec<f64> {
     match anchor {
         Some(a) if w != 0.0 => u.iter().zip(a).map(|(&u, &a)| u + w * a).collect(),
         _ => u.to_vec(),
+    }
+}
+
+/// Checkpoint names of the anchor and of x's stored part (see [`Backend::representation`]).
+pub(super) const ANCHOR_NAME: &str = "backend.anchor";
+pub(super) const OFFSET_NAME: &str = "backend.x_minus_anchor";
+
+/// How the backend keeps its vectors: stored parts, weights and the anchor.
+impl GpuBackend {
+    /// Write `data` as v's stored part, with affine weight w.
+    pub(super) fn write_stored(&mut self, v: Vector, data: &[f64], w: f64) {
+        self.weights[v.0] = w;
+        self.queue.write_buffer(&self.vecs[v.0], 0, &real_bytes(data, self.precision));
+    }
+
+    /// v's stored part, as the device holds it (one sync).
+    pub(super) fn download_stored(&mut self, v: Vector) -> Vec<f64> {
+        let size = 3 * self.model.n_points as u64 * self.precision.bytes();
+        if self.vec_staging.is_none() {
+            self.vec_staging = Some(self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("vector staging"),
+                size: size.max(16),
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }));
+        }
+        let st = self.vec_staging.clone().unwrap();
+        let mut enc = self.encoder();
+        enc.copy_buffer_to_buffer(&self.vecs[v.0], 0, &st, 0, size);
+        self.queue.submit([enc.finish()]);
+        match self.map_read(&st, size) {
+            Some(b) => real_from_bytes(&b, self.precision),
+            None => vec![f64::NAN; self.len()],
+        }
+    }
+
+    /// Make `a` the anchor: upload it and the anchor's edge vectors.
+    pub(super) fn set_anchor(&mut self, a: Vec<f64>) {
+        let p = self.precision;
+        let eref = edge_reference(&self.model, Some(&a));
+        self.queue.write_buffer(self.buffer(Buf::ERef), 0, &real_bytes(&eref, p));
+        let pref = point_reference(&self.model, Some(&a));
+        self.queue.write_buffer(self.buffer(Buf::Anchor), 0, &real_bytes(&pref, p));
+        self.anchor = Some(a);
+    }
+
+    /// Give v weight 1 (positions), keeping its value; a vector of positions uploaded as a
+    /// plain vector is converted here once.
+    pub(super) fn ensure_positions(&mut self, v: Vector) {
+        if self.anchored && (self.weights[v.0] != 1.0 || self.anchor.is_none()) {
+            let value = self.download(v);
+            self.upload_positions(v, &value);
+        }
+    }
+
+    /// Give v weight 0 (a plain vector), keeping its value, for operations that are not
+    /// linear in the anchor (norms, dot products, capped steps).
+    pub(super) fn ensure_plain(&mut self, v: Vector) {
+        if self.anchored && self.weights[v.0] != 0.0 {
+            let value = self.download(v);
+            self.write_stored(v, &value, 0.0);
+        }
     }
 }
 

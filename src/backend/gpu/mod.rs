@@ -30,6 +30,7 @@
 pub mod adapter;
 pub mod anchor;
 pub mod bench;
+pub mod checks;
 pub mod error;
 mod fire;
 pub mod kernels;
@@ -37,6 +38,7 @@ pub mod layout;
 
 pub use adapter::{list_adapters, AdapterReport};
 pub use bench::{bench_gpu, bench_table, BenchRow};
+pub use checks::{compile_all_variants, CompileReport};
 pub use error::{GpuError, HOW_TO_GET_AN_ADAPTER};
 pub use kernels::Kernel;
 
@@ -520,71 +522,6 @@ impl GpuBackend {
     fn acc_values(&self, b: &[u8]) -> Vec<f64> {
         real_from_bytes(b, self.acc)
     }
-
-    /// Apply every operation and built-in the kernels use to the pairs (a[i], b[i]) on the
-    /// device (test support; see shaders/builtins_check.wgsl for the 16 + 4 outputs).
-    /// Returns (real outputs, 16 per pair; accumulator outputs, 4 per pair).
-    pub fn check_builtins(&mut self, a: &[f64], b: &[f64]) -> Result<(Vec<f64>, Vec<f64>), GpuError> {
-        assert_eq!(a.len(), b.len());
-        let n = a.len();
-        let p = self.precision;
-        let st = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC;
-        let mk = |label: &str, contents: &[u8]| {
-            self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage: st,
-            })
-        };
-        let ba = mk("check a", &real_bytes(a, p));
-        let bb = mk("check b", &real_bytes(b, p));
-        let out = mk("check out", &vec![0u8; 16 * n * p.bytes() as usize]);
-        let out_acc = mk("check out acc", &vec![0u8; 4 * n * self.acc.bytes() as usize]);
-        let mut dims = Dims::zeroed_dims();
-        dims.n_comp = n as u32;
-        let dbuf = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("check dims"),
-            contents: bytemuck::bytes_of(&dims),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let layout = self.pipes[Kernel::BuiltinsCheck.index()].as_ref().unwrap().get_bind_group_layout(0);
-        let bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("check"),
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: dbuf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: ba.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: bb.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: out.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 4, resource: out_acc.as_entire_binding() },
-            ],
-        });
-        let g = grid(n, self.limits.max_compute_workgroups_per_dimension);
-        let mut enc = self.encoder();
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
-            pass.set_pipeline(self.pipes[Kernel::BuiltinsCheck.index()].as_ref().unwrap());
-            pass.set_bind_group(0, &bg, &[]);
-            pass.dispatch_workgroups(g.0, g.1, 1);
-        }
-        let read = |enc: &mut wgpu::CommandEncoder, src: &wgpu::Buffer| {
-            let s = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("check staging"),
-                size: src.size(),
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            enc.copy_buffer_to_buffer(src, 0, &s, 0, src.size());
-            s
-        };
-        let s1 = read(&mut enc, &out);
-        let s2 = read(&mut enc, &out_acc);
-        self.queue.submit([enc.finish()]);
-        let r1 = self.map_read(&s1, s1.size());
-        let r2 = self.map_read(&s2, s2.size());
-        self.health()?;
-        Ok((real_from_bytes(&r1.unwrap(), p), real_from_bytes(&r2.unwrap(), self.acc)))
-    }
 }
 
 impl Dims {
@@ -711,10 +648,10 @@ impl Backend for GpuBackend {
         }
         self.ensure_positions(x);
         let a = self.anchor.clone().unwrap();
-        vec![(ANCHOR_NAME.into(), a), (OFFSET_NAME.into(), self.download_stored(x))]
+        vec![(anchor::ANCHOR_NAME.into(), a), (anchor::OFFSET_NAME.into(), self.download_stored(x))]
     }
     fn restore_representation(&mut self, part: &dyn Fn(&str) -> Option<Vec<f64>>) -> Result<(), String> {
-        let (Some(a), Some(u)) = (part(ANCHOR_NAME), part(OFFSET_NAME)) else {
+        let (Some(a), Some(u)) = (part(anchor::ANCHOR_NAME), part(anchor::OFFSET_NAME)) else {
             return Ok(()); // written by another backend: positions are anchored on upload
         };
         if !self.anchored {
@@ -831,67 +768,7 @@ impl Backend for GpuBackend {
     }
 }
 
-/// Checkpoint names of the anchor and of x's stored part (see [`Backend::representation`]).
-const ANCHOR_NAME: &str = "backend.anchor";
-const OFFSET_NAME: &str = "backend.x_minus_anchor";
-
-/// Anchored positions: the stored parts of vectors and the anchor (see [`anchor`]).
 impl GpuBackend {
-    /// Write `data` as v's stored part, with affine weight w.
-    fn write_stored(&mut self, v: Vector, data: &[f64], w: f64) {
-        self.weights[v.0] = w;
-        self.queue.write_buffer(&self.vecs[v.0], 0, &real_bytes(data, self.precision));
-    }
-
-    /// v's stored part, as the device holds it (one sync).
-    fn download_stored(&mut self, v: Vector) -> Vec<f64> {
-        let size = 3 * self.model.n_points as u64 * self.precision.bytes();
-        if self.vec_staging.is_none() {
-            self.vec_staging = Some(self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("vector staging"),
-                size: size.max(16),
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }));
-        }
-        let st = self.vec_staging.clone().unwrap();
-        let mut enc = self.encoder();
-        enc.copy_buffer_to_buffer(&self.vecs[v.0], 0, &st, 0, size);
-        self.queue.submit([enc.finish()]);
-        match self.map_read(&st, size) {
-            Some(b) => real_from_bytes(&b, self.precision),
-            None => vec![f64::NAN; self.len()],
-        }
-    }
-
-    /// Make `a` the anchor: upload it and the anchor's edge vectors.
-    fn set_anchor(&mut self, a: Vec<f64>) {
-        let p = self.precision;
-        let eref = anchor::edge_reference(&self.model, Some(&a));
-        self.queue.write_buffer(self.buffer(Buf::ERef), 0, &real_bytes(&eref, p));
-        let pref = anchor::point_reference(&self.model, Some(&a));
-        self.queue.write_buffer(self.buffer(Buf::Anchor), 0, &real_bytes(&pref, p));
-        self.anchor = Some(a);
-    }
-
-    /// Give v weight 1 (positions), keeping its value; a vector of positions uploaded as a
-    /// plain vector is converted here once.
-    fn ensure_positions(&mut self, v: Vector) {
-        if self.anchored && (self.weights[v.0] != 1.0 || self.anchor.is_none()) {
-            let value = self.download(v);
-            self.upload_positions(v, &value);
-        }
-    }
-
-    /// Give v weight 0 (a plain vector), keeping its value, for operations that are not
-    /// linear in the anchor (norms, dot products, capped steps).
-    fn ensure_plain(&mut self, v: Vector) {
-        if self.anchored && self.weights[v.0] != 0.0 {
-            let value = self.download(v);
-            self.write_stored(v, &value, 0.0);
-        }
-    }
-
     /// (max free |a_p|², Σ free |a_p|², a·b, a·a) — one sync.
     fn reduce(&mut self, a: Vector, b: Vector) -> Option<[f64; 4]> {
         if self.is_lost() {
@@ -914,38 +791,4 @@ impl GpuBackend {
         let v = self.acc_values(&bytes);
         Some([v[0], v[1], v[2], v[3]])
     }
-}
-
-/// What [`compile_all_variants`] built.
-#[derive(Debug, Clone)]
-pub struct CompileReport {
-    pub adapter: String,
-    pub has_f64: bool,
-    /// (variant "real f64, acc f64", kernel name) of every pipeline created.
-    pub compiled: Vec<(String, String)>,
-}
-
-/// Create the pipeline of every kernel in every variant the adapter supports (all three
-/// where it has SHADER_F64): the "every shader compiles" check.
-pub fn compile_all_variants(opts: &GpuOptions) -> Result<CompileReport, GpuError> {
-    let inst = adapter::instance();
-    let ad = adapter::choose(&inst, adapter::wanted_name(&opts.adapter), Precision::F32)?;
-    let rep = adapter::report(&ad);
-    let (device, _queue) = pollster::block_on(ad.request_device(&wgpu::DeviceDescriptor {
-        label: Some("thinsheet compile check"),
-        required_features: if rep.f64 { wgpu::Features::SHADER_F64 } else { wgpu::Features::empty() },
-        required_limits: ad.limits(),
-        experimental_features: wgpu::ExperimentalFeatures::disabled(),
-        memory_hints: wgpu::MemoryHints::Performance,
-        trace: wgpu::Trace::Off,
-    }))
-    .map_err(|e| GpuError::RequestDevice { adapter: rep.name.clone(), message: e.to_string() })?;
-    let mut compiled = Vec::new();
-    for (real, acc) in kernels::variants(rep.f64) {
-        for k in Kernel::ALL {
-            kernels::build(&device, k, real, acc, &rep.name)?;
-            compiled.push((format!("real {}, acc {}", real.name(), acc.name()), k.name()));
-        }
-    }
-    Ok(CompileReport { adapter: rep.describe(), has_f64: rep.f64, compiled })
 }
