@@ -882,10 +882,14 @@ fn analyze_run(out: &Path, quiet: bool) -> crate::run::AnalysisRecord {
     use crate::run::{AnalysisRecord, AnalysisStatus};
     let aopts = crate::analysis::rim::AnalyzeOptions { quiet, ..crate::analysis::rim::AnalyzeOptions::quiet() };
     match crate::analysis::rim::analyze_dir(out, &aopts) {
-        Ok(()) => AnalysisRecord { status: AnalysisStatus::Ok, reason: None },
+        Ok(rep) => AnalysisRecord {
+            status: AnalysisStatus::Ok,
+            reason: None,
+            effective_deflection: rep.effective_deflection,
+        },
         Err(e) => {
             eprintln!("analysis failed: {e} (the exit status is the relaxation's)");
-            AnalysisRecord { status: AnalysisStatus::Failed, reason: Some(e.to_string()) }
+            AnalysisRecord { status: AnalysisStatus::Failed, reason: Some(e.to_string()), effective_deflection: None }
         }
     }
 }

@@ -179,11 +179,14 @@ pub enum AnalysisStatus {
 pub struct AnalysisRecord {
     pub status: AnalysisStatus,
     pub reason: Option<String>,
+    /// The centre's height above the ring's contact line ÷ R (rim.json's
+    /// `effective_deflection`): the deflection the wall's cushion makes of the nominal one.
+    pub effective_deflection: Option<f64>,
 }
 
 impl AnalysisRecord {
     pub fn skipped(reason: &str) -> AnalysisRecord {
-        AnalysisRecord { status: AnalysisStatus::Skipped, reason: Some(reason.into()) }
+        AnalysisRecord { status: AnalysisStatus::Skipped, reason: Some(reason.into()), effective_deflection: None }
     }
 }
 

@@ -105,6 +105,14 @@ fn a_one_fold_dcone_gives_one_lifted_region_and_rim_values_that_match_its_profil
     let x6 = (1.0 / h).powf(1.5) * f;
     assert!((1.0 * x6..10.0 * x6).contains(&d), "d = {d}, (R/h)^3/2 F/(YR) = {x6}");
     assert!(d < 0.1, "d below the deflection εR");
+    // The cushion: the sheet rides below the ring line by its stand-off s, so the cone the
+    // ring holds is deeper than the nominal ε by ≈ s (the contact point sits under the ring,
+    // its radial offset of order s·ε); summary.json carries the same effective deflection.
+    let (eps, eff) = (rim["deflection"].as_f64().unwrap(), rim["effective_deflection"].as_f64().unwrap());
+    let standoff = rim["contact_standoff"].as_f64().unwrap();
+    assert!(standoff > 0.0 && standoff < 0.1, "stand-off {standoff}");
+    assert!(((eff - eps) - standoff).abs() <= 0.2 * standoff, "ε {eps}, effective {eff}, stand-off {standoff}");
+    assert_eq!(summary["analysis"]["effective_deflection"].as_f64(), Some(eff));
 
     // --compare and --color draw: the normalized profiles of two runs and a coloured top view.
     let other = dir.path().join("other");

@@ -63,7 +63,15 @@ pub struct RimReport {
     /// Largest deviation d of the meridian from the straight line through its flanks.
     /// None when the flanks 3b–6b lie outside the sheet.
     pub depth_d: Option<f64>,
+    /// The centre's height z₁/R (the deflection the scene holds or the push reached).
     pub deflection: f64,
+    /// The centre's height above the contact line, (z₁ − z_contact)/R: the depth of the
+    /// cone the ring actually holds, larger than `deflection` by the wall's cushion (the
+    /// sheet rides below the ring line); `contact_z` and `contact_standoff` (÷R) say where
+    /// the sheet rides (see [`contact_line`]). None when nothing touches the ring.
+    pub effective_deflection: Option<f64>,
+    pub contact_z: Option<f64>,
+    pub contact_standoff: Option<f64>,
     /// c-cones in force control: the analytic linear solution's C_rr peak and FWHM at the
     /// same h, R, Y, ν, θ₀, F (§IV), and simulated/analytic peak ratio.
     pub analytic_c_rr_peak: Option<f64>,
@@ -83,24 +91,13 @@ pub struct RimReport {
 /// lattice noise: an axisymmetric sheet has no lifted region. Returns (centre, width) of
 /// every region, widest first.
 pub fn lifted_regions(x: &[f64], rim: f64, max_bins: usize) -> Vec<Buckle> {
-    let close = x.chunks(3).filter(|p| ((p[0] * p[0] + p[1] * p[1]).sqrt() - rim).abs() < 0.1 * rim).count();
-    let bins = (close / 4).clamp(8, max_bins.max(8));
-    let mut near = vec![f64::INFINITY; bins];
-    for p in x.chunks(3) {
-        let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
-        if rho == 0.0 {
-            continue;
-        }
-        let psi = p[1].atan2(p[0]).rem_euclid(TAU);
-        let k = ((psi / TAU * bins as f64) as usize).min(bins - 1);
-        let d = ((rho - rim).powi(2) + p[2] * p[2]).sqrt();
-        near[k] = near[k].min(d);
-    }
-    let dmin = near.iter().cloned().fold(f64::INFINITY, f64::min);
+    let near = ring_bins(x, rim, max_bins);
+    let dmin = near.iter().map(|b| b.0).fold(f64::INFINITY, f64::min);
     if !dmin.is_finite() {
         return Vec::new();
     }
-    let lifted: Vec<bool> = near.iter().map(|&d| d > 2.0 * dmin).collect();
+    let bins = near.len();
+    let lifted: Vec<bool> = near.iter().map(|&(d, _)| d > 2.0 * dmin).collect();
     let Some(start) = lifted.iter().position(|&l| !l) else {
         return Vec::new(); // lifted everywhere: not touching the ring at all
     };
@@ -125,6 +122,43 @@ pub fn lifted_regions(x: &[f64], rim: f64, max_bins: usize) -> Vec<Buckle> {
     }
     runs.sort_by(|a, b| b.width.total_cmp(&a.width));
     runs
+}
+
+/// Per azimuthal bin around the ring, the closest approach of the sheet to the ring line
+/// and the height z of the point that makes it (∞ and NaN for an empty bin). Bins are
+/// coarse enough that each holds several points near the ring.
+fn ring_bins(x: &[f64], rim: f64, max_bins: usize) -> Vec<(f64, f64)> {
+    let close = x.chunks(3).filter(|p| ((p[0] * p[0] + p[1] * p[1]).sqrt() - rim).abs() < 0.1 * rim).count();
+    let bins = (close / 4).clamp(8, max_bins.max(8));
+    let mut near = vec![(f64::INFINITY, f64::NAN); bins];
+    for p in x.chunks(3) {
+        let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
+        if rho == 0.0 {
+            continue;
+        }
+        let psi = p[1].atan2(p[0]).rem_euclid(TAU);
+        let k = ((psi / TAU * bins as f64) as usize).min(bins - 1);
+        let d = ((rho - rim).powi(2) + p[2] * p[2]).sqrt();
+        if d < near[k].0 {
+            near[k] = (d, p[2]);
+        }
+    }
+    near
+}
+
+/// Where the sheet rides on the ring (issue 13's wall cushion): over the bins in contact
+/// (by the rule of [`lifted_regions`]), the mean height z of the contact points and their
+/// mean distance from the ring line (the stand-off the r⁻⁸ wall leaves, about one radial
+/// spacing with the automatic wall constant). None when nothing touches the ring.
+pub fn contact_line(x: &[f64], rim: f64, max_bins: usize) -> Option<(f64, f64)> {
+    let near = ring_bins(x, rim, max_bins);
+    let dmin = near.iter().map(|b| b.0).fold(f64::INFINITY, f64::min);
+    let touching: Vec<&(f64, f64)> = near.iter().filter(|b| b.0.is_finite() && b.0 <= 2.0 * dmin).collect();
+    if touching.is_empty() {
+        return None;
+    }
+    let n = touching.len() as f64;
+    Some((touching.iter().map(|b| b.1).sum::<f64>() / n, touching.iter().map(|b| b.0).sum::<f64>() / n))
 }
 
 /// The buckled region of a d-cone: the widest lifted region.
@@ -191,6 +225,7 @@ pub fn report(
     let curv: Vec<[f64; 3]> = triangle_tensors(&scene.model, x).into_iter().map(|(_, c)| c).collect();
     let tri = analyze(&scene.lattice, &curv);
     let lifted = lifted_regions(x, rim, settings.bins);
+    let contact = contact_line(x, rim, settings.bins);
     // A c-cone's profile is taken anywhere (it is axisymmetric) — unless it has buckled.
     let buckle = if scene.lattice.half_angle.is_some() { None } else { lifted.first().cloned() };
     // Material angle of the sector centre lines: the buckle's azimuth + separation (d-cones
@@ -298,6 +333,9 @@ pub fn report(
         width_b: b,
         depth_d: depth,
         deflection: x[3 * c + 2] / rim,
+        effective_deflection: contact.map(|(z, _)| (x[3 * c + 2] - z) / rim),
+        contact_z: contact.map(|(z, _)| z / rim),
+        contact_standoff: contact.map(|(_, s)| s / rim),
         pushing_force: pushing,
         reaction_force: reaction,
     };
@@ -411,7 +449,7 @@ impl std::fmt::Display for AnalyzeError {
 
 /// `thinsheet analyze DIR`: read DIR/summary.json and DIR/state.vtu, write DIR/rim.json,
 /// DIR/profile.csv and the figures.
-pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), AnalyzeError> {
+pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<RimReport, AnalyzeError> {
     let quiet = opts.quiet;
     let input = AnalyzeError::Input;
     let sp = dir.join("summary.json");
@@ -473,13 +511,14 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), AnalyzeError
     }
     if !quiet {
         println!(
-            "rim: C_rr = {:.4e}, C_θθ = {:.4e}, |C_rr/C_θθ| = {:.4}, b = {:.4e}, d = {}, ε = {:.4}{}",
+            "rim: C_rr = {:.4e}, C_θθ = {:.4e}, |C_rr/C_θθ| = {:.4}, b = {:.4e}, d = {}, ε = {:.4}{}{}",
             rep.c_rr_rim,
             rep.c_tt_rim,
             rep.ratio,
             rep.width_b,
             rep.depth_d.map(|d| format!("{d:.4e}")).unwrap_or("n/a (flanks outside the sheet)".into()),
             rep.deflection,
+            rep.effective_deflection.map(|e| format!(" (above the contact line: {e:.4})")).unwrap_or_default(),
             rep.buckled_region
                 .as_ref()
                 .map(|b| format!(", buckled region at {:.3} rad, width {:.3} rad", b.center, b.width))
@@ -501,5 +540,5 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<(), AnalyzeError
             );
         }
     }
-    Ok(())
+    Ok(rep)
 }
