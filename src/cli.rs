@@ -237,6 +237,23 @@ pub enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Is the lattice fine enough for the thickness? Relax the scene on its lattice and with the
+    /// ring count scaled (default one level coarser, ×0.71) and report how far energy, rim
+    /// ratio, rim C_rr, b and the force move, with b in rim spacings (DIR/resolution.{json,md}).
+    Resolution {
+        /// Scene file (default: the embedded default scene).
+        config: Option<PathBuf>,
+        #[arg(long, default_value = "resolution")]
+        out: PathBuf,
+        /// Ring-count factors (1 = the scene's lattice; the largest is the reference).
+        #[arg(long, value_delimiter = ',', default_values_t = vec![0.71, 1.0])]
+        levels: Vec<f64>,
+        /// Wall-clock limit of each relaxation.
+        #[arg(long, default_value_t = 1800.0)]
+        max_seconds: f64,
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Draw the paper's figures 3–7 (and the d-cone force law) from a sweep's results table,
     /// with power-law fits and their standard errors (DIR/figures/, DIR/fits.json).
     Figures { dir: PathBuf },
@@ -625,14 +642,47 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             }
             Ok(EXIT_OK)
         }
+        Command::Resolution { config, out, levels, max_seconds, quiet } => {
+            if !(max_seconds.is_finite() && max_seconds > 0.0) {
+                return Err(fail(EXIT_BAD_INPUT, "--max-seconds: must be a finite number > 0"));
+            }
+            let (cfg, name) = load(config.as_deref())?;
+            let rep = crate::frontier::resolution::check(&cfg, &name, &levels, max_seconds, quiet).map_err(|e| {
+                if e.starts_with("--levels") {
+                    fail(EXIT_BAD_INPUT, e)
+                } else {
+                    fail(EXIT_ERROR, e)
+                }
+            })?;
+            let files = crate::frontier::resolution::write(&out, &rep).map_err(|e| fail(EXIT_ERROR, e))?;
+            println!(
+                "{name}: rim ratio between {} and {} rings: {} (b = {} rim spacings on the finer){}; {}",
+                rep.levels[rep.levels.len().saturating_sub(2)].rings,
+                rep.levels.last().unwrap().rings,
+                rep.verdict(),
+                rep.levels.last().unwrap().b_over_spacing.map(|b| format!("{b:.1}")).unwrap_or("-".into()),
+                if rep.levels.iter().all(|l| l.converged) { "" } else { " — some levels did not converge" },
+                files.join(", ")
+            );
+            Ok(EXIT_OK)
+        }
         Command::Lattice { config, out } => {
             let (cfg, name) = load(Some(&config))?;
             let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
             let extra = crate::analysis::cell_fields(&scene, &scene.initial);
             crate::io::state::write_state(&out, &scene.lattice, &scene.model, &scene.initial, None, &extra)
                 .map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
+            // The rim band's width, b ≈ 1.5√(hR) (fitted to the c-cone study's b, README
+            // "Results: the c-cone grid"; the d-cones of fig. 3 give 1.3–1.5), in rim spacings.
+            let b_est = cfg.container.as_ref().map(|c| 1.5 * (cfg.material.thickness * c.radius).sqrt());
+            let rim_b = match (b_est, scene.resolved.spacing_rim) {
+                (Some(b), Some(s)) => {
+                    format!("; rim spacing {s:.5}, b ≈ 1.5√(hR) = {b:.5} = {:.1} rim spacings", b / s)
+                }
+                _ => String::new(),
+            };
             println!(
-                "{name}: {} points, {} triangles, {} edges ({} hinges); uniform spacing {:.5}; density ratio centre {:.2}, rim {} → {}",
+                "{name}: {} points, {} triangles, {} edges ({} hinges); uniform spacing {:.5}; density ratio centre {:.2}, rim {}{rim_b} → {}",
                 scene.resolved.n_points,
                 scene.resolved.n_triangles,
                 scene.resolved.n_edges,
@@ -882,11 +932,9 @@ fn analyze_run(out: &Path, quiet: bool) -> crate::run::AnalysisRecord {
     use crate::run::{AnalysisRecord, AnalysisStatus};
     let aopts = crate::analysis::rim::AnalyzeOptions { quiet, ..crate::analysis::rim::AnalyzeOptions::quiet() };
     match crate::analysis::rim::analyze_dir(out, &aopts) {
-        Ok(rep) => AnalysisRecord {
-            status: AnalysisStatus::Ok,
-            reason: None,
-            effective_deflection: rep.effective_deflection,
-        },
+        Ok(rep) => {
+            AnalysisRecord { status: AnalysisStatus::Ok, reason: None, effective_deflection: rep.effective_deflection }
+        }
         Err(e) => {
             eprintln!("analysis failed: {e} (the exit status is the relaxation's)");
             AnalysisRecord { status: AnalysisStatus::Failed, reason: Some(e.to_string()), effective_deflection: None }

@@ -251,3 +251,36 @@ fn checkpoint_seconds_writes_checkpoints_by_time_alone() {
         "a checkpoint appeared although neither limit was due"
     );
 }
+
+#[test]
+fn resolution_relaxes_two_lattices_and_reports_how_far_the_observables_move() {
+    // The embedded default d-cone (R/h = 33) on its 20 rings and refined to 28 (on 14 rings
+    // it has no rim values at all: "cannot tell").
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let o = thinsheet()
+        .args(["resolution", "--out", out.to_str().unwrap(), "--levels", "1,1.41", "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("resolution.json")).unwrap()).unwrap();
+    let levels = rep["levels"].as_array().unwrap();
+    assert_eq!(levels.len(), 2);
+    assert_eq!((levels[0]["rings"].as_u64(), levels[1]["rings"].as_u64()), (Some(20), Some(28)));
+    assert!(levels.iter().all(|l| l["converged"] == true));
+    // The finest level is the reference; the coarser one differs (the default lattice is
+    // 1–45% from its refinement in energy, README "Speed against accuracy").
+    assert!(levels[1]["change"].as_array().unwrap().iter().all(|c| c.as_f64() == Some(0.0)));
+    let de = levels[0]["change"][0].as_f64().unwrap();
+    assert!(de > 1e-3 && de < 1.0, "energy change {de}");
+    let rc = rep["ratio_change"].as_f64().unwrap();
+    assert_eq!(rep["resolved"].as_bool(), Some(rc <= 0.02));
+    assert!(levels[1]["b_over_spacing"].as_f64().unwrap() > 1.0);
+    let md = std::fs::read_to_string(out.join("resolution.md")).unwrap();
+    assert!(md.contains("| 28 |") && md.contains("criterion 2%"), "{md}");
+    // Factors must be positive.
+    let bad = thinsheet().args(["resolution", "--out", out.to_str().unwrap(), "--levels", "0,1"]).output().unwrap();
+    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+    assert!(stderr(&bad).contains("--levels"), "{}", stderr(&bad));
+}

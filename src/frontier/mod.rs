@@ -18,6 +18,7 @@ pub mod charts;
 pub mod configuration;
 pub mod map;
 pub mod observe;
+pub mod resolution;
 
 use crate::config::SceneConfig;
 use crate::io::checkpoint::write_atomic;

@@ -1,0 +1,164 @@
+//! `thinsheet resolution SCENE`: the paper's warning sign (§II) as a command — relax the
+//! scene on its own lattice and on others with the ring count scaled (default one level
+//! coarser, ×0.71 ≈ 1/√2, half the points), and report how far the observables a user
+//! publishes move between them, with the rim band's width b in lattice spacings. A rim
+//! ratio that moves by more than [`RESOLVED`] between the two finest levels is not resolved.
+
+use super::observe::{Observables, NAMES};
+use super::{build, save, with_solver};
+use crate::config::{Method, PreconditionerKind, SceneConfig};
+use crate::run::{run, RunOptions};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// The relative change of the rim ratio between the two finest levels below which the
+/// lattice counts as resolved for it (issue 13's target for the auto lattice).
+pub const RESOLVED: f64 = 0.02;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Level {
+    /// Ring-count factor against the scene's lattice.
+    pub factor: f64,
+    pub rings: usize,
+    pub points: usize,
+    /// Edge length at the rim, and b in units of it.
+    pub spacing_rim: Option<f64>,
+    pub b_over_spacing: Option<f64>,
+    pub converged: bool,
+    pub iterations: u64,
+    pub seconds: f64,
+    /// The reaction (deflection control) or pushing force, in units of κ/R.
+    pub force_over_kappa: Option<f64>,
+    pub observables: Observables,
+    /// Relative change of each observable (NAMES order) against the finest level.
+    pub change: [f64; 4],
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ResolutionReport {
+    pub scene: String,
+    pub r_over_h: f64,
+    /// Coarsest first.
+    pub levels: Vec<Level>,
+    /// Rim ratio change between the two finest levels, and whether it is within [`RESOLVED`].
+    pub ratio_change: f64,
+    pub resolved: bool,
+}
+
+impl ResolutionReport {
+    /// "0.42% — resolved", or why not.
+    pub fn verdict(&self) -> String {
+        if self.ratio_change.is_nan() {
+            "cannot tell — a level has no rim values (too coarse for the analysis, or a single level)".into()
+        } else if self.resolved {
+            format!("{:.2}% — resolved", 100.0 * self.ratio_change)
+        } else {
+            format!("{:.2}% — NOT resolved: refine the lattice where b is", 100.0 * self.ratio_change)
+        }
+    }
+}
+
+/// Relax `cfg` at each ring-count factor (L-BFGS + Gauss–Newton to the scene's tolerance,
+/// at most `max_seconds` each).
+pub fn check(
+    cfg: &SceneConfig,
+    name: &str,
+    factors: &[f64],
+    max_seconds: f64,
+    quiet: bool,
+) -> Result<ResolutionReport, String> {
+    if factors.is_empty() || factors.iter().any(|f| !(f.is_finite() && *f > 0.0)) {
+        return Err("--levels: ring-count factors must be finite and > 0".into());
+    }
+    let mut fs = factors.to_vec();
+    fs.sort_by(f64::total_cmp);
+    fs.dedup();
+    let mut levels = Vec::new();
+    for &f in &fs {
+        let mut c = with_solver(cfg, 1.0, max_seconds);
+        c.lattice.rings = ((cfg.lattice.rings as f64 * f).round() as usize).max(2);
+        c.validate(name).map_err(|e| e.to_string())?;
+        let scene = build(&c, name)?;
+        let mut o = RunOptions::new(PathBuf::new());
+        (o.method, o.preconditioner, o.write, o.quiet) = (Method::Lbfgs, PreconditionerKind::GaussNewton, false, true);
+        let r = run(&scene, name, &o).map_err(|e| format!("{name} at {} rings: {e}", c.lattice.rings))?;
+        let s = &r.summary;
+        let obs = Observables::of(&scene, &r.positions, s.energy_total);
+        let kappa = scene.model.material.kappa;
+        let radius = c.container.as_ref().map(|k| k.radius).unwrap_or(1.0);
+        let force = s.reaction_force.or(s.pushing_force).map(|f| f.abs() * radius / kappa);
+        let spacing = scene.resolved.spacing_rim;
+        if !quiet {
+            eprintln!(
+                "resolution {name}: {} rings, {} points: {} in {} iterations, {:.1} s; rim ratio {:.4}, b/spacing {}",
+                c.lattice.rings,
+                scene.resolved.n_points,
+                if s.converged { "converged" } else { "NOT converged" },
+                s.iterations,
+                s.wall_seconds,
+                obs.ratio,
+                spacing.map(|sp| format!("{:.2}", obs.width_b / sp)).unwrap_or("-".into())
+            );
+        }
+        levels.push(Level {
+            factor: f,
+            rings: c.lattice.rings,
+            points: scene.resolved.n_points,
+            spacing_rim: spacing,
+            b_over_spacing: spacing.map(|sp| obs.width_b / sp),
+            converged: s.converged,
+            iterations: s.iterations,
+            seconds: s.wall_seconds,
+            force_over_kappa: force,
+            observables: obs,
+            change: [f64::NAN; 4],
+        });
+    }
+    let finest = levels.last().map(|l| l.observables).unwrap();
+    for l in &mut levels {
+        l.change = l.observables.errors(&finest);
+    }
+    let ratio_change = if levels.len() >= 2 { levels[levels.len() - 2].change[1] } else { f64::NAN };
+    Ok(ResolutionReport {
+        scene: name.to_string(),
+        r_over_h: super::r_over_h(cfg),
+        levels,
+        ratio_change,
+        resolved: ratio_change <= RESOLVED,
+    })
+}
+
+/// DIR/resolution.json and DIR/resolution.md (the table).
+pub fn write(out: &Path, rep: &ResolutionReport) -> Result<Vec<String>, String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
+    let mut md = format!(
+        "# Lattice resolution: {} (R/h = {:.0})\n\n| rings | points | b / rim spacing | converged | iterations | s | F (κ/R) | {} |\n|---|---|---|---|---|---|---|{}\n",
+        rep.scene,
+        rep.r_over_h,
+        NAMES.iter().map(|n| format!("{n} (change)")).collect::<Vec<_>>().join(" | "),
+        "---|".repeat(NAMES.len())
+    );
+    for l in &rep.levels {
+        let v = l.observables.values();
+        md += &format!(
+            "| {} | {} | {} | {} | {} | {:.1} | {} | {} |\n",
+            l.rings,
+            l.points,
+            l.b_over_spacing.filter(|b| b.is_finite()).map(|b| format!("{b:.2}")).unwrap_or("-".into()),
+            if l.converged { "yes" } else { "no" },
+            l.iterations,
+            l.seconds,
+            l.force_over_kappa.map(|f| format!("{f:.2}")).unwrap_or("-".into()),
+            (0..4).map(|k| format!("{:.5e} ({:.1e})", v[k], l.change[k])).collect::<Vec<_>>().join(" | ")
+        );
+    }
+    md += &format!(
+        "\nRim ratio change between the two finest levels: {} (criterion {}%).\n",
+        rep.verdict(),
+        100.0 * RESOLVED
+    );
+    Ok(vec![
+        save(&out.join("resolution.json"), &serde_json::to_string_pretty(rep).unwrap())?,
+        save(&out.join("resolution.md"), &md)?,
+    ])
+}
