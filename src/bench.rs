@@ -79,3 +79,55 @@ pub fn convergence_table(thicknesses: &[f64]) {
         }
     }
 }
+
+/// The direct factor's growth (issue 15): for uniform d-cones of the given ring counts at
+/// R/h = 866, the Gauss–Newton Hessian's factor under faer's AMD ordering and under the
+/// lattice's geometric nested dissection (`sparse::nested_dissection`): nonzeros of L, the
+/// symbolic analysis's seconds and, with `numeric`, one numeric factorization's seconds.
+pub fn ordering_table(rings: &[usize], numeric: bool) {
+    use crate::model::hessian::{HessianKind, HessianPattern};
+    use crate::sparse::{coupled_points, expand_order, nested_dissection, SparseFactor};
+    println!("| points | unknowns | nnz(H) lower | ordering | nnz(L) | L / (n log₂ n) | symbolic s | numeric s |");
+    println!("|---:|---:|---:|---|---:|---:|---:|---:|");
+    for &n in rings {
+        let scene = dcone_scene(n, 1.0 / 866.0);
+        let m = &scene.model;
+        let p = HessianPattern::new(m, HessianKind::GaussNewton);
+        let values = numeric.then(|| p.assemble(m, &scene.initial));
+        let t = Instant::now();
+        let coupled = coupled_points(m.n_points, 3, &p.col_ptr, &p.row_idx);
+        let order = expand_order(&nested_dissection(&scene.lattice.rest, &coupled, 64), 3);
+        let nd_seconds = t.elapsed().as_secs_f64();
+        for (name, ord) in [("amd", None), ("nested dissection", Some(order.as_slice()))] {
+            let t = Instant::now();
+            let mut f = match SparseFactor::with_order(p.dim, p.col_ptr.clone(), p.row_idx.clone(), ord) {
+                Ok(f) => f,
+                Err(e) => {
+                    println!("| {} | {} | {} | {name} | failed: {e} | | | |", m.n_points, p.dim, p.nnz());
+                    continue;
+                }
+            };
+            let symbolic = t.elapsed().as_secs_f64() + if ord.is_some() { nd_seconds } else { 0.0 };
+            let numeric_s = values.as_ref().map(|v| {
+                // A shift of 1e-12 of the largest diagonal entry, for the sheet's free rotation.
+                let dmax = f.diagonal_slots().map(|k| v[k].abs()).fold(0.0, f64::max);
+                let t = Instant::now();
+                let ok = f.factor(v, &vec![1e-12 * dmax; p.dim]);
+                (t.elapsed().as_secs_f64(), ok)
+            });
+            let dim = p.dim as f64;
+            println!(
+                "| {} | {} | {} | {name} | {} | {:.1} | {:.2} | {} |",
+                m.n_points,
+                p.dim,
+                p.nnz(),
+                f.factor_nnz(),
+                f.factor_nnz() as f64 / (dim * dim.log2()),
+                symbolic,
+                numeric_s
+                    .map(|(s, ok)| format!("{s:.2}{}", if ok { "" } else { " (not definite)" }))
+                    .unwrap_or("-".into())
+            );
+        }
+    }
+}

@@ -280,6 +280,12 @@ pub enum Command {
         /// GPU memory bandwidth in GB/s, for the memory floor column.
         #[arg(long)]
         bandwidth: Option<f64>,
+        /// Instead: the Gauss–Newton factor's fill on these lattices (R/h = 866) under AMD and
+        /// under geometric nested dissection (issue 15); with --numeric also one factorization.
+        #[arg(long)]
+        orderings: bool,
+        #[arg(long)]
+        numeric: bool,
         #[arg(long)]
         adapter: Option<String>,
     },
@@ -894,7 +900,11 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             }
             Ok(EXIT_OK)
         }
-        Command::Bench { rings, seconds, converge, gpu, bandwidth, adapter } => {
+        Command::Bench { rings, orderings, numeric, .. } if orderings => {
+            crate::bench::ordering_table(&rings, numeric);
+            Ok(EXIT_OK)
+        }
+        Command::Bench { rings, seconds, converge, gpu, bandwidth, adapter, .. } => {
             if converge.iter().any(|h| !(h.is_finite() && *h > 0.0)) {
                 return Err(fail(EXIT_BAD_INPUT, "--converge: thicknesses must be finite and > 0"));
             }

@@ -40,8 +40,35 @@ pub struct SparseFactor {
 
 impl SparseFactor {
     pub fn new(dim: usize, col_ptr: Vec<usize>, row_idx: Vec<usize>) -> Result<SparseFactor, String> {
+        SparseFactor::with_order(dim, col_ptr, row_idx, None)
+    }
+
+    /// With `order` (the unknowns in elimination order) instead of faer's AMD ordering.
+    pub fn with_order(
+        dim: usize,
+        col_ptr: Vec<usize>,
+        row_idx: Vec<usize>,
+        order: Option<&[usize]>,
+    ) -> Result<SparseFactor, String> {
         let sym = SymbolicSparseColMatRef::new_checked(dim, dim, &col_ptr, None, &row_idx);
-        let symbolic = factorize_symbolic_cholesky(sym, Side::Lower, SymmetricOrdering::Amd, Default::default())
+        if let Some(o) = order {
+            let mut seen = vec![false; dim];
+            if o.len() != dim || !o.iter().all(|&k| k < dim && !std::mem::replace(&mut seen[k], true)) {
+                return Err(format!("an ordering of {} unknowns is not a permutation of the {dim} rows", o.len()));
+            }
+        }
+        let inverse: Option<Vec<usize>> = order.map(|o| {
+            let mut inv = vec![0; o.len()];
+            for (new, &old) in o.iter().enumerate() {
+                inv[old] = new;
+            }
+            inv
+        });
+        let ordering = match (order, &inverse) {
+            (Some(f), Some(i)) => SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(f, i, dim)),
+            _ => SymmetricOrdering::Amd,
+        };
+        let symbolic = factorize_symbolic_cholesky(sym, Side::Lower, ordering, Default::default())
             .map_err(|e| format!("symbolic Cholesky analysis failed: {e:?}"))?;
         let par = faer::get_global_parallelism();
         let req = StackReq::any_of(&[
@@ -160,4 +187,89 @@ pub fn symmetric_multiply(col_ptr: &[usize], row_idx: &[usize], val: &[f64], x: 
         }
     }
     y
+}
+
+/// A fill-reducing order of a matrix's points from their geometry: nested dissection by
+/// recursive coordinate bisection (issue 15). The points are split at the median of their
+/// longer extent; the points of the lower half coupled to the upper half form the
+/// separator, ordered last; both halves are ordered the same way first, down to `leaf`
+/// points. On a planar lattice a separator is a row of points across the sheet, so the
+/// factor of an n-point sheet fills like n·log n with a small constant (George's nested
+/// dissection). `coupled[v]` lists the points v shares a matrix entry with. Returns the
+/// points in elimination order.
+pub fn nested_dissection(xy: &[[f64; 2]], coupled: &[Vec<usize>], leaf: usize) -> Vec<usize> {
+    let n = xy.len();
+    let mut side = vec![0u8; n]; // 1: lower half, 2: upper half of the current split
+    let mut order = Vec::with_capacity(n);
+    let mut stack: Vec<(Vec<usize>, bool)> = vec![((0..n).collect(), false)];
+    // An explicit stack: (set, emitted) — a set is split, its parts pushed, and its
+    // separator emitted after both parts (post-order), without recursion depth limits.
+    let mut pending_separators: Vec<Vec<usize>> = Vec::new();
+    while let Some((mut set, is_separator)) = stack.pop() {
+        if is_separator {
+            order.extend(set);
+            continue;
+        }
+        if set.len() <= leaf.max(1) {
+            order.extend(set);
+            continue;
+        }
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for &v in &set {
+            for k in 0..2 {
+                lo[k] = lo[k].min(xy[v][k]);
+                hi[k] = hi[k].max(xy[v][k]);
+            }
+        }
+        let axis = if hi[0] - lo[0] >= hi[1] - lo[1] { 0 } else { 1 };
+        set.sort_by(|&a, &b| xy[a][axis].total_cmp(&xy[b][axis]).then(a.cmp(&b)));
+        let mid = set.len() / 2;
+        for (i, &v) in set.iter().enumerate() {
+            side[v] = if i < mid { 1 } else { 2 };
+        }
+        let (mut lower, mut separator) = (Vec::new(), Vec::new());
+        for &v in &set[..mid] {
+            if coupled[v].iter().any(|&w| side[w] == 2) {
+                separator.push(v);
+            } else {
+                lower.push(v);
+            }
+        }
+        let upper = set[mid..].to_vec();
+        for &v in &set {
+            side[v] = 0;
+        }
+        // Popped in reverse: lower, then upper, then the separator.
+        pending_separators.push(separator);
+        stack.push((pending_separators.pop().unwrap(), true));
+        stack.push((upper, false));
+        stack.push((lower, false));
+    }
+    debug_assert_eq!(order.len(), n);
+    order
+}
+
+/// The points coupled to each point by a lower-triangle pattern whose unknowns are the
+/// `per_point` components of consecutive points.
+pub fn coupled_points(n_points: usize, per_point: usize, col_ptr: &[usize], row_idx: &[usize]) -> Vec<Vec<usize>> {
+    let mut c: Vec<Vec<usize>> = vec![Vec::new(); n_points];
+    for j in 0..col_ptr.len() - 1 {
+        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+            let (a, b) = (i / per_point, j / per_point);
+            if a != b {
+                c[a].push(b);
+                c[b].push(a);
+            }
+        }
+    }
+    for v in &mut c {
+        v.sort_unstable();
+        v.dedup();
+    }
+    c
+}
+
+/// The unknowns' elimination order from the points' order (`per_point` components each).
+pub fn expand_order(points: &[usize], per_point: usize) -> Vec<usize> {
+    points.iter().flat_map(|&p| (0..per_point).map(move |k| per_point * p + k)).collect()
 }
