@@ -5,7 +5,9 @@
 #   iterations.md, iterations.csv                                (bench --converge: the
 #       iterations-against-thickness table; minutes, CG at R/h = 100 alone ~5 min)
 #   ccone-forces/F=<force>/summary.json, rim.json                (the c-cone force table)
-# Usage: docs/measurements/measure.sh [small|iterations|forces|all] (default small), from the
+#   paper-dcone/summary.json, rim.json, profile.csv, convergence.csv
+#       (configs/dcone-paper.toml, the paper's figure 1 sheet: 13–40 min on 2 cores)
+# Usage: docs/measurements/measure.sh [small|iterations|forces|paper|all] (default small), from the
 # repository root, after `cargo build --release`. THINSHEET=path overrides the binary.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -43,4 +45,9 @@ if [ "$what" = forces ] || [ "$what" = all ]; then
     "$bin" run "$tmp/ccone-$f.toml" --out "$tmp/cf-$f" --quiet || echo "F = $f: exit $?"
     keep "$tmp/cf-$f" "ccone-forces/F$f"
   done
+fi
+if [ "$what" = paper ] || [ "$what" = all ]; then
+  "$bin" run configs/dcone-paper.toml --out "$tmp/paper" --quiet
+  keep "$tmp/paper" paper-dcone
+  cp "$tmp/paper/profile.csv" "$tmp/paper/convergence.csv" "$here/paper-dcone/"
 fi

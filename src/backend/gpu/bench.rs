@@ -75,6 +75,8 @@ fn calibrate(mut f: impl FnMut(usize) -> f64, budget_s: f64) -> (usize, f64) {
 
 /// Run the benchmark for every (rings, precision). `bandwidth_gbs` (e.g. 3350 for an H100
 /// SXM) gives the memory floor; `budget_s` is the measuring time per case and quantity.
+/// f32 is measured twice, anchored (what runs use) and with absolute positions ("f32
+/// absolute"), so that the anchor's cost is a ratio measured side by side.
 pub fn bench_gpu(
     rings: &[usize],
     precisions: &[Precision],
@@ -85,8 +87,12 @@ pub fn bench_gpu(
     let mut rows = Vec::new();
     for &r in rings {
         let scene = dcone_scene(r);
-        for &p in precisions {
-            let opts = GpuOptions { adapter: adapter.clone(), precision: p, ..Default::default() };
+        let variants = precisions.iter().flat_map(|&p| {
+            let absolute: &[bool] = if p == Precision::F32 { &[false, true] } else { &[false] };
+            absolute.iter().map(move |&a| (p, a))
+        });
+        for (p, absolute_f32) in variants {
+            let opts = GpuOptions { adapter: adapter.clone(), precision: p, absolute_f32, ..Default::default() };
             let mut b = GpuBackend::new(scene.model.clone(), &opts)?;
             let x = b.alloc();
             let g = b.alloc();
@@ -114,7 +120,7 @@ pub fn bench_gpu(
             let bytes = b.eval_bytes();
             rows.push(BenchRow {
                 adapter: b.adapter_report().name.clone(),
-                precision: p.name().into(),
+                precision: if absolute_f32 { "f32 absolute".into() } else { p.name().into() },
                 rings: r,
                 points: scene.model.n_points,
                 edges: scene.model.n_edges(),
