@@ -19,5 +19,10 @@ fn the_gpu_benchmark_runs_on_a_small_lattice() {
     }
     assert!(table.contains("| f32 |") && table.contains("| f32 absolute |") && table.contains("| f64 |"));
     // The anchor's edge and point data: an anchored f32 evaluation moves more bytes.
-    assert!(rows[0].bytes_per_eval > rows[1].bytes_per_eval, "anchored {} vs absolute {}", rows[0].bytes_per_eval, rows[1].bytes_per_eval);
+    assert!(
+        rows[0].bytes_per_eval > rows[1].bytes_per_eval,
+        "anchored {} vs absolute {}",
+        rows[0].bytes_per_eval,
+        rows[1].bytes_per_eval
+    );
 }

@@ -94,7 +94,7 @@ fn mirror(s: &Scene, sizes: &[usize]) -> (GpuBackend, FireState) {
     let mut cs = fire_setup(&mut cpu, s);
     let syncs0 = gpu.syncs();
     for (i, &n) in sizes.iter().enumerate() {
-        let gb = gpu.fire_steps(&mut gs, n);
+        let gb = gpu.fire_steps(&mut gs, n).expect("the GPU backend runs FIRE on the device");
         let cb = reference_steps(&mut cpu, &mut cs, n);
         println!(
             "batch {i}: {n} steps, E GPU {:.15e} CPU {:.15e}, max|F| {:.3e}, dt {:.4} α {:.4} n+ {} n− {}",
@@ -126,7 +126,7 @@ fn gpu_fire_batches_follow_the_cpu_reference() {
     // Batch boundaries do not change the arithmetic: one batch of 300 gives the same bits.
     let mut gpu2 = open(&s, Precision::F64);
     let mut gs2 = fire_setup(&mut gpu2, &s);
-    let b2 = gpu2.fire_steps(&mut gs2, 300);
+    let b2 = gpu2.fire_steps(&mut gs2, 300).expect("the GPU backend runs FIRE on the device");
     assert_eq!(b2.steps, 300);
     let x2 = gpu2.download(gs2.x);
     assert!(
@@ -155,10 +155,10 @@ fn stop_conditions_inside_a_batch_make_the_rest_of_it_a_no_op() {
     let mut gs = fire_setup(&mut gpu, &s);
     gs.tol_max = cs.tol_max;
     gs.tol_rms = cs.tol_rms;
-    let gb = gpu.fire_steps(&mut gs, cb.steps as usize + 300);
+    let gb = gpu.fire_steps(&mut gs, cb.steps as usize + 300).expect("the GPU backend runs FIRE on the device");
     compare("converged batch", &gb, &cb, &gs, &cs);
     let x1 = gpu.download(gs.x);
-    let again = gpu.fire_steps(&mut gs, 100);
+    let again = gpu.fire_steps(&mut gs, 100).expect("the GPU backend runs FIRE on the device");
     assert!(again.converged && again.steps == 0, "{again:?}");
     assert_eq!(gpu.download(gs.x), x1, "a converged batch moved the points");
 
@@ -168,7 +168,7 @@ fn stop_conditions_inside_a_batch_make_the_rest_of_it_a_no_op() {
     let rc = reference_steps(&mut cpu, &mut st, 50);
     let mut st = fire_setup(&mut gpu, &s);
     st.params.n_neg_max = 0;
-    let rg = gpu.fire_steps(&mut st, 50);
+    let rg = gpu.fire_steps(&mut st, 50).expect("the GPU backend runs FIRE on the device");
     for (name, r) in [("cpu", rc), ("gpu", rg)] {
         assert!(r.failed && !r.converged && r.steps == 0, "{name}: {r:?}");
     }
@@ -183,8 +183,8 @@ fn gpu_f32_fire_descends() {
     let s = scene(&dcone(6, 0.03, ""));
     let mut gpu = open(&s, Precision::F32);
     let mut gs = fire_setup(&mut gpu, &s);
-    let b0 = gpu.fire_steps(&mut gs, 0);
-    let b1 = gpu.fire_steps(&mut gs, 400);
+    let b0 = gpu.fire_steps(&mut gs, 0).expect("the GPU backend runs FIRE on the device");
+    let b1 = gpu.fire_steps(&mut gs, 400).expect("the GPU backend runs FIRE on the device");
     println!(
         "f32 FIRE: E {:.6e} → {:.6e}, max|F| {:.3e} → {:.3e}",
         b0.eval.energy.total(),

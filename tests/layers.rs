@@ -27,12 +27,6 @@ const ROAD: &[(&str, u32)] = &[
 
 /// (file, module it reaches up to): known, with the reason, to be removed one by one.
 const KNOWN: &[(&str, &str)] = &[
-    // The device-resident FIRE batch is a capability of the GPU backend written against
-    // FIRE's state; moving it behind a trait of minimize is issue 9's open item.
-    ("src/backend/mod.rs", "minimize"),
-    ("src/backend/gpu/mod.rs", "minimize"),
-    ("src/backend/gpu/fire.rs", "minimize"),
-    ("src/backend/gpu/bench.rs", "minimize"),
     // The density map validates `[[lattice.density]]` against monotonicity; the check belongs
     // in Scene::build (issue 9/14).
     ("src/config.rs", "lattice"),

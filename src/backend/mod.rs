@@ -8,6 +8,7 @@
 
 pub mod cpu;
 pub mod cpu_eval;
+pub mod fire_batch;
 pub mod gpu;
 
 pub use cpu_eval::Eval;
@@ -93,17 +94,10 @@ pub trait Backend {
     fn syncs(&self) -> u64 {
         0
     }
-    /// Advance FIRE by up to `steps` iterations. The default is the host-driven reference
-    /// written once against the operations above; a GPU backend overrides it with a
-    /// device-resident batch that reads back one status record per call.
-    fn fire_steps(
-        &mut self,
-        state: &mut crate::minimize::fire::FireState,
-        steps: usize,
-    ) -> crate::minimize::fire::FireBatch
-    where
-        Self: Sized,
-    {
-        crate::minimize::fire::reference_steps(self, state, steps)
+    /// Advance FIRE by up to `steps` iterations on the device, where the backend can run
+    /// FIRE's iterations itself (one status record per call); None where it cannot, and the
+    /// minimizer runs its host-driven reference on the operations above.
+    fn fire_steps(&mut self, _state: &mut fire_batch::FireState, _steps: usize) -> Option<fire_batch::FireBatch> {
+        None
     }
 }

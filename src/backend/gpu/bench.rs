@@ -8,8 +8,8 @@
 //! one small buffer is read back (timing the device, not the host round trip).
 
 use super::{Buf, GpuBackend, GpuError, GpuOptions, Precision, PrecisionExt};
+use crate::backend::fire_batch::{FireParams, FireState};
 use crate::backend::Backend;
-use crate::minimize::fire::{FireParams, FireState};
 use std::time::Instant;
 
 #[derive(Debug, Clone, serde::Serialize)]

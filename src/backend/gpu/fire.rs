@@ -1,7 +1,8 @@
 //! FIRE 2.0 on the device: a batch of iterations recorded into command buffers, with the
 //! scalars in the `Fire` block of shaders/common.wgsl (16 u32, then 32 accumulators).
 //!
-//! One iteration of `minimize::fire::reference_steps`, as dispatches:
+//! One iteration of `minimize::fire::reference_steps`, as dispatches (the backend's
+//! `fire_steps` capability; the shared state is `backend::fire_batch`):
 //!   norms(g, v)   → partials of max|F_p|², Σ|F_p|², g·v, g·g
 //!   fire_scalars  → failure of the last step, convergence, update_scalars, n_neg stop
 //!   fire_velocity → uphill: x −= ½Δt·v, v = 0; then v += −Δt·m⁻¹∘g; partials of v·v
@@ -12,8 +13,8 @@
 //! then one copy of the block to the host: one sync per batch.
 
 use super::{Buf, GpuBackend, Kernel, Precision};
+use crate::backend::fire_batch::{FireBatch, FireState};
 use crate::backend::Eval;
-use crate::minimize::fire::{FireBatch, FireState};
 use crate::model::Energy;
 
 // The control block's slots, shared with the kernels: the WGSL constants of the same names

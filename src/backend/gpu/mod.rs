@@ -761,10 +761,10 @@ impl Backend for GpuBackend {
     }
     fn fire_steps(
         &mut self,
-        state: &mut crate::minimize::fire::FireState,
+        state: &mut crate::backend::fire_batch::FireState,
         steps: usize,
-    ) -> crate::minimize::fire::FireBatch {
-        fire::fire_steps(self, state, steps)
+    ) -> Option<crate::backend::fire_batch::FireBatch> {
+        Some(fire::fire_steps(self, state, steps))
     }
 }
 
