@@ -7,14 +7,7 @@ use crate::config::SceneConfig;
 use crate::scene::Scene;
 use std::time::Instant;
 
-/// A uniform d-cone of n rings (3n(n+1)+1 points) with the rim at R = 1.
-pub fn dcone_scene(rings: usize, thickness: f64) -> Scene {
-    let text = format!(
-        "[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 1.5\n[material]\nyoung = 1.0\npoisson = 0.3\nthickness = {thickness}\n\
-         [container]\nradius = 1.0\n[loading]\nmode = \"deflection\"\ndeflection = 0.1\n[initial]\nshape = \"cone\"\ndepth = 0.1\nperturb = 0.01\n"
-    );
-    Scene::build(&SceneConfig::from_toml(&text, "bench").expect("bench scene")).expect("bench scene builds")
-}
+pub use crate::scene::uniform_dcone as dcone_scene;
 
 /// Evaluations per second of the CPU backend.
 pub fn cpu_evals_per_second(scene: &Scene, seconds: f64) -> f64 {

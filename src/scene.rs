@@ -322,3 +322,15 @@ pub fn stretch_gradient(e: [f64; 3]) -> [f64; 4] {
     let f = eig.eigenvectors * d * eig.eigenvectors.transpose();
     [f[(0, 0)], f[(0, 1)], f[(1, 0)], f[(1, 1)]]
 }
+
+/// A uniform d-cone of `rings` hexagonal rings (3n(n+1)+1 points), rim at R = 1, held at
+/// ε = 0.1 from a perturbed cone (seed 1): the lattice of every benchmark and of the tests
+/// that need a sheet of a given size.
+pub fn uniform_dcone(rings: usize, thickness: f64) -> Scene {
+    let text = format!(
+        "name = \"bench\"\n[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 1.5\n[material]\nyoung = 1.0\npoisson = 0.3\nthickness = {thickness}\n\
+         [container]\nradius = 1.0\n[loading]\nmode = \"deflection\"\ndeflection = 0.1\n[initial]\nshape = \"cone\"\ndepth = 0.1\nperturb = 0.01\nseed = 1\n"
+    );
+    Scene::build(&crate::config::SceneConfig::from_toml(&text, "bench").expect("bench scene"))
+        .expect("bench scene builds")
+}

@@ -32,15 +32,6 @@ pub struct BenchRow {
     pub effective_gbs: f64,
 }
 
-/// A d-cone scene of `rings` hexagonal rings (3n(n+1)+1 points).
-pub fn dcone_scene(rings: usize) -> crate::scene::Scene {
-    let text = format!(
-        "name = \"bench\"\n[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 1.5\n[material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.01\n[container]\nradius = 1.0\nwall = \"auto\"\n[loading]\nmode = \"deflection\"\ndeflection = 0.1\n[initial]\nshape = \"cone\"\ndepth = 0.1\nperturb = 0.01\nseed = 1\n"
-    );
-    let cfg = crate::config::SceneConfig::from_toml(&text, "bench").expect("bench scene");
-    crate::scene::Scene::build(&cfg).expect("bench scene builds")
-}
-
 impl GpuBackend {
     /// Seconds for `count` evaluations at x into g recorded back to back, then one read.
     pub fn time_evaluations(&mut self, x: crate::backend::Vector, g: crate::backend::Vector, count: usize) -> f64 {
@@ -86,7 +77,7 @@ pub fn bench_gpu(
 ) -> Result<Vec<BenchRow>, GpuError> {
     let mut rows = Vec::new();
     for &r in rings {
-        let scene = dcone_scene(r);
+        let scene = crate::scene::uniform_dcone(r, 0.01);
         let variants = precisions.iter().flat_map(|&p| {
             let absolute: &[bool] = if p == Precision::F32 { &[false, true] } else { &[false] };
             absolute.iter().map(move |&a| (p, a))
