@@ -97,11 +97,10 @@ fn frontier_measures_errors_against_its_reference_and_classifies_the_map() {
     let coarsest: f64 = levels[0][col(&head, "error_energy_vs_finest")].parse().unwrap();
     assert!(coarsest > 1e-4, "a 6-ring lattice should differ from a 12-ring one: {coarsest}");
 
-    // The map: at R/h = 1000 FIRE cannot converge in 2 s (measured: its smallest max force 2.7
-    // × the force scale) and is
-    // called stalled, with the residual it reached; L-BFGS + Gauss–Newton converges at
-    // R/h = 33 (measured 0.29 s with a sweep beside it: the limit was 0.3 s until a loaded
-    // machine missed it).
+    // The map: at R/h = 1000 FIRE cannot converge in 2 s (measured: its smallest max force
+    // 2.7 × the force scale) and is called stalled, with the residual it reached; L-BFGS +
+    // Gauss–Newton converges at R/h = 33 (measured 0.29 s with a sweep beside it: the limit
+    // was 0.3 s until a loaded machine missed it).
     let (head, cells) = csv(&out.join("map.csv"));
     let find = |c: &str, rh: &str| cells.iter().find(|r| r[0] == c && r[col(&head, "r_over_h")] == rh).unwrap().clone();
     let fire = find("fire", "1000");
