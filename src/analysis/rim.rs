@@ -82,7 +82,8 @@ pub struct RimReport {
 }
 
 /// Where the sheet lifts off the ring: per azimuthal bin, the closest approach of the
-/// sheet to the ring line; bins farther than twice the closest approach are lifted, and each
+/// sheet to the ring line; bins farther than twice the closest approach (at least the closest
+/// plus the lattice's roughness, [`lift_limit`]) are lifted, and each
 /// circular run of lifted bins is a lifted region. This is a contact-force criterion, not a
 /// height threshold: the wall's force on a point is 8C_p/s⁹ at distance s from the ring, so
 /// a bin is lifted exactly when the largest contact force on its points is below 2⁻⁹ of the
@@ -90,14 +91,15 @@ pub struct RimReport {
 /// holds several points near the ring, and a run narrower than 0.1 rad or than two bins is
 /// lattice noise: an axisymmetric sheet has no lifted region. Returns (centre, width) of
 /// every region, widest first.
-pub fn lifted_regions(x: &[f64], rim: f64, max_bins: usize) -> Vec<Buckle> {
+pub fn lifted_regions(x: &[f64], rim: f64, max_bins: usize, roughness: f64) -> Vec<Buckle> {
     let near = ring_bins(x, rim, max_bins);
     let dmin = near.iter().map(|b| b.0).fold(f64::INFINITY, f64::min);
     if !dmin.is_finite() {
         return Vec::new();
     }
     let bins = near.len();
-    let lifted: Vec<bool> = near.iter().map(|&(d, _)| d > 2.0 * dmin).collect();
+    let limit = lift_limit(dmin, roughness);
+    let lifted: Vec<bool> = near.iter().map(|&(d, _)| d > limit).collect();
     let Some(start) = lifted.iter().position(|&l| !l) else {
         return Vec::new(); // lifted everywhere: not touching the ring at all
     };
@@ -122,6 +124,17 @@ pub fn lifted_regions(x: &[f64], rim: f64, max_bins: usize) -> Vec<Buckle> {
     }
     runs.sort_by(|a, b| b.width.total_cmp(&a.width));
     runs
+}
+
+/// The closest approach beyond which a bin is lifted: twice the closest anywhere (the wall's
+/// force 2⁻⁹ of the largest), but at least the closest plus the lattice's own roughness at
+/// the ring — half a radial row spacing, by which a bin's nearest point can sit off the ring
+/// radius while the sheet touches it. With the automatic wall constant the sheet rides about
+/// a row spacing off the ring, so the first term decides; a stiffer wall (a smaller
+/// stand-off) would otherwise read the roughness as lift-off (measured: seven "lifted
+/// regions" on a one-fold d-cone with the stand-off halved).
+fn lift_limit(dmin: f64, roughness: f64) -> f64 {
+    dmin + dmin.max(roughness)
 }
 
 /// Per azimuthal bin around the ring, the closest approach of the sheet to the ring line
@@ -150,20 +163,16 @@ fn ring_bins(x: &[f64], rim: f64, max_bins: usize) -> Vec<(f64, f64)> {
 /// (by the rule of [`lifted_regions`]), the mean height z of the contact points and their
 /// mean distance from the ring line (the stand-off the r⁻⁸ wall leaves, about one radial
 /// spacing with the automatic wall constant). None when nothing touches the ring.
-pub fn contact_line(x: &[f64], rim: f64, max_bins: usize) -> Option<(f64, f64)> {
+pub fn contact_line(x: &[f64], rim: f64, max_bins: usize, roughness: f64) -> Option<(f64, f64)> {
     let near = ring_bins(x, rim, max_bins);
     let dmin = near.iter().map(|b| b.0).fold(f64::INFINITY, f64::min);
-    let touching: Vec<&(f64, f64)> = near.iter().filter(|b| b.0.is_finite() && b.0 <= 2.0 * dmin).collect();
+    let limit = lift_limit(dmin, roughness);
+    let touching: Vec<&(f64, f64)> = near.iter().filter(|b| b.0.is_finite() && b.0 <= limit).collect();
     if touching.is_empty() {
         return None;
     }
     let n = touching.len() as f64;
     Some((touching.iter().map(|b| b.1).sum::<f64>() / n, touching.iter().map(|b| b.0).sum::<f64>() / n))
-}
-
-/// The buckled region of a d-cone: the widest lifted region.
-pub fn buckled_region(x: &[f64], rim: f64, max_bins: usize) -> Option<Buckle> {
-    lifted_regions(x, rim, max_bins).into_iter().next()
 }
 
 /// The rim peak of one sector's radially ordered profile.
@@ -224,8 +233,10 @@ pub fn report(
     let period = scene.lattice.period.unwrap_or(TAU);
     let curv: Vec<[f64; 3]> = triangle_tensors(&scene.model, x).into_iter().map(|(_, c)| c).collect();
     let tri = analyze(&scene.lattice, &curv);
-    let lifted = lifted_regions(x, rim, settings.bins);
-    let contact = contact_line(x, rim, settings.bins);
+    // Half the radial row spacing (√3/2 of the edge) at the rim: the lattice's roughness.
+    let roughness = scene.resolved.spacing_rim.map(|s| 0.25 * 3f64.sqrt() * s).unwrap_or(0.0);
+    let lifted = lifted_regions(x, rim, settings.bins, roughness);
+    let contact = contact_line(x, rim, settings.bins, roughness);
     // A c-cone's profile is taken anywhere (it is axisymmetric) — unless it has buckled.
     let buckle = if scene.lattice.half_angle.is_some() { None } else { lifted.first().cloned() };
     // Material angle of the sector centre lines: the buckle's azimuth + separation (d-cones
@@ -541,4 +552,31 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<RimReport, Analy
         }
     }
     Ok(rep)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sheet_on_the_ring_with_a_rough_edge_has_no_lifted_region() {
+        // Points all round the ring, 10⁻³ below it (a stiff wall's stand-off), their radius
+        // off the ring by up to 10⁻² (a lattice's rows do not follow the circle): in contact
+        // everywhere. Read against twice the closest approach alone, the rough stretches
+        // would be "lifted"; with the roughness allowed for, none is.
+        let x: Vec<f64> = (0..720)
+            .flat_map(|k| {
+                let psi = k as f64 * TAU / 720.0;
+                let r = 1.0 + 0.005 * (1.0 + (3.0 * psi).sin());
+                [r * psi.cos(), r * psi.sin(), -1e-3]
+            })
+            .collect();
+        assert!(
+            !lifted_regions(&x, 1.0, 120, 0.0).is_empty(),
+            "without the roughness the rough stretches read as lifted"
+        );
+        assert!(lifted_regions(&x, 1.0, 120, 0.01).is_empty());
+        let (z, standoff) = contact_line(&x, 1.0, 120, 0.01).unwrap();
+        assert!((z + 1e-3).abs() < 1e-12 && standoff >= 1e-3, "contact at z = {z}, stand-off {standoff}");
+    }
 }
