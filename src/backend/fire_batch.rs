@@ -66,17 +66,8 @@ pub struct FireState {
     pub last: Eval,
 }
 
-/// What one batch did.
-#[derive(Debug, Clone, Copy)]
-pub struct FireBatch {
-    pub steps: u64,
-    pub eval: Eval,
-    pub max_force: f64,
-    pub rms_force: f64,
-    pub converged: bool,
-    /// Non-finite energy or n_neg_max consecutive uphill steps.
-    pub failed: bool,
-}
+/// What one batch did: the minimizers' progress record.
+pub type FireBatch = super::Progress;
 
 impl FireState {
     pub fn new(params: FireParams, x: Vector, v: Vector, g: Vector, inv_mass: Vector, cap: Vector) -> FireState {

@@ -37,6 +37,30 @@ pub struct BackendInfo {
     pub precision: String,
 }
 
+/// Where a batch of iterations left the minimizer (also what a device-resident FIRE batch
+/// returns, `fire_steps`). `failed`: no step could be made (for FIRE: non-finite energy or
+/// n_neg_max consecutive uphill steps).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Progress {
+    pub steps: u64,
+    pub eval: Eval,
+    pub max_force: f64,
+    pub rms_force: f64,
+    pub converged: bool,
+    pub failed: bool,
+}
+
+impl Progress {
+    pub fn at(eval: Eval) -> Progress {
+        Progress { eval, ..Default::default() }
+    }
+    /// At a point evaluated as `eval`, with the force norms of its gradient `g`.
+    pub fn measured<B: Backend>(b: &mut B, eval: Eval, g: Vector) -> Progress {
+        let (max_force, rms_force) = b.point_norms(g);
+        Progress { eval, max_force, rms_force, ..Default::default() }
+    }
+}
+
 #[allow(clippy::len_without_is_empty)] // a vector length, never empty
 pub trait Backend {
     fn info(&self) -> BackendInfo;

@@ -62,15 +62,7 @@ impl<B: Backend> super::Solver<B> for FireState {
     }
     fn steps(&mut self, b: &mut B, n: usize, tol: (f64, f64)) -> super::Progress {
         (self.tol_max, self.tol_rms) = tol;
-        let r = b.fire_steps(self, n).unwrap_or_else(|| reference_steps(b, self, n));
-        super::Progress {
-            steps: r.steps,
-            eval: r.eval,
-            max_force: r.max_force,
-            rms_force: r.rms_force,
-            converged: r.converged,
-            failed: r.failed,
-        }
+        b.fire_steps(self, n).unwrap_or_else(|| reference_steps(b, self, n))
     }
     fn batch(&self) -> usize {
         200

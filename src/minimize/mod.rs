@@ -13,31 +13,11 @@ pub mod line_search;
 pub mod newton;
 pub mod precond;
 
-use crate::backend::{Backend, Eval, Vector};
+use crate::backend::{Backend, Vector};
 pub use crate::config::{Method, PreconditionerKind};
 use serde::Serialize;
 
-/// Where a batch of iterations left the minimizer.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Progress {
-    pub steps: u64,
-    pub eval: Eval,
-    pub max_force: f64,
-    pub rms_force: f64,
-    pub converged: bool,
-    pub failed: bool,
-}
-
-impl Progress {
-    pub fn at(eval: Eval) -> Progress {
-        Progress { eval, ..Default::default() }
-    }
-    /// At a point evaluated as `eval`, with the force norms of its gradient `g`.
-    pub fn measured<B: Backend>(b: &mut B, eval: Eval, g: Vector) -> Progress {
-        let (max_force, rms_force) = b.point_norms(g);
-        Progress { eval, max_force, rms_force, ..Default::default() }
-    }
-}
+pub use crate::backend::Progress;
 
 /// What a solver stores in a checkpoint: named host copies of its vectors and its scalars.
 pub struct Saved {
