@@ -174,6 +174,31 @@ impl<'de> Deserialize<'de> for AutoOr {
     }
 }
 
+/// A symmetry of the scene that the relaxation keeps exactly, solving for one point of
+/// each orbit (`model::symmetry`): the mirror y → −y (the lattice line through the centre
+/// along +x, where the one-fold start puts its fold), or the six-fold rotation of a c-cone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SymmetryKind {
+    #[default]
+    None,
+    Mirror,
+    Wedge,
+}
+
+impl SymmetryKind {
+    pub fn is_none(&self) -> bool {
+        *self == SymmetryKind::None
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            SymmetryKind::None => "none",
+            SymmetryKind::Mirror => "mirror",
+            SymmetryKind::Wedge => "wedge",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LatticeKind {
@@ -219,6 +244,10 @@ pub struct LatticeConfig {
     pub boundary_bending: BoundaryBending,
     #[serde(default)]
     pub density: Vec<DensityRegion>,
+    /// Solve on the fundamental domain of this symmetry (outputs are of the whole sheet).
+    /// Not serialized when "none", so scene hashes of existing runs stay as they were.
+    #[serde(default, skip_serializing_if = "SymmetryKind::is_none")]
+    pub symmetry: SymmetryKind,
 }
 fn default_boundary_bending() -> BoundaryBending {
     BoundaryBending::None
@@ -290,6 +319,18 @@ pub enum InitialShape {
     Cylinder,
     /// Sheet mapped onto a sphere of radius `radius` (azimuthal-equidistant wrap).
     Sphere,
+}
+
+impl InitialShape {
+    pub fn name(&self) -> &'static str {
+        match self {
+            InitialShape::Flat => "flat",
+            InitialShape::Cone => "cone",
+            InitialShape::Stretched => "stretched",
+            InitialShape::Cylinder => "cylinder",
+            InitialShape::Sphere => "sphere",
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -526,6 +567,35 @@ impl SceneConfig {
             }
             (LatticeKind::Disk, Some(_)) => {
                 return Err(err("lattice.half_angle_deg", "is only allowed when kind = \"cone\"".into()))
+            }
+            _ => {}
+        }
+        // A reduction keeps a symmetry exactly, so the scene must have it (issue 13).
+        let shape = self.initial.shape;
+        match l.symmetry {
+            SymmetryKind::None => {}
+            SymmetryKind::Wedge if l.kind != LatticeKind::Cone => {
+                return Err(err(
+                    "lattice.symmetry",
+                    "\"wedge\" needs kind = \"cone\" (a c-cone): a d-cone on a disk lattice is not six-fold \
+                     symmetric (use \"mirror\" for a one-fold d-cone)"
+                        .into(),
+                ))
+            }
+            SymmetryKind::Wedge if matches!(shape, InitialShape::Cylinder | InitialShape::Stretched) => {
+                return Err(err(
+                    "lattice.symmetry",
+                    format!("\"wedge\" needs a six-fold symmetric start; initial.shape = \"{}\" is not", shape.name()),
+                ))
+            }
+            SymmetryKind::Mirror
+                if shape == InitialShape::Stretched && self.initial.strain.is_some_and(|e| e[2] != 0.0) =>
+            {
+                return Err(err(
+                    "lattice.symmetry",
+                    "\"mirror\" (y → −y) needs a start symmetric about the x axis; initial.strain has a shear exy ≠ 0"
+                        .into(),
+                ))
             }
             _ => {}
         }

@@ -1,6 +1,7 @@
 //! One relaxation: scene + backend + minimizer + checkpoints + outputs.
 
 use crate::backend::cpu::CpuBackend;
+use crate::backend::symmetric::SymmetricBackend;
 use crate::backend::{Backend, BackendInfo, Eval};
 use crate::config::{LoadingMode, SceneConfig};
 use crate::config::{Method, PreconditionerKind, DEFAULT_REFRESH_ITERS};
@@ -422,10 +423,24 @@ pub fn scene_hash(cfg: &SceneConfig) -> String {
 
 pub fn run(scene: &Scene, scene_name: &str, opts: &RunOptions) -> Result<RunResult, RunError> {
     match &opts.backend {
-        BackendChoice::Cpu => {
-            let mut b = CpuBackend::new(scene.model.clone());
-            run_with(&mut b, scene, scene_name, opts)
-        }
+        BackendChoice::Cpu => match &scene.symmetry {
+            Some(sym) => {
+                let mut b = SymmetricBackend::new(CpuBackend::new(scene.model.clone()), sym.clone());
+                if !opts.quiet {
+                    eprintln!("solving on the {} (lattice.symmetry)", sym.describe());
+                }
+                run_with(&mut b, scene, scene_name, opts)
+            }
+            None => {
+                let mut b = CpuBackend::new(scene.model.clone());
+                run_with(&mut b, scene, scene_name, opts)
+            }
+        },
+        BackendChoice::Gpu { .. } if scene.symmetry.is_some() => Err(RunError(format!(
+            "lattice.symmetry = \"{}\" runs on the CPU backend only (the GPU evaluates the whole sheet); \
+             drop --backend gpu, or set lattice.symmetry = \"none\"",
+            scene.config.lattice.symmetry.name()
+        ))),
         BackendChoice::Gpu { adapter, precision, absolute_f32 } => {
             let gopts = crate::backend::gpu::GpuOptions {
                 adapter: adapter.clone(),
@@ -537,18 +552,30 @@ pub fn run_with<B: Backend>(
     }
     let ck_path = opts.out.join(CHECKPOINT_FILE);
 
+    // On a symmetric reduction vectors hold the orbit representatives (`model::symmetry`):
+    // per-point fields are read there, and states are averaged in and expanded out.
+    let sym = b.symmetry().cloned();
+    let reduce = |v: Vec<f64>| match &sym {
+        Some(s) => s.at_reps(&v),
+        None => v,
+    };
     // Preconditioner / masses and displacement caps, per component.
     let spacing = model.local_spacing();
-    let stiff = model.diagonal_stiffness();
+    let stiff = reduce(model.diagonal_stiffness());
+    let cap_spacing = reduce(spacing.clone());
     let w: Vec<f64> = stiff.iter().flat_map(|&k| [1.0 / k; 3]).collect();
-    let cap: Vec<f64> = spacing.iter().flat_map(|&s| [opts.max_step * s; 3]).collect();
-    let min_spacing = spacing.iter().cloned().fold(f64::INFINITY, f64::min);
+    let cap: Vec<f64> = cap_spacing.iter().flat_map(|&s| [opts.max_step * s; 3]).collect();
+    let min_spacing = cap_spacing.iter().cloned().fold(f64::INFINITY, f64::min);
     let (wv, capv) = (b.alloc(), b.alloc());
     b.upload(wv, &w);
     b.upload(capv, &cap);
     let mut start = scene.loaded(opts.start.clone().unwrap_or_else(|| scene.initial.clone()));
-    if start.len() != n {
-        return Err(RunError(format!("start state has {} values, the scene needs {n}", start.len())));
+    if start.len() != 3 * model.n_points {
+        return Err(RunError(format!(
+            "start state has {} values, the scene needs {}",
+            start.len(),
+            3 * model.n_points
+        )));
     }
 
     let tol = (sol.force_tol * scene.resolved.force_scale, sol.rms_tol * scene.resolved.force_scale);
@@ -571,7 +598,11 @@ pub fn run_with<B: Backend>(
     // One relaxation per pass; a saddle that is escaped starts the next pass from beside it.
     let (m, p, stop, certificate) = loop {
         let xv = b.alloc();
-        b.upload_positions(xv, &start);
+        match &sym {
+            // The closest symmetric state (a perturbed start loses its asymmetric part).
+            Some(s) => b.upload_positions(xv, &s.average(&start)),
+            None => b.upload_positions(xv, &start),
+        }
         let setup = Setup {
             method: opts.method,
             preconditioner: opts.preconditioner,
@@ -594,7 +625,9 @@ pub fn run_with<B: Backend>(
         let (p, stop) = relax(b, m.as_mut(), scene, opts, tol, &mut book, &t0, &bar, &hash, &ck_path)?;
         let certificate = match (&stop, opts.certify) {
             (StopReason::Converged { .. }, true) => {
-                let x = b.download(m.x());
+                // Of the whole sheet: on a reduction it says whether the symmetric state
+                // is stable against breaking the symmetry.
+                let x = expanded(&sym, b.download(m.x()));
                 match crate::certificate::certify(model, &x) {
                     Ok(c) => Some(c),
                     Err(e) => {
@@ -608,6 +641,17 @@ pub fn run_with<B: Backend>(
             _ => None,
         };
         let saddle = certificate.as_ref().and_then(|c| c.negative_mode.as_ref());
+        if let (Some(s), Some(_)) = (&sym, saddle) {
+            // The escape would break the symmetry the reduction keeps: say so and stop here.
+            eprintln!(
+                "warning: the symmetric state of the {} is a saddle of the whole sheet (lowest eigenvalue {:.3e}): \
+                 it breaks the symmetry; relax the whole sheet from it (lattice.symmetry = \"none\", --start \
+                 OUT/state.vtu --escape 1) to find the minimum",
+                s.describe(),
+                certificate.as_ref().map(|c| c.lowest_eigenvalues[0]).unwrap_or(0.0)
+            );
+            break (m, p, stop, certificate);
+        }
         match saddle {
             Some(mode) if book.escapes < opts.escapes => {
                 book.escapes += 1;
@@ -637,8 +681,8 @@ pub fn run_with<B: Backend>(
         Status::NotConverged
     };
     book.elapsed = book.elapsed_at_resume + t0.elapsed().as_secs_f64() - book.observing;
-    let positions = b.download(m.x());
-    let gradient = b.download(m.g());
+    let positions = expanded(&sym, b.download(m.x()));
+    let gradient = expanded(&sym, b.download(m.g()));
     let rim = cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0);
     let c = model.center;
     let finite = |v: f64| if v.is_finite() { v } else { f64::NAN };
@@ -838,6 +882,15 @@ fn relax<B: Backend>(
     }
 }
 
+/// A backend vector as the whole sheet's (expanded from a symmetric reduction's
+/// representatives; a gradient too: it holds the whole sheet's values there).
+fn expanded(sym: &Option<std::sync::Arc<crate::model::symmetry::Symmetry>>, v: Vec<f64>) -> Vec<f64> {
+    match sym {
+        Some(s) => s.expand(&v),
+        None => v,
+    }
+}
+
 /// Shows the observer the state after a batch when it asks for it (or the run ends); the
 /// download and the observer's own work are kept out of the run's clock.
 fn observe<B: Backend>(
@@ -853,7 +906,7 @@ fn observe<B: Backend>(
         return None;
     }
     let t = Instant::now();
-    let x = b.download(m.x());
+    let x = expanded(&b.symmetry().cloned(), b.download(m.x()));
     let seen = o.observe(&Observation { row: *row, last, x: &x });
     book.observing += t.elapsed().as_secs_f64();
     seen

@@ -40,6 +40,8 @@ pub struct Scene {
     pub config: SceneConfig,
     pub lattice: Lattice,
     pub model: Model,
+    /// The symmetric reduction `lattice.symmetry` asks for (None: the whole sheet).
+    pub symmetry: Option<std::sync::Arc<crate::model::symmetry::Symmetry>>,
     pub initial: Vec<f64>,
     pub resolved: Resolved,
 }
@@ -187,7 +189,8 @@ impl Scene {
                 format!("gives a local density ratio that is not a finite number > 0 ({ratios:?})"),
             ));
         }
-        Ok(Scene { config: cfg, lattice: lat, model, initial, resolved })
+        let symmetry = crate::model::symmetry::Symmetry::build(&lat, cfg.lattice.symmetry).map(std::sync::Arc::new);
+        Ok(Scene { config: cfg, lattice: lat, model, symmetry, initial, resolved })
     }
 }
 

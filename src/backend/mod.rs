@@ -10,6 +10,7 @@ pub mod cpu;
 pub mod cpu_eval;
 pub mod fire_batch;
 pub mod gpu;
+pub mod symmetric;
 
 pub use cpu_eval::Eval;
 
@@ -65,7 +66,7 @@ impl Progress {
 pub trait Backend {
     fn info(&self) -> BackendInfo;
     fn model(&self) -> &Model;
-    /// Number of reals per vector (3N).
+    /// Number of reals per vector (3N; 3 per representative on a symmetric reduction).
     fn len(&self) -> usize {
         3 * self.model().n_points
     }
@@ -113,6 +114,11 @@ pub trait Backend {
     /// Whether the device still works (a GPU can be lost mid-run).
     fn health(&self) -> Result<(), String> {
         Ok(())
+    }
+    /// The symmetric reduction this backend's vectors live on (`symmetric`), if any: its
+    /// vectors then hold 3 reals per orbit representative, not per point.
+    fn symmetry(&self) -> Option<&std::sync::Arc<crate::model::symmetry::Symmetry>> {
+        None
     }
     /// Host–device synchronisations so far (0 on the CPU).
     fn syncs(&self) -> u64 {

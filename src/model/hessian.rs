@@ -56,6 +56,71 @@ pub struct HessianPattern {
     b_exact: Matrix3<f64>,
 }
 
+/// The lower triangle, in compressed columns, of a matrix of 3×3 blocks over points whose
+/// coupled points w ≥ v are `upper[v]` (v itself first; the rest is sorted and deduplicated
+/// here). Within a column's block of point w the three rows are contiguous.
+pub(crate) fn lower_block_pattern(upper: &mut [Vec<u32>]) -> (Vec<usize>, Vec<usize>) {
+    for u in upper.iter_mut() {
+        u[1..].sort_unstable();
+        u.dedup();
+    }
+    let mut col_ptr = Vec::with_capacity(3 * upper.len() + 1);
+    let mut row_idx = Vec::new();
+    col_ptr.push(0);
+    for (v, u) in upper.iter().enumerate() {
+        for a in 0..3 {
+            for &w in u {
+                let first = if w as usize == v { a } else { 0 };
+                for b in first..3 {
+                    row_idx.push(3 * w as usize + b);
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+    }
+    (col_ptr, row_idx)
+}
+
+/// Index into the values of [`lower_block_pattern`] of entry (row 3w+b, column 3v+a), w ≥ v
+/// (b ≥ a within one point).
+pub(crate) fn block_slot(col_ptr: &[usize], upper: &[Vec<u32>], v: usize, a: usize, w: usize, b: usize) -> usize {
+    let c = 3 * v + a;
+    if w == v {
+        return col_ptr[c] + b - a;
+    }
+    let rank = upper[v][1..].binary_search(&(w as u32)).expect("pair outside the pattern") + 1;
+    col_ptr[c] + (3 - a) + 3 * (rank - 1) + b
+}
+
+/// The symbolic Cholesky analysis of a Hessian pattern of `kind` (the whole sheet's or a
+/// symmetric reduction's), refused before any work where its factor would not fit in memory.
+pub(crate) fn symbolic_factor(
+    kind: HessianKind,
+    dim: usize,
+    col_ptr: &[usize],
+    row_idx: &[usize],
+) -> Result<crate::sparse::SparseFactor, String> {
+    let what = match kind {
+        HessianKind::GaussNewton => "Gauss–Newton preconditioner",
+        HessianKind::Exact => "exact Hessian",
+    };
+    let estimate = crate::sparse::estimated_factor_bytes(dim) as f64;
+    let avail = crate::config::available_memory_bytes() as f64;
+    if estimate > avail {
+        return Err(format!(
+            "{what}: a sparse Cholesky factor of this {}-point lattice needs an estimated {:.1} GiB, more than the \
+             {:.1} GiB of memory available; use a coarser lattice or a method without a factor (fire, cg, \
+             lbfgs with the diagonal preconditioner)",
+            dim / 3,
+            estimate / (1u64 << 30) as f64,
+            avail / (1u64 << 30) as f64
+        ));
+    }
+    let f = crate::sparse::SparseFactor::new(dim, col_ptr.to_vec(), row_idx.to_vec())?;
+    f.check_memory(what)?;
+    Ok(f)
+}
+
 fn patch_of(m: &Model, t: usize) -> Patch {
     let mut p = ([NONE; MAX_PATCH], 0);
     let mut add = |v: u32| {
@@ -113,25 +178,8 @@ impl HessianPattern {
                 }
             }
         }
-        for u in &mut upper {
-            u[1..].sort_unstable();
-            u.dedup();
-        }
+        let (col_ptr, row_idx) = lower_block_pattern(&mut upper);
         let dim = 3 * n;
-        let mut col_ptr = Vec::with_capacity(dim + 1);
-        let mut row_idx = Vec::new();
-        col_ptr.push(0);
-        for (v, u) in upper.iter().enumerate() {
-            for a in 0..3 {
-                for &w in u {
-                    let first = if w as usize == v { a } else { 0 };
-                    for b in first..3 {
-                        row_idx.push(3 * w as usize + b);
-                    }
-                }
-                col_ptr.push(row_idx.len());
-            }
-        }
         let mat: Material = m.material;
         HessianPattern {
             dim,
@@ -157,35 +205,17 @@ impl HessianPattern {
 
     /// The symbolic Cholesky analysis of this pattern, ready for numeric factorizations.
     pub fn factor(&self) -> Result<crate::sparse::SparseFactor, String> {
-        let what = match self.kind {
-            HessianKind::GaussNewton => "Gauss–Newton preconditioner",
-            HessianKind::Exact => "exact Hessian",
-        };
-        let estimate = crate::sparse::estimated_factor_bytes(self.dim) as f64;
-        let avail = crate::config::available_memory_bytes() as f64;
-        if estimate > avail {
-            return Err(format!(
-                "{what}: a sparse Cholesky factor of this {}-point lattice needs an estimated {:.1} GiB, more than the \
-                 {:.1} GiB of memory available; use a coarser lattice or a method without a factor (fire, cg, \
-                 lbfgs with the diagonal preconditioner)",
-                self.dim / 3,
-                estimate / (1u64 << 30) as f64,
-                avail / (1u64 << 30) as f64
-            ));
-        }
-        let f = crate::sparse::SparseFactor::new(self.dim, self.col_ptr.clone(), self.row_idx.clone())?;
-        f.check_memory(what)?;
-        Ok(f)
+        symbolic_factor(self.kind, self.dim, &self.col_ptr, &self.row_idx)
     }
 
     /// Index into the value array of entry (row 3w+b, column 3v+a), w ≥ v.
-    fn slot(&self, v: usize, a: usize, w: usize, b: usize) -> usize {
-        let c = 3 * v + a;
-        if w == v {
-            return self.col_ptr[c] + b - a;
-        }
-        let rank = self.upper[v][1..].binary_search(&(w as u32)).expect("pair outside the pattern") + 1;
-        self.col_ptr[c] + (3 - a) + 3 * (rank - 1) + b
+    pub(crate) fn slot(&self, v: usize, a: usize, w: usize, b: usize) -> usize {
+        block_slot(&self.col_ptr, &self.upper, v, a, w, b)
+    }
+
+    /// Per point v: the points w ≥ v it couples to (itself first, then ascending).
+    pub(crate) fn coupled(&self) -> &[Vec<u32>] {
+        &self.upper
     }
 
     fn element(&self, m: &Model, x: &[f64], t: usize, kind: HessianKind, out: &mut Element) {

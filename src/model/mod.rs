@@ -6,6 +6,7 @@ pub mod geometry;
 pub mod hessian;
 pub mod material;
 pub mod operators;
+pub mod symmetry;
 
 use crate::config::{BoundaryBending, SceneError};
 use crate::lattice::{Lattice, NONE};

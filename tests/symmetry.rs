@@ -1,0 +1,284 @@
+//! Symmetric reductions (`lattice.symmetry`): the reduced energy, gradient and Hessian are
+//! the whole sheet's on symmetric states, a reduced run ends where the whole sheet does,
+//! its outputs are of the whole sheet, and scenes without the symmetry are refused.
+
+mod common;
+
+use common::{run_command, scene, Lcg};
+use thinsheet::backend::cpu::CpuBackend;
+use thinsheet::backend::symmetric::SymmetricBackend;
+use thinsheet::backend::Backend;
+use thinsheet::model::hessian::{HessianKind, HessianPattern};
+use thinsheet::model::symmetry::ReducedHessian;
+use thinsheet::run::{run, RunOptions};
+use thinsheet::scene::Scene;
+
+/// A one-fold d-cone (fold on +x, the mirror line) with a rim-dense map.
+fn dcone_text(rings: usize, h: f64, symmetry: &str) -> String {
+    format!(
+        "[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 1.5\nsymmetry = \"{symmetry}\"\n\
+         [[lattice.density]]\nr = 1.0\nw = 0.1\ns = -0.004\n\
+         [material]\nyoung = 1.0\npoisson = 0.3\nthickness = {h}\n\
+         [container]\nradius = 1.0\n[loading]\nmode = \"deflection\"\ndeflection = 0.1\n\
+         [initial]\nshape = \"cone\"\ndepth = 0.1\nfold = 0.2\nperturb = 0.01\n\
+         [solver]\nmethod = \"lbfgs\"\npreconditioner = \"gauss-newton\"\n"
+    )
+}
+
+/// A c-cone in force control (axisymmetric below buckling).
+fn ccone_text(rings: usize, symmetry: &str) -> String {
+    format!(
+        "[lattice]\nkind = \"cone\"\nrings = {rings}\nside = 1.4\nhalf_angle_deg = 84.29\nsymmetry = \"{symmetry}\"\n\
+         [[lattice.density]]\nr = 1.05\nw = 0.1\ns = -0.006\n\
+         [material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.01\n\
+         [container]\nradius = 1.0\n[loading]\nmode = \"force\"\nforce = 2e-6\n[initial]\nshape = \"cone\"\n\
+         [solver]\nmethod = \"lbfgs\"\npreconditioner = \"gauss-newton\"\n"
+    )
+}
+
+/// A symmetric state off equilibrium: the scene's start, symmetrized, plus a symmetric
+/// random displacement of a tenth of a spacing.
+fn symmetric_state(s: &Scene, seed: u64) -> Vec<f64> {
+    let sym = s.symmetry.as_ref().unwrap();
+    let spacing = s.model.local_spacing();
+    let mut rng = Lcg(seed);
+    let mut x = s.initial.clone();
+    for (i, v) in x.iter_mut().enumerate() {
+        if !s.model.held[i / 3] {
+            *v += 0.1 * spacing[i / 3] * rng.next();
+        }
+    }
+    sym.average(&x)
+}
+
+#[test]
+fn the_reduced_gradient_is_the_derivative_across_the_mirror_line_and_the_wedge_sides() {
+    for text in [dcone_text(8, 0.03, "mirror"), ccone_text(9, "wedge"), ccone_text(9, "mirror")] {
+        let s = scene(&text);
+        let sym = s.symmetry.clone().unwrap();
+        let mut b = SymmetricBackend::new(CpuBackend::new(s.model.clone()), sym.clone());
+        let y = symmetric_state(&s, 3);
+        let (xv, gv, dv) = (b.alloc(), b.alloc(), b.alloc());
+        b.upload(xv, &y);
+        let e0 = b.evaluate(xv, gv).energy.total();
+        // The energy is the whole sheet's at the expanded state.
+        let (whole, _) = common::eval(&s.model, &sym.expand(&y));
+        assert_eq!(e0, whole.energy.total(), "{}: reduced energy is not the whole sheet's", sym.describe());
+        // A random direction, including the points on the mirror line and at the centre.
+        let mut rng = Lcg(11);
+        let spacing = sym.at_reps(&s.model.local_spacing());
+        let held = sym.at_reps(&s.model.held);
+        let d: Vec<f64> = (0..b.len()).map(|i| if held[i / 3] { 0.0 } else { spacing[i / 3] * rng.next() }).collect();
+        let d = sym.average(&sym.expand(&d));
+        b.upload(dv, &d);
+        let slope = b.dot(gv, dv);
+        let t = 1e-4;
+        let at = |b: &mut SymmetricBackend<CpuBackend>, a: f64| {
+            let z: Vec<f64> = y.iter().zip(&d).map(|(y, d)| y + a * d).collect();
+            let v = b.alloc();
+            b.upload(v, &z);
+            let g = b.alloc();
+            b.evaluate(v, g).energy.total()
+        };
+        let fd = (at(&mut b, t) - at(&mut b, -t)) / (2.0 * t);
+        assert!(
+            (fd - slope).abs() <= 1e-6 * slope.abs(),
+            "{}: ⟨g, d⟩ = {slope:e}, central difference {fd:e}",
+            sym.describe()
+        );
+        // The reduced gradient holds the whole sheet's gradient at the representatives.
+        let (_, gw) = common::eval(&s.model, &sym.expand(&y));
+        let gr = b.download(gv);
+        let gmax = gw.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (r, &p) in sym.reps.iter().enumerate() {
+            for a in 0..3 {
+                let (red, full) = (gr[3 * r + a], gw[3 * p as usize + a]);
+                assert!((red - full).abs() <= 1e-9 * gmax, "{}: point {p}: {red:e} vs {full:e}", sym.describe());
+            }
+        }
+    }
+}
+
+#[test]
+fn the_reduced_hessian_is_pt_h_p_for_both_kinds() {
+    for text in [dcone_text(7, 0.03, "mirror"), ccone_text(8, "wedge")] {
+        let s = scene(&text);
+        let sym = s.symmetry.clone().unwrap();
+        let y = symmetric_state(&s, 5);
+        let x = sym.expand(&y);
+        let mut rng = Lcg(7);
+        let v: Vec<f64> = (0..3 * sym.n_reduced()).map(|_| rng.next()).collect();
+        let v = sym.average(&sym.expand(&v));
+        for kind in [HessianKind::GaussNewton, HessianKind::Exact] {
+            let pattern = HessianPattern::new(&s.model, kind);
+            let k = ReducedHessian::new(&sym, &pattern, &s.model.held);
+            let h = pattern.assemble(&s.model, &x);
+            let kv = k.multiply(&k.reduce(&sym, &h), &v);
+            // Pᵀ(H P v) = M · average(H P v).
+            let hpv = pattern.multiply(&h, &sym.expand(&v));
+            let avg = sym.average(&hpv);
+            let scale = kv.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+            for r in 0..sym.n_reduced() {
+                if s.model.held[sym.reps[r] as usize] {
+                    continue;
+                }
+                for a in 0..3 {
+                    let want = sym.orbit[r] as f64 * avg[3 * r + a];
+                    if sym.mask[r][a] == 0.0 {
+                        continue; // identity rows where the reduction fixes a component
+                    }
+                    let got = kv[3 * r + a];
+                    assert!(
+                        (got - want).abs() <= 1e-10 * scale,
+                        "{} {kind:?}: row {r}.{a}: {got:e} vs {want:e}",
+                        sym.describe()
+                    );
+                }
+            }
+        }
+    }
+}
+
+fn relax(text: &str) -> thinsheet::run::RunResult {
+    let s = scene(text);
+    let mut o = RunOptions::for_scene(std::env::temp_dir(), &s.config.solver);
+    o.write = false;
+    o.quiet = true;
+    run(&s, "test", &o).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The uniform d-cone of `configs/dcone.toml` (20 rings, R/h = 33, no fold).
+fn uniform_dcone(symmetry: &str) -> String {
+    let mut t = common::dcone(20, 0.03, &format!("symmetry = \"{symmetry}\""));
+    t.push_str("[solver]\nmethod = \"lbfgs\"\npreconditioner = \"gauss-newton\"\n");
+    t
+}
+
+#[test]
+fn reduced_runs_end_in_the_whole_sheets_minimum() {
+    // The uniform d-cone's minimum at R/h = 33 is mirror-symmetric about its fold; the
+    // sub-critical c-cone is axisymmetric.
+    for (whole, reduced) in [
+        (uniform_dcone("none"), uniform_dcone("mirror")),
+        (ccone_text(16, "none"), ccone_text(16, "wedge")),
+        (ccone_text(16, "none"), ccone_text(16, "mirror")),
+    ] {
+        let (w, r) = (relax(&whole), relax(&reduced));
+        for res in [&w, &r] {
+            assert!(res.summary.converged, "{}", res.summary.stop_reason);
+            let c = res.summary.certificate.as_ref().expect("a certificate");
+            assert_eq!(c.stability, thinsheet::certificate::Stability::Minimum);
+        }
+        let (ew, er) = (w.summary.energy_total, r.summary.energy_total);
+        assert!(((ew - er) / ew).abs() < 1e-8, "energies {ew:e} (whole) and {er:e} (reduced)");
+        // The whole sheet's positions, point by point: radius and height (the c-cone may
+        // turn about its axis, a zero mode of both).
+        assert_eq!(w.positions.len(), r.positions.len());
+        let rz = |x: &[f64]| -> Vec<[f64; 2]> { x.chunks(3).map(|p| [p[0].hypot(p[1]), p[2]]).collect() };
+        let d = rz(&w.positions)
+            .iter()
+            .zip(rz(&r.positions))
+            .fold(0.0f64, |m, (a, b)| m.max((a[0] - b[0]).abs()).max((a[1] - b[1]).abs()));
+        assert!(d < 1e-5, "positions differ by up to {d:e} R");
+        assert!(r.summary.backend.device.contains("of"), "the backend says it reduced: {}", r.summary.backend.device);
+    }
+}
+
+#[test]
+fn a_symmetric_saddle_is_certified_as_one_and_the_whole_sheet_goes_lower() {
+    // On 14 rings with a rim-dense map the one-fold d-cone at R/h = 33 breaks the mirror:
+    // the reduction's state is stationary, and the whole sheet's certificate finds the
+    // negative mode that the reduction cannot follow.
+    let r = relax(&dcone_text(14, 0.03, "mirror"));
+    assert!(r.summary.converged, "{}", r.summary.stop_reason);
+    let c = r.summary.certificate.as_ref().expect("a certificate");
+    assert_eq!(c.stability, thinsheet::certificate::Stability::Saddle, "λ = {:?}", c.lowest_eigenvalues);
+    let w = relax(&dcone_text(14, 0.03, "none"));
+    assert_eq!(w.summary.certificate.as_ref().unwrap().stability, thinsheet::certificate::Stability::Minimum);
+    assert!(
+        w.summary.energy_total < r.summary.energy_total * (1.0 - 1e-7),
+        "{:e} vs {:e}",
+        w.summary.energy_total,
+        r.summary.energy_total
+    );
+}
+
+fn write(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn a_reduced_run_writes_the_whole_sheet_and_nonsense_combinations_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "wedge.toml", &ccone_text(16, "wedge"));
+    let out = dir.path().join("out");
+    let o = run_command(&cfg, &out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = scene(&ccone_text(16, "wedge"));
+    let x = thinsheet::io::state::read_positions(&out.join("state.vtu"), s.model.n_points)
+        .unwrap_or_else(|e| panic!("state.vtu of the whole sheet: {e}"));
+    assert_eq!(x.len(), 3 * s.model.n_points);
+    // Six-fold symmetric: every point where the turn of its representative puts it.
+    let sym = s.symmetry.as_ref().unwrap();
+    let back = sym.expand(&sym.average(&x));
+    let d = x.iter().zip(&back).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(d < 1e-12, "the written state is not symmetric (off by {d:e})");
+    assert!(out.join("rim.json").exists() && out.join("profile.csv").exists());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["config"]["lattice"]["symmetry"], "wedge");
+    assert_eq!(summary["resolved"]["n_points"].as_u64().unwrap() as usize, s.model.n_points);
+
+    // A wedge of a d-cone: exit 2, naming the field.
+    let bad = write(dir.path(), "bad.toml", &dcone_text(8, 0.03, "wedge"));
+    let o = run_command(&bad, &dir.path().join("bad")).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("bad.toml") && err.contains("lattice.symmetry") && err.contains("cone"), "{err}");
+    // A mirror of a sheared start.
+    let sheared = "[lattice]\nkind = \"disk\"\nrings = 4\nside = 1.0\nsymmetry = \"mirror\"\n\
+                   [material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.01\n\
+                   [loading]\nmode = \"clamp-boundary\"\n[initial]\nshape = \"stretched\"\nstrain = [0.01, 0.0, 0.002]\n";
+    let bad = write(dir.path(), "sheared.toml", sheared);
+    let o = run_command(&bad, &dir.path().join("sheared")).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("lattice.symmetry") && err.contains("exy"), "{err}");
+    // Newton and the GPU do not run on a reduction (yet): a clear refusal, not a panic.
+    for (args, says) in [(vec!["--method", "newton"], "newton"), (vec!["--backend", "gpu"], "CPU backend")] {
+        let o = run_command(&cfg, &dir.path().join("refused")).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && o.status.code() != Some(101), "{args:?}: {err}");
+        assert!(err.contains(says) && err.contains("lattice.symmetry"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_reduced_run_cut_and_resumed_ends_bit_for_bit_where_an_uninterrupted_one_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "mirror.toml", &uniform_dcone("mirror"));
+    let (whole, cut) = (dir.path().join("whole"), dir.path().join("cut"));
+    let o = run_command(&cfg, &whole).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run_command(&cfg, &cut).args(["--max-iters", "17"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "stopped by --max-iters: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(cut.join("checkpoint.bin").exists());
+    let o = run_command(&cfg, &cut).arg("--resume").output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && !err.contains("no checkpoint"), "{err}");
+    let read = |d: &std::path::Path| {
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+        let n = s["resolved"]["n_points"].as_u64().unwrap() as usize;
+        (
+            s["iterations"].clone(),
+            s["energy_total"].clone(),
+            thinsheet::io::state::read_positions(&d.join("state.vtu"), n).unwrap(),
+        )
+    };
+    let (a, b) = (read(&whole), read(&cut));
+    assert_eq!((&a.0, &a.1), (&b.0, &b.1));
+    assert!(a.2 == b.2, "positions differ after the resume");
+}
