@@ -233,7 +233,9 @@ pub struct DensityRegion {
 #[serde(deny_unknown_fields)]
 pub struct LatticeConfig {
     pub kind: LatticeKind,
-    /// Number of hexagonal rings n around the centre point: 3n(n+1)+1 points.
+    /// Number of hexagonal rings n around the centre point: 3n(n+1)+1 points. Required
+    /// unless `resolve` chooses it.
+    #[serde(default)]
     pub rings: usize,
     /// Side length ℓ of the mapped hexagon (centre-to-corner distance), units of R.
     pub side: f64,
@@ -248,7 +250,24 @@ pub struct LatticeConfig {
     /// Not serialized when "none", so scene hashes of existing runs stay as they were.
     #[serde(default, skip_serializing_if = "SymmetryKind::is_none")]
     pub symmetry: SymmetryKind,
+    /// A lattice sized by the physics (`lattice::auto`): rings, and without `density` the
+    /// map, chosen from h, R and the rim band's width b ≈ 1.5√(hR). A built scene's config
+    /// holds what was chosen (rings, density) and drops this.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resolve: Option<ResolveConfig>,
 }
+
+/// `[lattice] resolve = { rim_spacings_per_b = N }`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResolveConfig {
+    /// Rim spacings (the mean edge length at the rim, as `thinsheet lattice` reports it)
+    /// across the rim band's width b: the paper's lattice has 5.8 at R/h = 866.
+    pub rim_spacings_per_b: f64,
+}
+
+/// Bounds of `rim_spacings_per_b`.
+pub const RIM_SPACINGS_PER_B: (f64, f64) = (1.0, 100.0);
 fn default_boundary_bending() -> BoundaryBending {
     BoundaryBending::None
 }
@@ -534,8 +553,32 @@ impl SceneConfig {
         let length = |field: &str, v: f64| within(field, v, MIN_LENGTH, MAX_LENGTH, " (a length, in units of R)");
         let magnitude = |field: &str, v: f64| within(field, v, MIN_MAGNITUDE, MAX_MAGNITUDE, "");
         let l = &self.lattice;
-        if l.rings < 1 {
-            return Err(err("lattice.rings", "must be ≥ 1 (got 0)".into()));
+        match (&l.resolve, l.rings) {
+            (None, 0) => {
+                return Err(err("lattice.rings", "is required (≥ 1) unless lattice.resolve chooses it".into()))
+            }
+            (Some(_), n) if n > 0 => {
+                return Err(err(
+                    "lattice.rings",
+                    format!("is chosen by lattice.resolve; drop `rings = {n}` or the resolve"),
+                ))
+            }
+            (Some(r), _) => {
+                let (lo, hi) = RIM_SPACINGS_PER_B;
+                if !(r.rim_spacings_per_b.is_finite() && (lo..=hi).contains(&r.rim_spacings_per_b)) {
+                    return Err(err(
+                        "lattice.resolve.rim_spacings_per_b",
+                        format!("must lie in [{lo}, {hi}] (got {})", num(r.rim_spacings_per_b)),
+                    ));
+                }
+                if self.container.is_none() {
+                    return Err(err(
+                        "lattice.resolve",
+                        "needs a [container]: the lattice is sized by the rim band's width b ≈ 1.5√(hR)".into(),
+                    ));
+                }
+            }
+            _ => {}
         }
         if l.rings > MAX_RINGS {
             return Err(err(

@@ -53,7 +53,10 @@ impl Scene {
     /// operators, the resolved "auto" values and the initial state — is checked here and
     /// refused with the field to blame.
     pub fn build(config: &SceneConfig) -> Result<Scene, SceneError> {
-        let cfg = config.clone();
+        let mut cfg = config.clone();
+        // A lattice sized by the physics: its rings and map are fixed here, and the scene's
+        // config (summaries, hashes) holds them.
+        cfg.lattice = crate::lattice::auto::resolve(config)?;
         let lat = Lattice::build(&cfg.lattice)?;
         let m = &cfg.material;
         let kg = match m.gaussian_rigidity {
@@ -77,21 +80,7 @@ impl Scene {
 
         // Rim: material radius that meets the ring, and the local spacing there.
         let rim_r = cfg.container.as_ref().map(|c| c.radius / sin0);
-        let spacing_rim = rim_r.map(|rr| {
-            let band = 1.5 * spacing_center.max(lat.uniform_spacing);
-            let (mut s, mut n) = (0.0, 0usize);
-            for v in 0..lat.n_points() {
-                if (lat.rest_radius(v) - rr).abs() < band {
-                    s += spacing[v];
-                    n += 1;
-                }
-            }
-            if n == 0 {
-                lat.uniform_spacing
-            } else {
-                s / n as f64
-            }
-        });
+        let spacing_rim = rim_r.map(|rr| lat.rim_spacing(rr));
         let radial_gap = spacing_rim.map(|s| s * 3f64.sqrt() / 2.0);
         let gap = match cfg.initial.gap {
             AutoOr::Value(g) => g,

@@ -86,6 +86,43 @@ fn theory_ccone_refuses_bad_input_with_exit_2() {
 }
 
 #[test]
+fn an_auto_lattice_is_the_papers_at_866_follows_the_thickness_and_refuses_fixed_rings() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("configs/dcone-auto.toml").unwrap();
+    let f = dir.path().join("lattice.vtu");
+    let lattice = |name: &str, text: &str| {
+        let cfg = write_scene(dir.path(), name, text);
+        thinsheet().args(["lattice", cfg.to_str().unwrap(), "--out", f.to_str().unwrap()]).output().unwrap()
+    };
+    // At R/h = 866 and 5.8 spacings per b: the paper's 150 rings.
+    let o = lattice("auto.toml", &text);
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(out.contains("67951 points") && out.contains("= 5.8 rim spacings"), "{out}");
+    // Four times thinner: b halves, the lattice follows with about four times the points.
+    let thin = text.replace("thickness = 0.0011547005383792516", "thickness = 0.00028867513459481287");
+    let o = lattice("thin.toml", &thin);
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let points: usize = out.split(": ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!((3.5 * 67951.0..4.3 * 67951.0).contains(&(points as f64)) && out.contains("= 5.8 rim spacings"), "{out}");
+    // Rings and resolve together, resolve without a container: exit 2 naming the field.
+    for (name, bad, field) in [
+        ("rings.toml", text.replace("side = 1.77", "side = 1.77\nrings = 100"), "lattice.rings"),
+        ("nocontainer.toml", text.replace("[container]\nradius = 1.0\n", ""), "lattice.resolve"),
+        (
+            "zero.toml",
+            text.replace("rim_spacings_per_b = 5.8", "rim_spacings_per_b = 0"),
+            "lattice.resolve.rim_spacings_per_b",
+        ),
+    ] {
+        let o = lattice(name, &bad);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains(name) && stderr(&o).contains(field), "{name}: {}", stderr(&o));
+    }
+}
+
+#[test]
 fn lattice_writes_a_vtu_with_the_scenes_points() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("lattice.vtu");

@@ -76,12 +76,16 @@ pub fn check(
     let mut levels = Vec::new();
     for &f in &fs {
         let mut c = with_solver(cfg, 1.0, max_seconds);
-        c.lattice.rings = ((cfg.lattice.rings as f64 * f).round() as usize).max(2);
+        // A lattice sized by the physics is refined through its own knob (rings ∝ spacings per b).
+        match &mut c.lattice.resolve {
+            Some(r) => r.rim_spacings_per_b *= f,
+            None => c.lattice.rings = ((cfg.lattice.rings as f64 * f).round() as usize).max(2),
+        }
         c.validate(name).map_err(|e| e.to_string())?;
         let scene = build(&c, name)?;
         let mut o = RunOptions::new(PathBuf::new());
         (o.method, o.preconditioner, o.write, o.quiet) = (Method::Lbfgs, PreconditionerKind::GaussNewton, false, true);
-        let r = run(&scene, name, &o).map_err(|e| format!("{name} at {} rings: {e}", c.lattice.rings))?;
+        let r = run(&scene, name, &o).map_err(|e| format!("{name} at {} rings: {e}", scene.config.lattice.rings))?;
         let s = &r.summary;
         let obs = Observables::of(&scene, &r.positions, s.energy_total);
         let kappa = scene.model.material.kappa;
@@ -91,7 +95,7 @@ pub fn check(
         if !quiet {
             eprintln!(
                 "resolution {name}: {} rings, {} points: {} in {} iterations, {:.1} s; rim ratio {:.4}, b/spacing {}",
-                c.lattice.rings,
+                scene.config.lattice.rings,
                 scene.resolved.n_points,
                 if s.converged { "converged" } else { "NOT converged" },
                 s.iterations,
@@ -102,7 +106,7 @@ pub fn check(
         }
         levels.push(Level {
             factor: f,
-            rings: c.lattice.rings,
+            rings: scene.config.lattice.rings,
             points: scene.resolved.n_points,
             spacing_rim: spacing,
             b_over_spacing: spacing.map(|sp| obs.width_b / sp),

@@ -1,5 +1,6 @@
 //! Lattices: points in material coordinates, counter-clockwise triangles, and topology.
 
+pub mod auto;
 pub mod cone;
 pub mod density;
 pub mod hexagon;
@@ -245,6 +246,38 @@ impl Lattice {
                 ((c[1][0] - c[0][0]).powi(2) + (c[1][1] - c[0][1]).powi(2)).sqrt()
             })
             .collect()
+    }
+
+    /// Mean rest length of the edges at each point.
+    pub fn local_spacing(&self) -> Vec<f64> {
+        let mut sum = vec![0.0; self.n_points()];
+        let mut cnt = vec![0u32; self.n_points()];
+        for (&[p, q], l) in self.topo.edges.iter().zip(self.rest_lengths()) {
+            for v in [p, q] {
+                sum[v as usize] += l;
+                cnt[v as usize] += 1;
+            }
+        }
+        sum.iter().zip(&cnt).map(|(s, &c)| s / c.max(1) as f64).collect()
+    }
+
+    /// The rim spacing: the mean local spacing of the points within 1.5 spacings (the
+    /// centre's or the uniform lattice's, whichever is larger) of material radius `rr`.
+    pub fn rim_spacing(&self, rr: f64) -> f64 {
+        let spacing = self.local_spacing();
+        let band = 1.5 * spacing[self.center].max(self.uniform_spacing);
+        let (mut s, mut n) = (0.0, 0usize);
+        for (v, sp) in spacing.iter().enumerate() {
+            if (self.rest_radius(v) - rr).abs() < band {
+                s += sp;
+                n += 1;
+            }
+        }
+        if n == 0 {
+            self.uniform_spacing
+        } else {
+            s / n as f64
+        }
     }
 
     /// Material radius of each point.

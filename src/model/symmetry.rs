@@ -398,6 +398,7 @@ mod tests {
             boundary_bending: BoundaryBending::None,
             density: vec![crate::config::DensityRegion { r: 0.9, w: 0.1, s: -0.003 }],
             symmetry: SymmetryKind::None,
+            resolve: None,
         })
         .unwrap()
     }
