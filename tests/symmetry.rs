@@ -140,8 +140,16 @@ fn the_reduced_hessian_is_pt_h_p_for_both_kinds() {
 }
 
 fn relax(text: &str) -> thinsheet::run::RunResult {
+    relax_with(text, None)
+}
+
+fn relax_with(text: &str, method: Option<thinsheet::config::Method>) -> thinsheet::run::RunResult {
     let s = scene(text);
     let mut o = RunOptions::for_scene(std::env::temp_dir(), &s.config.solver);
+    if let Some(m) = method {
+        o.method = m;
+        o.preconditioner = thinsheet::config::PreconditionerKind::Diagonal;
+    }
     o.write = false;
     o.quiet = true;
     run(&s, "test", &o).unwrap_or_else(|e| panic!("{e}"))
@@ -182,6 +190,22 @@ fn reduced_runs_end_in_the_whole_sheets_minimum() {
         assert!(d < 1e-5, "positions differ by up to {d:e} R");
         assert!(r.summary.backend.device.contains("of"), "the backend says it reduced: {}", r.summary.backend.device);
     }
+}
+
+#[test]
+fn newton_on_a_wedge_converges_to_the_whole_sheets_c_cone() {
+    let newton = Some(thinsheet::config::Method::Newton);
+    let (w, r) = (relax_with(&ccone_text(16, "none"), newton), relax_with(&ccone_text(16, "wedge"), newton));
+    for res in [&w, &r] {
+        assert!(res.summary.converged, "{}", res.summary.stop_reason);
+        assert_eq!(res.summary.certificate.as_ref().unwrap().stability, thinsheet::certificate::Stability::Minimum);
+    }
+    let (ew, er) = (w.summary.energy_total, r.summary.energy_total);
+    assert!(((ew - er) / ew).abs() < 1e-10, "energies {ew:e} (whole) and {er:e} (wedge)");
+    // Quadratic on both: the reduction changes the linear algebra, not the iteration.
+    assert!(r.summary.iterations <= w.summary.iterations + 1, "{} vs {}", r.summary.iterations, w.summary.iterations);
+    let nnz = |s: &thinsheet::run::Summary| s.preconditioner.as_ref().unwrap().factor_nnz as f64;
+    assert!(nnz(&r.summary) < 0.3 * nnz(&w.summary), "the wedge's factor: {} vs {}", nnz(&r.summary), nnz(&w.summary));
 }
 
 #[test]
@@ -246,8 +270,8 @@ fn a_reduced_run_writes_the_whole_sheet_and_nonsense_combinations_are_refused() 
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("lattice.symmetry") && err.contains("exy"), "{err}");
-    // Newton and the GPU do not run on a reduction (yet): a clear refusal, not a panic.
-    for (args, says) in [(vec!["--method", "newton"], "newton"), (vec!["--backend", "gpu"], "CPU backend")] {
+    // The GPU does not run on a reduction (yet): a clear refusal, not a panic.
+    for (args, says) in [(vec!["--backend", "gpu"], "CPU backend")] {
         let o = run_command(&cfg, &dir.path().join("refused")).args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success() && o.status.code() != Some(101), "{args:?}: {err}");

@@ -140,11 +140,6 @@ pub fn build<'a, B: Backend + 'a>(b: &mut B, s: Setup) -> Result<Box<dyn Solver<
             };
             Box::new(lbfgs::LbfgsState::new(b, s.x, pre, LBFGS_MEMORY, s.max_move))
         }
-        Method::Newton if b.symmetry().is_some() => {
-            return Err("method newton does not run on a symmetric reduction yet (lattice.symmetry); use lbfgs with \
-                        the gauss-newton preconditioner, or lattice.symmetry = \"none\""
-                .into())
-        }
         Method::Newton => Box::new(newton::NewtonState::new(b, s.x, s.max_move)?),
         Method::Auto => return Err("method auto is resolved by the run before a solver is built".into()),
     })

@@ -21,7 +21,8 @@
 use super::line_search::LineSearch;
 use super::{FactorStats, Progress, Saved};
 use crate::backend::{Backend, Eval, Vector};
-use crate::model::hessian::{HessianKind, HessianPattern};
+use crate::model::hessian::HessianKind;
+use crate::model::symmetry::SystemHessian;
 use crate::sparse::SparseFactor;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -55,7 +56,8 @@ pub struct NewtonState {
     pub d: Vector,
     pub xt: Vector,
     pub gt: Vector,
-    pattern: HessianPattern,
+    /// The whole sheet's exact H, or on a symmetric reduction K = PᵀHP.
+    hessian: SystemHessian,
     factor: SparseFactor,
     max_move: f64,
     fresh: bool,
@@ -65,9 +67,9 @@ pub struct NewtonState {
 
 impl NewtonState {
     pub fn new<B: Backend>(b: &mut B, x: Vector, max_move: f64) -> Result<NewtonState, String> {
-        let pattern = HessianPattern::new(b.model(), HessianKind::Exact);
-        let factor = pattern.factor()?;
-        let stats = FactorStats { nnz: pattern.nnz(), factor_nnz: factor.factor_nnz(), ..Default::default() };
+        let hessian = SystemHessian::new(b.model(), HessianKind::Exact, b.symmetry());
+        let factor = hessian.factor()?;
+        let stats = FactorStats { nnz: hessian.nnz(), factor_nnz: factor.factor_nnz(), ..Default::default() };
         Ok(NewtonState {
             s: NewtonScalars { iteration: 0, evaluations: 0, mu: MU_MIN, stats },
             x,
@@ -75,7 +77,7 @@ impl NewtonState {
             d: b.alloc(),
             xt: b.alloc(),
             gt: b.alloc(),
-            pattern,
+            hessian,
             factor,
             max_move,
             fresh: false,
@@ -115,10 +117,11 @@ impl NewtonState {
     fn direction<B: Backend>(&mut self, b: &mut B, rotation: Option<&[f64]>) {
         let t = Instant::now();
         let mut v = b.download(self.g);
+        self.hessian.weight_rhs(&mut v);
         self.factor.solve(&mut v);
         v.iter_mut().for_each(|c| *c = -*c);
         if let Some(r) = rotation {
-            let c: f64 = v.iter().zip(r).map(|(a, b)| a * b).sum();
+            let c = self.hessian.dot(&v, r);
             v.iter_mut().zip(r).for_each(|(a, b)| *a -= c * b);
         }
         b.upload(self.d, &v);
@@ -138,7 +141,12 @@ impl NewtonState {
         xh: &[f64],
         h: &[f64],
     ) -> Option<super::line_search::Accepted> {
-        let cert = crate::certificate::certify_with(b.model(), xh, h, &self.pattern, &mut self.factor).ok()?;
+        // On a reduction the negative modes that matter break the symmetry: the whole
+        // sheet's certificate at the end finds them.
+        if self.hessian.is_reduced() {
+            return None;
+        }
+        let cert = crate::certificate::certify_with(b.model(), xh, h, &self.hessian.pattern, &mut self.factor).ok()?;
         self.s.stats.factorizations += 1;
         let mode = cert.negative_mode?;
         self.s.stats.negative_curvature_steps += 1;
@@ -179,7 +187,7 @@ impl<B: Backend> super::Solver<B> for NewtonState {
             }
             let t = Instant::now();
             let xh = b.download(self.x);
-            let mut h = self.pattern.assemble(b.model(), &xh);
+            let mut h = self.hessian.assemble(b.model(), &xh);
             self.s.stats.assembly_seconds += t.elapsed().as_secs_f64();
             if h.iter().any(|v| !v.is_finite()) {
                 self.failure =
@@ -187,7 +195,7 @@ impl<B: Backend> super::Solver<B> for NewtonState {
                 p.failed = true;
                 break;
             }
-            let rotation = b.model().rotation_generator(&xh);
+            let rotation = self.hessian.rotation(b.model(), &xh);
             let mut diag: Vec<f64> = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
             let near_saddle = |f: f64| f <= SADDLE_FORCE * tol.0;
             let mut mu = self.factor_shifted(&h, &diag, self.s.mu.clamp(MU_MIN, MU_EXACT), MU_EXACT);
@@ -207,7 +215,7 @@ impl<B: Backend> super::Solver<B> for NewtonState {
             if gauss_newton {
                 // Indefinite: step with the Gauss–Newton Hessian this iteration.
                 let t = Instant::now();
-                h = self.pattern.assemble_as(b.model(), &xh, HessianKind::GaussNewton);
+                h = self.hessian.assemble_as(b.model(), &xh, HessianKind::GaussNewton);
                 self.s.stats.assembly_seconds += t.elapsed().as_secs_f64();
                 diag = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
                 self.s.stats.gauss_newton_steps += 1;
@@ -228,7 +236,7 @@ impl<B: Backend> super::Solver<B> for NewtonState {
                     // that are softening, so let the line search stretch it further.
                     let reach = if gauss_newton { GN_REACH } else { 1.0 };
                     let dh = b.download(self.d);
-                    let wall = b.model().wall_step_limit(&xh, &dh);
+                    let wall = b.model().wall_step_limit(&self.hessian.whole(&xh), &self.hessian.whole(&dh));
                     let alpha_max = (reach * self.max_move / dmax).max(1.0).min(wall);
                     let alpha0 = 1.0f64.min(self.max_move / dmax).min(alpha_max);
                     if let Some(acc) = ls.search(b, self.x, self.d, self.xt, self.gt, slope0, alpha0, alpha_max) {

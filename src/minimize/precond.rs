@@ -11,8 +11,8 @@
 use super::FactorStats;
 use crate::backend::{Backend, Vector};
 use crate::config::PreconditionerKind;
-use crate::model::hessian::{HessianKind, HessianPattern};
-use crate::model::symmetry::{ReducedHessian, Symmetry};
+use crate::model::hessian::HessianKind;
+use crate::model::symmetry::{Symmetry, SystemHessian};
 use crate::model::Model;
 use crate::sparse::SparseFactor;
 use std::sync::Arc;
@@ -24,10 +24,8 @@ use std::time::Instant;
 const SHIFT: f64 = 1e-8;
 
 pub struct GaussNewton {
-    pattern: HessianPattern,
-    /// On a symmetric reduction: K = PᵀHP is factored, and a solve weights its right-hand
-    /// side by orbit size (K d = M q: `model::symmetry`).
-    reduction: Option<(Arc<Symmetry>, ReducedHessian)>,
+    /// The whole sheet's H, or on a symmetric reduction K = PᵀHP (`model::symmetry`).
+    hessian: SystemHessian,
     factor: SparseFactor,
     pub refresh: u64,
     /// Iteration of the current factorization, and the positions it was assembled at.
@@ -40,19 +38,11 @@ pub struct GaussNewton {
 
 impl GaussNewton {
     pub fn new(m: &Model, symmetry: Option<&Arc<Symmetry>>, refresh: u64) -> Result<GaussNewton, String> {
-        let pattern = HessianPattern::new(m, HessianKind::GaussNewton);
-        let reduction = symmetry.map(|s| {
-            let k = ReducedHessian::new(s, &pattern, &m.held);
-            (s.clone(), k)
-        });
-        let (factor, nnz) = match &reduction {
-            Some((_, k)) => (k.factor(HessianKind::GaussNewton)?, k.nnz()),
-            None => (pattern.factor()?, pattern.nnz()),
-        };
-        let stats = FactorStats { nnz, factor_nnz: factor.factor_nnz(), ..Default::default() };
+        let hessian = SystemHessian::new(m, HessianKind::GaussNewton, symmetry);
+        let factor = hessian.factor()?;
+        let stats = FactorStats { nnz: hessian.nnz(), factor_nnz: factor.factor_nnz(), ..Default::default() };
         Ok(GaussNewton {
-            pattern,
-            reduction,
+            hessian,
             factor,
             refresh: refresh.max(1),
             at_iteration: None,
@@ -66,10 +56,7 @@ impl GaussNewton {
     /// Fails only if no μ ≤ 1 does, which for a PSD H means non-finite entries.
     pub fn factor(&mut self, m: &Model, x: &[f64], iteration: u64) -> Result<(), String> {
         let t = Instant::now();
-        let h = match &self.reduction {
-            Some((sym, k)) => k.reduce(sym, &self.pattern.assemble(m, &sym.expand(x))),
-            None => self.pattern.assemble(m, x),
-        };
+        let h = self.hessian.assemble(m, x);
         self.stats.assembly_seconds += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let diag: Vec<f64> = self.factor.diagonal_slots().map(|s| h[s].abs()).collect();
@@ -104,11 +91,7 @@ impl GaussNewton {
     /// v ← P⁻¹ v.
     pub fn solve(&mut self, v: &mut [f64]) {
         let t = Instant::now();
-        if let Some((sym, _)) = &self.reduction {
-            for (r, &k) in sym.orbit.iter().enumerate() {
-                v[3 * r..3 * r + 3].iter_mut().for_each(|c| *c *= k as f64);
-            }
-        }
+        self.hessian.weight_rhs(v);
         self.factor.solve(v);
         self.stats.solves += 1;
         self.stats.solve_seconds += t.elapsed().as_secs_f64();

@@ -22,9 +22,13 @@
 //! symmetric subspace is K d = −M g̃.
 
 use super::hessian::{block_slot, lower_block_pattern, HessianKind, HessianPattern};
+use super::Model;
 use crate::config::SymmetryKind;
 use crate::lattice::{hexagon, Lattice};
+use crate::sparse::SparseFactor;
+use std::borrow::Cow;
 use std::collections::HashMap;
+use std::sync::Arc;
 
 type M3 = [[f64; 3]; 3];
 
@@ -381,6 +385,96 @@ impl ReducedHessian {
     /// y = K x (tests and diagnostics).
     pub fn multiply(&self, val: &[f64], x: &[f64]) -> Vec<f64> {
         crate::sparse::symmetric_multiply(&self.col_ptr, &self.row_idx, val, x)
+    }
+}
+
+/// The Hessian in a backend's coordinates, for the solvers that factor it (the Gauss–Newton
+/// preconditioner, Newton): the whole sheet's pattern, or its reduction K = PᵀHP.
+#[derive(Debug, Clone)]
+pub struct SystemHessian {
+    pub pattern: HessianPattern,
+    reduction: Option<(Arc<Symmetry>, ReducedHessian)>,
+}
+
+impl SystemHessian {
+    pub fn new(m: &Model, kind: HessianKind, symmetry: Option<&Arc<Symmetry>>) -> SystemHessian {
+        let pattern = HessianPattern::new(m, kind);
+        let reduction = symmetry.map(|s| (s.clone(), ReducedHessian::new(s, &pattern, &m.held)));
+        SystemHessian { pattern, reduction }
+    }
+
+    pub fn is_reduced(&self) -> bool {
+        self.reduction.is_some()
+    }
+
+    pub fn nnz(&self) -> usize {
+        match &self.reduction {
+            Some((_, k)) => k.nnz(),
+            None => self.pattern.nnz(),
+        }
+    }
+
+    /// The symbolic factorization (refused where the factor would not fit).
+    pub fn factor(&self) -> Result<SparseFactor, String> {
+        match &self.reduction {
+            Some((_, k)) => k.factor(self.pattern.kind()),
+            None => self.pattern.factor(),
+        }
+    }
+
+    /// The whole sheet's vector for one in these coordinates (a state or a direction).
+    pub fn whole<'a>(&self, x: &'a [f64]) -> Cow<'a, [f64]> {
+        match &self.reduction {
+            Some((s, _)) => Cow::Owned(s.expand(x)),
+            None => Cow::Borrowed(x),
+        }
+    }
+
+    pub fn assemble(&self, m: &Model, x: &[f64]) -> Vec<f64> {
+        self.assemble_as(m, x, self.pattern.kind())
+    }
+
+    /// The Hessian of either kind at x (in these coordinates), as values on this pattern.
+    pub fn assemble_as(&self, m: &Model, x: &[f64], kind: HessianKind) -> Vec<f64> {
+        match &self.reduction {
+            Some((s, k)) => k.reduce(s, &self.pattern.assemble_as(m, &s.expand(x), kind)),
+            None => self.pattern.assemble_as(m, x, kind),
+        }
+    }
+
+    /// A gradient in these coordinates made the right-hand side of a solve: on a reduction
+    /// the metric's gradient g̃ becomes Pᵀg = M g̃ (so K d = −M g̃ is H d = −g).
+    pub fn weight_rhs(&self, v: &mut [f64]) {
+        if let Some((s, _)) = &self.reduction {
+            for (r, &k) in s.orbit.iter().enumerate() {
+                v[3 * r..3 * r + 3].iter_mut().for_each(|c| *c *= k as f64);
+            }
+        }
+    }
+
+    /// ⟨a, b⟩ of the whole sheet, for vectors in these coordinates.
+    pub fn dot(&self, a: &[f64], b: &[f64]) -> f64 {
+        match &self.reduction {
+            Some((s, _)) => (0..s.n_reduced())
+                .map(|r| s.orbit[r] as f64 * (0..3).map(|c| a[3 * r + c] * b[3 * r + c]).sum::<f64>())
+                .sum(),
+            None => a.iter().zip(b).map(|(x, y)| x * y).sum(),
+        }
+    }
+
+    /// The unit rotation about the axis in these coordinates, where it is a zero mode of
+    /// the problem (`Model::rotation_generator`); a mirror breaks it, a wedge keeps it.
+    pub fn rotation(&self, m: &Model, x: &[f64]) -> Option<Vec<f64>> {
+        let r = m.rotation_generator(&self.whole(x))?;
+        match &self.reduction {
+            None => Some(r),
+            Some((s, _)) => {
+                let red = s.average(&r);
+                // In the subspace only if averaging kept it (unit norm in the whole metric).
+                let n2 = self.dot(&red, &red);
+                (n2 > 0.5).then(|| red.iter().map(|v| v / n2.sqrt()).collect())
+            }
+        }
     }
 }
 
