@@ -999,7 +999,7 @@ fn theory_command(t: Theory) -> Result<(), String> {
     }
     match &out {
         Some(path) => {
-            crate::io::checkpoint::write_atomic(path, csv.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?
+            crate::io::atomic::write_atomic(path, csv.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?
         }
         None => print!("{csv}"),
     }

@@ -92,5 +92,5 @@ pub fn after_run(
         );
     }
     let js = serde_json::to_string_pretty(&results).unwrap();
-    crate::io::checkpoint::write_atomic(&opts.out.join("stability.json"), js.as_bytes()).map_err(|e| e.to_string())
+    crate::io::atomic::write_atomic(&opts.out.join("stability.json"), js.as_bytes()).map_err(|e| e.to_string())
 }

@@ -279,7 +279,8 @@ fn broken_files_give_errors_not_panics() {
         (b"<VTKFile type=\"PolyData\"><PolyData/></VTKFile>".to_vec(), "only UnstructuredGrid"),
         (text.replace("NumberOfPoints=\"13\"", "NumberOfPoints=\"14\"").into_bytes(), "NumberOfPoints"),
         (text.replace("<Points>", "<Pts>").replace("</Points>", "</Pts>").into_bytes(), "Points"),
-        (text.replacen("format=\"ascii\"", "format=\"binary\"", 1).into_bytes(), "only ascii .vtu is supported"),
+        // ASCII numbers where base64 should be: damaged binary data, named as such.
+        (text.replacen("format=\"ascii\"", "format=\"binary\"", 1).into_bytes(), "(binary)"),
         (text.replace(">\n          5 5 5", ">\n          9 5 5").into_bytes(), "only triangles"),
         (text.replace("0 1 2 0 2 3", "0 1 2 0 2 99").into_bytes(), "point 99"),
         (text.replacen("1 0", "1 zero", 1).into_bytes(), "not a number"),
@@ -290,13 +291,13 @@ fn broken_files_give_errors_not_panics() {
         assert!(err.to_string().contains(expect), "expected {expect:?} in: {err}");
     }
 
-    // Appended raw binary data, as VTK writes by default.
+    // Appended raw data whose header promises more bytes than follow.
     let mut appended = b"<VTKFile type=\"UnstructuredGrid\"><UnstructuredGrid><Piece NumberOfPoints=\"1\" NumberOfCells=\"0\"><Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"appended\" offset=\"0\"/></Points></Piece></UnstructuredGrid><AppendedData encoding=\"raw\">_".to_vec();
     appended.extend_from_slice(&[0xff, 0xfe, 0x00, 0x80, 0x3f]);
     appended.extend_from_slice(b"</AppendedData></VTKFile>");
     fs::write(&path, &appended).unwrap();
     let err = read_vtu(&path).unwrap_err();
-    assert!(err.to_string().contains("only ascii .vtu is supported"), "{err}");
+    assert!(err.to_string().contains("(appended)") && err.to_string().contains("promises"), "{err}");
 
     // A missing file names the path.
     let err = read_vtu(&dir.path().join("nope.vtu")).unwrap_err();

@@ -484,7 +484,7 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<RimReport, Analy
     }
     let write = |name: &str, bytes: &[u8]| {
         let p = dir.join(name);
-        crate::io::checkpoint::write_atomic(&p, bytes).map_err(|e| format!("{}: cannot be written: {e}", p.display()))
+        crate::io::atomic::write_atomic(&p, bytes).map_err(|e| format!("{}: cannot be written: {e}", p.display()))
     };
     write("profile.csv", csv.as_bytes())?;
     write("rim.json", serde_json::to_string_pretty(&rep).unwrap().as_bytes())?;

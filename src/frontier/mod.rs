@@ -21,7 +21,7 @@ pub mod observe;
 pub mod resolution;
 
 use crate::config::SceneConfig;
-use crate::io::checkpoint::write_atomic;
+use crate::io::atomic::write_atomic;
 use crate::run::{run, RunOptions, SharedObserver, StopReason};
 use crate::scene::Scene;
 pub use configuration::Configuration;

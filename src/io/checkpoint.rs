@@ -6,7 +6,6 @@
 //! as little-endian f64, then the FNV-1a 64-bit hash of everything before it.
 
 use serde::{Deserialize, Serialize};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8] = b"THINSHEETCKPT1\n";
@@ -52,14 +51,6 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
     h
 }
 
-/// Write `bytes` to `path` atomically: to `.NAME.PID.tmp` beside it, fsync, rename over
-/// `path`, fsync of the directory. If any step fails (disk full, file-size limit,
-/// permissions) the temporary file is removed and `path` keeps its previous content; the
-/// error says so.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    write_atomic_with(path, bytes, || {})
-}
-
 /// Test hook: milliseconds a checkpoint write waits between its complete, fsynced
 /// temporary file and the rename, so a test can SIGKILL a run inside the write
 /// (`tests/run_directory.rs`). Unset (the normal case), there is no wait.
@@ -69,30 +60,6 @@ fn test_checkpoint_delay() {
     if let Some(ms) = std::env::var(TEST_CHECKPOINT_DELAY_ENV).ok().and_then(|v| v.parse::<u64>().ok()) {
         std::thread::sleep(std::time::Duration::from_millis(ms));
     }
-}
-
-/// [`write_atomic`], calling `before_rename` once the temporary file is complete.
-fn write_atomic_with(path: &Path, bytes: &[u8], before_rename: impl FnOnce()) -> std::io::Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let written = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        before_rename();
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
-        let kept = if path.exists() { "the previous file is left unchanged" } else { "nothing was written" };
-        return Err(std::io::Error::new(e.kind(), format!("{e} ({kept})")));
-    }
-    if let Ok(d) = std::fs::File::open(dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
 }
 
 impl Checkpoint {
@@ -110,7 +77,7 @@ impl Checkpoint {
         }
         let h = fnv1a(&buf);
         buf.extend_from_slice(&h.to_le_bytes());
-        write_atomic_with(path, &buf, test_checkpoint_delay)
+        super::atomic::write_atomic_with(path, &buf, test_checkpoint_delay)
     }
 
     pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {

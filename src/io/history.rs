@@ -1,7 +1,7 @@
 //! convergence.csv: one row per look of the executor at a run (iteration, evaluations,
 //! seconds, energy, max and RMS force), written by `run` and read back by `analyze`.
 
-use super::checkpoint::write_atomic;
+use super::atomic::write_atomic;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

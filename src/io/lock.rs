@@ -52,7 +52,7 @@ impl std::error::Error for LockError {}
 
 impl DirLock {
     /// Create `dir` if needed and lock it, without waiting. Temporary files that an earlier,
-    /// killed run left behind (`.NAME.PID.tmp` of [`crate::io::checkpoint::write_atomic`])
+    /// killed run left behind (`.NAME.PID.tmp` of [`crate::io::atomic::write_atomic`])
     /// are removed once the lock is held, since no live run can be writing them.
     pub fn acquire(dir: &Path) -> Result<DirLock, LockError> {
         let io = |path: &Path| {

@@ -1,5 +1,6 @@
 //! Files: VTK XML state files, checkpoints, summaries, the output directory's lock.
 
+pub mod atomic;
 pub mod checkpoint;
 pub mod history;
 pub mod lock;

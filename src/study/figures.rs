@@ -161,7 +161,7 @@ pub fn draw(out: &Path) -> Result<FiguresReport, String> {
     force_laws(&mut rep, &dir, &rows)?;
     lifted_width(&mut rep, &dir, &rows)?;
     let fp = out.join(FITS_FILE);
-    crate::io::checkpoint::write_atomic(&fp, serde_json::to_string_pretty(&rep).unwrap().as_bytes())
+    crate::io::atomic::write_atomic(&fp, serde_json::to_string_pretty(&rep).unwrap().as_bytes())
         .map_err(|e| format!("{}: {e}", fp.display()))?;
     Ok(rep)
 }

@@ -9,7 +9,7 @@ use super::spec::Study;
 use super::sweep::{case_path, case_state, CaseState};
 use crate::analysis::rim::{report, RimSettings};
 use crate::config::SceneConfig;
-use crate::io::checkpoint::write_atomic;
+use crate::io::atomic::write_atomic;
 use crate::scene::Scene;
 use serde_json::{json, Map, Value};
 use std::path::Path;

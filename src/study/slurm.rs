@@ -7,7 +7,7 @@
 
 use super::spec::Study;
 use super::sweep::{case_args, case_path, case_state, SweepError, EXIT_STATUS_FILE, RUN_LOG};
-use crate::io::checkpoint::write_atomic;
+use crate::io::atomic::write_atomic;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

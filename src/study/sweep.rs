@@ -17,7 +17,7 @@
 //! those and continues the others from their checkpoints.
 
 use super::spec::{describe, Case, Continuation, Study};
-use crate::io::checkpoint::write_atomic;
+use crate::io::atomic::write_atomic;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
