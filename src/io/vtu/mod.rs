@@ -25,8 +25,6 @@ use std::path::PathBuf;
 /// VTK cell type number of a linear triangle (`VTK_TRIANGLE`).
 pub const VTK_TRIANGLE: u8 = 5;
 
-/// Deepest element nesting [`read_vtu`] accepts; VTK files nest about 6 levels.
-const MAX_DEPTH: usize = 64;
 
 /// One named data array attached to the points or to the cells of a mesh.
 ///
@@ -205,37 +203,3 @@ mod xml;
 
 pub use read::read_vtu;
 pub use write::write_vtu;
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn scanner_handles_comments_cdata_and_entities() {
-        let src = "\u{feff}<?xml version='1.0'?>\n<!DOCTYPE x [<!ENTITY a 'b'>]>\n<!-- c -->\
-                   <a  k = 'x&amp;&#65;&#x42;' ><b/><![CDATA[1 2]]> 3 </a  >\n";
-        let root = xml::parse(src).unwrap();
-        assert_eq!(root.name, "a");
-        assert_eq!(root.attr("k"), Some("x&AB"));
-        assert_eq!(root.children.len(), 1);
-        assert_eq!(root.text.concat().split_whitespace().count(), 3);
-    }
-
-    #[test]
-    fn scanner_rejects_bad_nesting_and_truncation() {
-        for bad in ["<a><b></a></b>", "<a><b>", "<a", "<a k=1/>", "x", "", "<a></a><b/>", "<a k='1' k='2'/>"] {
-            assert!(xml::parse(bad).is_err(), "{bad:?} was accepted");
-        }
-        let deep = "<a>".repeat(1000);
-        assert!(xml::parse(&deep).is_err());
-    }
-
-    #[test]
-    fn float_format_round_trips() {
-        for v in [0.0, -0.0, 1.0, 0.1, 1e-300, 5e-324, -1.7976931348623157e308, 123456.789, 1e15, 1e-4] {
-            let mut s = String::new();
-            push_f64(&mut s, v);
-            assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{s}");
-        }
-    }
-}

@@ -211,3 +211,17 @@ fn render(points: &[[f64; 3]], triangles: &[[u32; 3]], point_data: &[Field], cel
     out.push_str("</VTKFile>\n");
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn float_format_round_trips() {
+        for v in [0.0, -0.0, 1.0, 0.1, 1e-300, 5e-324, -1.7976931348623157e308, 123456.789, 1e15, 1e-4] {
+            let mut s = String::new();
+            push_f64(&mut s, v);
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{s}");
+        }
+    }
+}

@@ -4,6 +4,9 @@
 
 use std::borrow::Cow;
 
+/// Deepest element nesting the scanner accepts; VTK files nest about 6 levels.
+const MAX_DEPTH: usize = 64;
+
 /// An element with its attributes, child elements and own character data.
 #[derive(Debug, Default)]
 pub struct Element<'a> {
@@ -101,7 +104,7 @@ pub fn parse(src: &str) -> Result<Element<'_>, Error> {
                     None => root = Some(el),
                 }
             } else {
-                if stack.len() >= super::MAX_DEPTH {
+                if stack.len() >= MAX_DEPTH {
                     return err(start, "elements nested too deeply");
                 }
                 stack.push(el);
@@ -255,4 +258,29 @@ fn decode_entities(raw: &str) -> Option<Cow<'_, str>> {
     }
     out.push_str(rest);
     Some(Cow::Owned(out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scanner_handles_comments_cdata_and_entities() {
+        let src = "\u{feff}<?xml version='1.0'?>\n<!DOCTYPE x [<!ENTITY a 'b'>]>\n<!-- c -->\
+                   <a  k = 'x&amp;&#65;&#x42;' ><b/><![CDATA[1 2]]> 3 </a  >\n";
+        let root = parse(src).unwrap();
+        assert_eq!(root.name, "a");
+        assert_eq!(root.attr("k"), Some("x&AB"));
+        assert_eq!(root.children.len(), 1);
+        assert_eq!(root.text.concat().split_whitespace().count(), 3);
+    }
+
+    #[test]
+    fn scanner_rejects_bad_nesting_and_truncation() {
+        for bad in ["<a><b></a></b>", "<a><b>", "<a", "<a k=1/>", "x", "", "<a></a><b/>", "<a k='1' k='2'/>"] {
+            assert!(parse(bad).is_err(), "{bad:?} was accepted");
+        }
+        let deep = "<a>".repeat(1000);
+        assert!(parse(&deep).is_err());
+    }
 }
