@@ -371,6 +371,8 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 return Err(fail(EXIT_BAD_INPUT, "--stop-when-stable: must be a number in (0, 1)"));
             }
             let (mut cfg, name) = load(config.as_deref())?;
+            // A lattice sized by the physics gets its rings now: the memory checks below need them.
+            cfg.lattice = crate::lattice::auto::resolve(&cfg).map_err(|e| e.in_file(&name))?;
             if let Some(n) = max_iters {
                 if n == 0 {
                     return Err(fail(EXIT_BAD_INPUT, "--max-iters: must be ≥ 1"));
@@ -559,7 +561,8 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             })
         }
         Command::Eval { config, state, json, certify, memory_limit } => {
-            let (cfg, name) = load(Some(&config))?;
+            let (mut cfg, name) = load(Some(&config))?;
+            cfg.lattice = crate::lattice::auto::resolve(&cfg).map_err(|e| e.in_file(&name))?;
             let memory = crate::run::MemoryEstimate::new(&cfg, false, certify);
             let limit = memory_limit.unwrap_or_else(MemoryLimit::available);
             eprintln!("thinsheet eval: {}", memory.check(&limit).map_err(|e| fail(EXIT_ERROR, e))?);

@@ -13,7 +13,8 @@ fn every_shipped_config_is_valid_and_builds() {
         if p.extension().map(|e| e == "toml").unwrap_or(false) {
             let cfg = SceneConfig::from_file(&p).unwrap_or_else(|e| panic!("{e}"));
             let s = Scene::build(&cfg).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-            assert_eq!(s.resolved.n_points, cfg.n_points());
+            // The scene's config holds what an auto lattice chose.
+            assert_eq!(s.resolved.n_points, s.config.n_points());
             n += 1;
         }
     }
@@ -53,7 +54,8 @@ fn shipped_lattices_keep_well_inside_the_shape_bounds() {
         let p = entry.unwrap().path();
         if p.extension().map(|e| e == "toml").unwrap_or(false) {
             let cfg = SceneConfig::from_file(&p).unwrap();
-            let st = thinsheet::lattice::Lattice::build(&cfg.lattice).unwrap().shape_stats();
+            let lattice = thinsheet::lattice::auto::resolve(&cfg).unwrap();
+            let st = thinsheet::lattice::Lattice::build(&lattice).unwrap().shape_stats();
             let ratio = st.max_edge / st.min_edge;
             println!("{}: worst quality {:.3}, edge ratio {:.2}", p.display(), st.min_quality, ratio);
             assert!(st.min_quality >= 10.0 * thinsheet::lattice::MIN_TRIANGLE_QUALITY, "{}", p.display());

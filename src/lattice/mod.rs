@@ -55,6 +55,15 @@ impl Lattice {
     /// The config should have passed [`crate::config::SceneConfig::validate`] (which bounds
     /// `rings` before anything is allocated); what it cannot see is refused here.
     pub fn build(cfg: &LatticeConfig) -> Result<Lattice, SceneError> {
+        if cfg.rings == 0 {
+            let why = match cfg.resolve {
+                Some(_) => {
+                    "is 0: a lattice with `resolve` gets its rings from `lattice::auto::resolve` (Scene::build does it)"
+                }
+                None => "must be ≥ 1",
+            };
+            return Err(SceneError::new("lattice.rings", why));
+        }
         let hex = hexagon::hexagon(cfg.rings);
         let map = RadialMap::new(&cfg.density);
         let corner = match map.uniform_radius_for(cfg.side) {

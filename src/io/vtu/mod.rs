@@ -25,7 +25,6 @@ use std::path::PathBuf;
 /// VTK cell type number of a linear triangle (`VTK_TRIANGLE`).
 pub const VTK_TRIANGLE: u8 = 5;
 
-
 /// One named data array attached to the points or to the cells of a mesh.
 ///
 /// `data` holds `n × components` values, tuple after tuple (`x0 y0 z0 x1 y1 z1 …` for a

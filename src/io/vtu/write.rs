@@ -10,7 +10,7 @@ use std::path::Path;
 ///
 /// `point_data` fields hold `points.len() × components` values, `cell_data` fields
 /// `triangles.len() × components`. Floats are written in shortest round-trip form, so
-/// [`read_vtu`] returns them bit for bit (`-0.0` included).
+/// [`super::read_vtu`] returns them bit for bit (`-0.0` included).
 ///
 /// The file is replaced atomically: the content goes to a temporary file in the same
 /// directory, which is fsynced and renamed over `path`; readers see the old file or the new
