@@ -534,45 +534,37 @@ impl SceneConfig {
     /// position are checked here too, since they only need the radial map; the mapped
     /// lattice itself is checked by [`crate::lattice::Lattice::build`].
     pub fn validate(&self, file: &str) -> Result<(), ConfigError> {
-        let err = |field: &str, rule: String| ConfigError { file: file.to_string(), field: field.to_string(), rule };
-        let pos = |field: &str, v: f64| -> Result<(), ConfigError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(err(field, format!("must be a finite number > 0 (got {})", num(v))))
-            }
-        };
-        // A finite number > 0 within [lo, hi].
-        let within = |field: &str, v: f64, lo: f64, hi: f64, what: &str| -> Result<(), ConfigError> {
-            pos(field, v)?;
-            if v < lo || v > hi {
-                return Err(err(field, format!("must lie in [{lo:e}, {hi:e}]{what} (got {})", num(v))));
-            }
-            Ok(())
-        };
-        let length = |field: &str, v: f64| within(field, v, MIN_LENGTH, MAX_LENGTH, " (a length, in units of R)");
-        let magnitude = |field: &str, v: f64| within(field, v, MIN_MAGNITUDE, MAX_MAGNITUDE, "");
+        let r = Rules { file };
+        self.validate_lattice(&r)?;
+        self.validate_material(&r)?;
+        self.validate_container(&r)?;
+        self.validate_loading(&r)?;
+        self.validate_initial(&r)?;
+        self.validate_solver(&r)
+    }
+
+    /// `[lattice]`: ring count or resolve, side, cone angle, symmetry, density regions and the radial map.
+    fn validate_lattice(&self, r: &Rules) -> Result<(), ConfigError> {
         let l = &self.lattice;
         match (&l.resolve, l.rings) {
             (None, 0) => {
-                return Err(err("lattice.rings", "is required (≥ 1) unless lattice.resolve chooses it".into()))
+                return Err(r.err("lattice.rings", "is required (≥ 1) unless lattice.resolve chooses it".into()))
             }
             (Some(_), n) if n > 0 => {
-                return Err(err(
-                    "lattice.rings",
-                    format!("is chosen by lattice.resolve; drop `rings = {n}` or the resolve"),
-                ))
+                return Err(
+                    r.err("lattice.rings", format!("is chosen by lattice.resolve; drop `rings = {n}` or the resolve"))
+                )
             }
-            (Some(r), _) => {
+            (Some(want), _) => {
                 let (lo, hi) = RIM_SPACINGS_PER_B;
-                if !(r.rim_spacings_per_b.is_finite() && (lo..=hi).contains(&r.rim_spacings_per_b)) {
-                    return Err(err(
+                if !(want.rim_spacings_per_b.is_finite() && (lo..=hi).contains(&want.rim_spacings_per_b)) {
+                    return Err(r.err(
                         "lattice.resolve.rim_spacings_per_b",
-                        format!("must lie in [{lo}, {hi}] (got {})", num(r.rim_spacings_per_b)),
+                        format!("must lie in [{lo}, {hi}] (got {})", num(want.rim_spacings_per_b)),
                     ));
                 }
                 if self.container.is_none() {
-                    return Err(err(
+                    return Err(r.err(
                         "lattice.resolve",
                         "needs a [container]: the lattice is sized by the rim band's width b ≈ 1.5√(hR)".into(),
                     ));
@@ -581,7 +573,7 @@ impl SceneConfig {
             _ => {}
         }
         if l.rings > MAX_RINGS {
-            return Err(err(
+            return Err(r.err(
                 "lattice.rings",
                 format!("must be ≤ {MAX_RINGS} (got {}, which would need {} points)", l.rings, n_points_for(l.rings)),
             ));
@@ -589,7 +581,7 @@ impl SceneConfig {
         let need = self.n_points() as u64 * BYTES_PER_POINT;
         let avail = available_memory_bytes();
         if need > avail {
-            return Err(err(
+            return Err(r.err(
                 "lattice.rings",
                 format!(
                     "a lattice of {} rings ({} points) needs about {} MiB, more than the {} MiB of memory available",
@@ -600,16 +592,16 @@ impl SceneConfig {
                 ),
             ));
         }
-        length("lattice.side", l.side)?;
+        r.length("lattice.side", l.side)?;
         match (l.kind, l.half_angle_deg) {
             (LatticeKind::Cone, None) => {
-                return Err(err("lattice.half_angle_deg", "is required when kind = \"cone\"".into()))
+                return Err(r.err("lattice.half_angle_deg", "is required when kind = \"cone\"".into()))
             }
             (LatticeKind::Cone, Some(a)) if !(1.0..90.0).contains(&a) => {
-                return Err(err("lattice.half_angle_deg", format!("must lie in [1, 90) degrees (got {})", num(a))))
+                return Err(r.err("lattice.half_angle_deg", format!("must lie in [1, 90) degrees (got {})", num(a))))
             }
             (LatticeKind::Disk, Some(_)) => {
-                return Err(err("lattice.half_angle_deg", "is only allowed when kind = \"cone\"".into()))
+                return Err(r.err("lattice.half_angle_deg", "is only allowed when kind = \"cone\"".into()))
             }
             _ => {}
         }
@@ -618,7 +610,7 @@ impl SceneConfig {
         match l.symmetry {
             SymmetryKind::None => {}
             SymmetryKind::Wedge if l.kind != LatticeKind::Cone => {
-                return Err(err(
+                return Err(r.err(
                     "lattice.symmetry",
                     "\"wedge\" needs kind = \"cone\" (a c-cone): a d-cone on a disk lattice is not six-fold \
                      symmetric (use \"mirror\" for a one-fold d-cone)"
@@ -626,7 +618,7 @@ impl SceneConfig {
                 ))
             }
             SymmetryKind::Wedge if matches!(shape, InitialShape::Cylinder | InitialShape::Stretched) => {
-                return Err(err(
+                return Err(r.err(
                     "lattice.symmetry",
                     format!("\"wedge\" needs a six-fold symmetric start; initial.shape = \"{}\" is not", shape.name()),
                 ))
@@ -634,7 +626,7 @@ impl SceneConfig {
             SymmetryKind::Mirror
                 if shape == InitialShape::Stretched && self.initial.strain.is_some_and(|e| e[2] != 0.0) =>
             {
-                return Err(err(
+                return Err(r.err(
                     "lattice.symmetry",
                     "\"mirror\" (y → −y) needs a start symmetric about the x axis; initial.strain has a shear exy ≠ 0"
                         .into(),
@@ -645,11 +637,13 @@ impl SceneConfig {
         for (i, d) in l.density.iter().enumerate() {
             let f = |k: &str| format!("lattice.density[{i}].{k}");
             if !(d.r.is_finite() && d.r >= 0.0 && d.r <= MAX_LENGTH) {
-                return Err(err(&f("r"), format!("must be a finite number in [0, {MAX_LENGTH:e}] (got {})", num(d.r))));
+                return Err(
+                    r.err(&f("r"), format!("must be a finite number in [0, {MAX_LENGTH:e}] (got {})", num(d.r)))
+                );
             }
-            length(&f("w"), d.w)?;
+            r.length(&f("w"), d.w)?;
             if d.w < MIN_REGION_WIDTH * l.side {
-                return Err(err(
+                return Err(r.err(
                     &f("w"),
                     format!(
                         "must be ≥ {MIN_REGION_WIDTH:e} × lattice.side = {:e}: a narrower region is finer than one spacing of the finest lattice (got {})",
@@ -659,14 +653,13 @@ impl SceneConfig {
                 ));
             }
             if !(d.s.is_finite() && d.s.abs() <= MAX_LENGTH) {
-                return Err(err(
-                    &f("s"),
-                    format!("must be a finite number with |s| ≤ {MAX_LENGTH:e} (got {})", num(d.s)),
-                ));
+                return Err(
+                    r.err(&f("s"), format!("must be a finite number with |s| ≤ {MAX_LENGTH:e} (got {})", num(d.s)))
+                );
             }
             let peak = d.s / (d.w * d.w);
             if peak > MAX_REGION_STRETCH {
-                return Err(err(
+                return Err(r.err(
                     &f("s"),
                     format!(
                         "stretches the spacing up to 1 + s/w² = {:.4e} times; s/w² must be ≤ {MAX_REGION_STRETCH:e} (got s = {}, w = {})",
@@ -681,7 +674,7 @@ impl SceneConfig {
         match map.uniform_radius_for(l.side) {
             Ok(_) => {}
             Err(crate::lattice::density::MapError::Fold(fold)) => {
-                return Err(err(
+                return Err(r.err(
                     &format!("lattice.density[{}]", fold.region),
                     format!(
                         "folds the lattice: the radial map r̃(r) = r + Σg stops increasing at r = {:.4} (∂r̃/∂r = {:.3} ≤ 0) before reaching the side {}; make this region's |s|/w² smaller",
@@ -690,7 +683,7 @@ impl SceneConfig {
                 ))
             }
             Err(crate::lattice::density::MapError::Unresolved { steps }) => {
-                return Err(err(
+                return Err(r.err(
                     "lattice.density",
                     format!(
                         "the radial map does not reach lattice.side = {} within {steps} scan steps; make the regions wider or their |s| smaller",
@@ -699,18 +692,22 @@ impl SceneConfig {
                 ))
             }
         }
+        Ok(())
+    }
 
+    /// `[material]`: Young's modulus, thickness, Poisson ratio, Gaussian rigidity.
+    fn validate_material(&self, r: &Rules) -> Result<(), ConfigError> {
         let m = &self.material;
-        magnitude("material.young", m.young)?;
-        length("material.thickness", m.thickness)?;
+        r.magnitude("material.young", m.young)?;
+        r.length("material.thickness", m.thickness)?;
         if !(m.poisson > -1.0 && m.poisson < 0.5) {
-            return Err(err("material.poisson", format!("must lie in (−1, 0.5) (got {})", num(m.poisson))));
+            return Err(r.err("material.poisson", format!("must lie in (−1, 0.5) (got {})", num(m.poisson))));
         }
         if let AutoOr::Value(k) = m.gaussian_rigidity {
             // ½κ(Tr C)² + κ_G Det C is positive for every curvature only for −2κ ≤ κ_G ≤ 0.
             let kappa = bending_rigidity(m.young, m.poisson, m.thickness);
             if !(k.is_finite() && k >= -2.0 * kappa && k <= 0.0) {
-                return Err(err(
+                return Err(r.err(
                     "material.gaussian_rigidity",
                     format!(
                         "must be \"auto\" or lie in [−2κ, 0] = [{:e}, 0] (κ = {kappa:e}), where the bending energy is bounded below (got {})",
@@ -720,11 +717,16 @@ impl SceneConfig {
                 ));
             }
         }
+        Ok(())
+    }
 
+    /// `[container]`: rim radius, wall constant, and the rim inside the sheet.
+    fn validate_container(&self, r: &Rules) -> Result<(), ConfigError> {
+        let l = &self.lattice;
         if let Some(c) = &self.container {
-            length("container.radius", c.radius)?;
+            r.length("container.radius", c.radius)?;
             if let AutoOr::Value(w) = c.wall {
-                within("container.wall", w, f64::MIN_POSITIVE, MAX_MAGNITUDE, "")?;
+                r.within("container.wall", w, f64::MIN_POSITIVE, MAX_MAGNITUDE, "")?;
             }
             // The rim must lie inside the sheet: the inscribed circle of the hexagon has
             // radius side·√3/2.
@@ -734,7 +736,7 @@ impl SceneConfig {
                 _ => (inscribed, "lattice.side·√3/2"),
             };
             if c.radius >= reach {
-                return Err(err(
+                return Err(r.err(
                     "container.radius",
                     format!(
                         "the rim (R = {}) lies outside the sheet: it must be < {reach:.4} = {how}, the sheet's inscribed radius in space (lattice.side = {})",
@@ -743,42 +745,50 @@ impl SceneConfig {
                 ));
             }
         }
+        Ok(())
+    }
 
+    /// `[loading]`: the mode and the one value it needs.
+    fn validate_loading(&self, r: &Rules) -> Result<(), ConfigError> {
         let ld = &self.loading;
         match ld.mode {
             LoadingMode::Force => match ld.force {
-                None => return Err(err("loading.force", "is required when mode = \"force\"".into())),
-                Some(f) => magnitude("loading.force", f)?,
+                None => return Err(r.err("loading.force", "is required when mode = \"force\"".into())),
+                Some(f) => r.magnitude("loading.force", f)?,
             },
             LoadingMode::Deflection => match ld.deflection {
-                None => return Err(err("loading.deflection", "is required when mode = \"deflection\"".into())),
-                Some(e) => within("loading.deflection", e, MIN_DEFLECTION, 1.0, " (ε = η/R)")?,
+                None => return Err(r.err("loading.deflection", "is required when mode = \"deflection\"".into())),
+                Some(e) => r.within("loading.deflection", e, MIN_DEFLECTION, 1.0, " (ε = η/R)")?,
             },
             _ => {}
         }
         if ld.mode != LoadingMode::Force && ld.force.is_some() {
-            return Err(err("loading.force", "is only allowed when mode = \"force\"".into()));
+            return Err(r.err("loading.force", "is only allowed when mode = \"force\"".into()));
         }
         if ld.mode != LoadingMode::Deflection && ld.deflection.is_some() {
-            return Err(err("loading.deflection", "is only allowed when mode = \"deflection\"".into()));
+            return Err(r.err("loading.deflection", "is only allowed when mode = \"deflection\"".into()));
         }
         if matches!(ld.mode, LoadingMode::Force | LoadingMode::Deflection) && self.container.is_none() {
-            return Err(err("container", "is required when loading.mode is \"force\" or \"deflection\"".into()));
+            return Err(r.err("container", "is required when loading.mode is \"force\" or \"deflection\"".into()));
         }
         if let AutoOr::Value(x) = ld.xi {
-            length("loading.xi", x)?;
+            r.length("loading.xi", x)?;
         }
+        Ok(())
+    }
 
+    /// `[initial]`: the start shape and what it needs.
+    fn validate_initial(&self, r: &Rules) -> Result<(), ConfigError> {
+        let l = &self.lattice;
         let ini = &self.initial;
         if let AutoOr::Value(g) = ini.gap {
             if !(g.is_finite() && (0.0..=MAX_LENGTH).contains(&g)) {
-                return Err(err(
-                    "initial.gap",
-                    format!("must be a finite number in [0, {MAX_LENGTH:e}] (got {})", num(g)),
-                ));
+                return Err(
+                    r.err("initial.gap", format!("must be a finite number in [0, {MAX_LENGTH:e}] (got {})", num(g)))
+                );
             }
             if g == 0.0 && self.container.is_some() {
-                return Err(err(
+                return Err(r.err(
                     "initial.gap",
                     "must be > 0 when there is a container: the rim wall potential is infinite on the ring (got 0)"
                         .into(),
@@ -786,28 +796,29 @@ impl SceneConfig {
             }
         }
         if !(ini.perturb.is_finite() && (0.0..0.5).contains(&ini.perturb)) {
-            return Err(err(
-                "initial.perturb",
-                format!("must lie in [0, 0.5) local spacings (got {})", num(ini.perturb)),
-            ));
+            return Err(
+                r.err("initial.perturb", format!("must lie in [0, 0.5) local spacings (got {})", num(ini.perturb)))
+            );
         }
         if let Some(f) = ini.fold {
             if !(ini.shape == InitialShape::Cone && l.kind == LatticeKind::Disk) {
-                return Err(err("initial.fold", "applies only to shape = \"cone\" on a disk lattice".into()));
+                return Err(r.err("initial.fold", "applies only to shape = \"cone\" on a disk lattice".into()));
             }
             if !(f.is_finite() && (0.0..=1.0).contains(&f)) {
-                return Err(err("initial.fold", format!("must lie in [0, 1] (got {})", num(f))));
+                return Err(r.err("initial.fold", format!("must lie in [0, 1] (got {})", num(f))));
             }
         }
         if !(ini.fold_width.is_finite() && ini.fold_width > 0.0 && ini.fold_width <= std::f64::consts::PI) {
-            return Err(err("initial.fold_width", format!("must lie in (0, π] rad (got {})", num(ini.fold_width))));
+            return Err(r.err("initial.fold_width", format!("must lie in (0, π] rad (got {})", num(ini.fold_width))));
         }
         match ini.shape {
             InitialShape::Cone if l.kind == LatticeKind::Disk => match ini.depth {
-                None => return Err(err("initial.depth", "is required when shape = \"cone\" on a disk lattice".into())),
+                None => {
+                    return Err(r.err("initial.depth", "is required when shape = \"cone\" on a disk lattice".into()))
+                }
                 Some(d) => {
                     if !(d.is_finite() && (0.0..=MAX_LENGTH).contains(&d)) {
-                        return Err(err(
+                        return Err(r.err(
                             "initial.depth",
                             format!("must be a finite number in [0, {MAX_LENGTH:e}] (got {})", num(d)),
                         ));
@@ -815,61 +826,66 @@ impl SceneConfig {
                 }
             },
             InitialShape::Cylinder | InitialShape::Sphere => match ini.radius {
-                None => return Err(err("initial.radius", "is required for this shape".into())),
-                Some(r) => {
-                    length("initial.radius", r)?;
-                    if r <= l.side {
-                        return Err(err(
+                None => return Err(r.err("initial.radius", "is required for this shape".into())),
+                Some(radius) => {
+                    r.length("initial.radius", radius)?;
+                    if radius <= l.side {
+                        return Err(r.err(
                             "initial.radius",
                             format!(
                                 "must exceed the sheet's side {} so the wrap does not overlap (got {})",
-                                num(r),
-                                l.side
+                                l.side,
+                                num(radius)
                             ),
                         ));
                     }
                 }
             },
             InitialShape::Stretched => match ini.strain {
-                None => return Err(err("initial.strain", "is required when shape = \"stretched\"".into())),
+                None => return Err(r.err("initial.strain", "is required when shape = \"stretched\"".into())),
                 Some(s) => {
                     if s.iter().any(|v| !v.is_finite() || v.abs() > 0.1) {
-                        return Err(err("initial.strain", "components must be finite with |value| ≤ 0.1".into()));
+                        return Err(r.err("initial.strain", "components must be finite with |value| ≤ 0.1".into()));
                     }
                 }
             },
             _ => {}
         }
         if l.kind == LatticeKind::Cone && ini.shape != InitialShape::Cone {
-            return Err(err(
-                "initial.shape",
-                "must be \"cone\" (the regular cone) when lattice.kind = \"cone\"".into(),
-            ));
+            return Err(
+                r.err("initial.shape", "must be \"cone\" (the regular cone) when lattice.kind = \"cone\"".into())
+            );
         }
+        Ok(())
+    }
 
+    /// `[solver]`: tolerances, limits, method and preconditioner.
+    fn validate_solver(&self, r: &Rules) -> Result<(), ConfigError> {
         let s = &self.solver;
-        within("solver.force_tol", s.force_tol, f64::MIN_POSITIVE, MAX_MAGNITUDE, "")?;
-        within("solver.rms_tol", s.rms_tol, f64::MIN_POSITIVE, MAX_MAGNITUDE, "")?;
+        r.within("solver.force_tol", s.force_tol, f64::MIN_POSITIVE, MAX_MAGNITUDE, "")?;
+        r.within("solver.rms_tol", s.rms_tol, f64::MIN_POSITIVE, MAX_MAGNITUDE, "")?;
         if let AutoOr::Value(v) = s.force_scale {
-            magnitude("solver.force_scale", v)?;
+            r.magnitude("solver.force_scale", v)?;
         }
         if s.max_iters == 0 {
-            return Err(err("solver.max_iters", "must be ≥ 1".into()));
+            return Err(r.err("solver.max_iters", "must be ≥ 1".into()));
         }
         if s.refresh_iters == 0 {
-            return Err(err("solver.refresh_iters", "must be ≥ 1".into()));
+            return Err(r.err("solver.refresh_iters", "must be ≥ 1".into()));
         }
         if s.method.is_some_and(|m| !solver_pair_ok(m, s.preconditioner)) {
-            return Err(err(
+            return Err(r.err(
                 "solver.preconditioner",
                 "\"gauss-newton\" needs solver.method = \"lbfgs\" (it is L-BFGS's initial inverse Hessian)".into(),
             ));
         }
         if !(s.max_seconds.is_finite() && s.max_seconds >= 0.0) {
-            return Err(err("solver.max_seconds", format!("must be a finite number ≥ 0 (got {})", num(s.max_seconds))));
+            return Err(
+                r.err("solver.max_seconds", format!("must be a finite number ≥ 0 (got {})", num(s.max_seconds)))
+            );
         }
         if !(s.checkpoint_seconds.is_finite() && s.checkpoint_seconds > 0.0) {
-            return Err(err(
+            return Err(r.err(
                 "solver.checkpoint_seconds",
                 format!("must be a finite number > 0 (got {})", num(s.checkpoint_seconds)),
             ));
@@ -912,4 +928,40 @@ pub fn available_memory_bytes() -> u64 {
 pub struct SceneSource {
     pub path: Option<PathBuf>,
     pub name: String,
+}
+
+/// The wording of the validation rules, for one file: each names the field and the rule.
+struct Rules<'a> {
+    file: &'a str,
+}
+
+impl Rules<'_> {
+    fn err(&self, field: &str, rule: String) -> ConfigError {
+        ConfigError { file: self.file.to_string(), field: field.to_string(), rule }
+    }
+
+    fn pos(&self, field: &str, v: f64) -> Result<(), ConfigError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(field, format!("must be a finite number > 0 (got {})", num(v))))
+        }
+    }
+
+    /// A finite number > 0 within [lo, hi].
+    fn within(&self, field: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<(), ConfigError> {
+        self.pos(field, v)?;
+        if v < lo || v > hi {
+            return Err(self.err(field, format!("must lie in [{lo:e}, {hi:e}]{what} (got {})", num(v))));
+        }
+        Ok(())
+    }
+
+    fn length(&self, field: &str, v: f64) -> Result<(), ConfigError> {
+        self.within(field, v, MIN_LENGTH, MAX_LENGTH, " (a length, in units of R)")
+    }
+
+    fn magnitude(&self, field: &str, v: f64) -> Result<(), ConfigError> {
+        self.within(field, v, MIN_MAGNITUDE, MAX_MAGNITUDE, "")
+    }
 }
