@@ -1,5 +1,5 @@
 //! The README's small measured tables as regression tests: iterations of the default d-cone
-//! per method at R/h = 33 (and that all of them reach the same minimum there), L-BFGS +
+//! per method at R/h = 33 and 100 (and that all of them reach the same minimum there), L-BFGS +
 //! Gauss–Newton and Newton at R/h = 33, 50 and 100, and the paper-thickness c-cone
 //! (R/h = 866). Raw outputs: docs/measurements/ (`docs/measurements/measure.sh`).
 //!
@@ -58,6 +58,30 @@ fn every_method_reaches_the_same_minimum_of_the_default_dcone_at_r_over_h_33() {
     for (m, r) in ALL_SOLVERS.iter().zip(&runs).skip(1) {
         let rel = (r.summary.energy_total - e0).abs() / e0;
         assert!(rel < 1e-10, "{}: energy differs from FIRE's by {rel:e}", label(*m));
+        let d = distance_modulo_axial_rotation(&r.positions, &runs[0].positions);
+        assert!(d < 1e-4, "{}: positions differ from FIRE's by {d:e} R", label(*m));
+    }
+}
+
+#[test]
+fn every_method_reaches_the_same_minimum_of_the_default_dcone_at_r_over_h_100() {
+    // README "Iterations to converge the default d-cone against thickness", R/h = 100 row,
+    // and its sentence "all four (and Newton) reach the same minimum at R/h = 33 and 100"
+    // (issue 16: it was untested). The slowest test of the suite (CG: 161,103 iterations).
+    let want = [66_756, 161_103, 50_670, 319, 174];
+    let s = default_scene(0.01);
+    let runs: Vec<RunResult> = ALL_SOLVERS.iter().map(|&m| relax(&s, m)).collect();
+    for (m, r) in ALL_SOLVERS.iter().zip(&runs) {
+        println!("{}: {} iterations, E = {:.12e}", label(*m), r.summary.iterations, r.summary.energy_total);
+    }
+    let got: Vec<u64> = runs.iter().map(|r| r.summary.iterations).collect();
+    assert_eq!(got, want, "iterations per method (FIRE, CG, L-BFGS, L-BFGS + Gauss–Newton, Newton)");
+    // The README prints ten equal digits, 3.181973228e-7.
+    let e0 = runs[0].summary.energy_total;
+    assert!((e0 - 3.181973228e-7).abs() < 1e-16, "FIRE's energy {e0:e}");
+    for (m, r) in ALL_SOLVERS.iter().zip(&runs).skip(1) {
+        let rel = (r.summary.energy_total - e0).abs() / e0;
+        assert!(rel < 1e-9, "{}: energy differs from FIRE's by {rel:e}", label(*m));
         let d = distance_modulo_axial_rotation(&r.positions, &runs[0].positions);
         assert!(d < 1e-4, "{}: positions differ from FIRE's by {d:e} R", label(*m));
     }

@@ -306,3 +306,27 @@ fn a_reduced_run_cut_and_resumed_ends_bit_for_bit_where_an_uninterrupted_one_doe
     assert_eq!((&a.0, &a.1), (&b.0, &b.1));
     assert!(a.2 == b.2, "positions differ after the resume");
 }
+
+#[test]
+fn six_sectors_of_a_wedge_relaxed_c_cone_agree_to_rounding() {
+    // The wedge state is six-fold symmetric by construction, and six evenly spaced sectors
+    // map onto each other under the turn by 60° (Θ/6 in material angle): so the sector
+    // analysis must give six equal rim values — to rounding, any binning or unwrapping bug
+    // across the seam shows (a sector centred on the seam gathered from one side only until
+    // this test found it). The whole sheet from the same symmetric start keeps the symmetry
+    // only to within its force tolerance: its sectors agree to 10⁻³, a regression bound
+    // (measured 5.9·10⁻⁵ on 2026-12-17).
+    use thinsheet::analysis::rim::{report, RimSettings};
+    let settings = RimSettings { sectors: 6, sector_width: 0.25, ..RimSettings::default() };
+    for (symmetry, tol) in [("wedge", 1e-9), ("none", 1e-3)] {
+        let text = ccone_text(16, symmetry);
+        let s = scene(&text);
+        let r = relax(&text);
+        let (rep, _) = report(&s, &r.positions, settings, Some(2e-6), None).unwrap();
+        assert_eq!(rep.sector_ratios.len(), 6);
+        let m = rep.sector_ratios.iter().sum::<f64>() / 6.0;
+        let spread = rep.sector_ratios.iter().fold(0.0f64, |a, q| a.max((q - m).abs())) / m;
+        println!("{symmetry}: sector ratios {:?}, spread {spread:e}", rep.sector_ratios);
+        assert!(spread < tol, "{symmetry}: the six sectors spread by {spread:e} (ratios {:?})", rep.sector_ratios);
+    }
+}

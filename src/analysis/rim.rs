@@ -216,7 +216,13 @@ fn sector_peak(profile: &[[f64; 3]], r_rim: f64, window: f64) -> Result<SectorPe
 }
 
 fn angle_diff(a: f64, b: f64) -> f64 {
-    (a - b + PI).rem_euclid(TAU) - PI
+    angle_diff_in(a, b, TAU)
+}
+
+/// a − b in (−period/2, period/2]: material angles of a c-cone have the period Θ = 2π sin θ₀,
+/// so a sector across the seam gathers from both of its sides.
+fn angle_diff_in(a: f64, b: f64, period: f64) -> f64 {
+    (a - b + 0.5 * period).rem_euclid(period) - 0.5 * period
 }
 
 pub fn report(
@@ -264,7 +270,8 @@ pub fn report(
             .iter()
             .enumerate()
             .filter(|(t, tc)| {
-                scene.model.bend_area[*t] > 0.0 && angle_diff(tc.theta, c).abs() <= 0.5 * settings.sector_width
+                scene.model.bend_area[*t] > 0.0
+                    && angle_diff_in(tc.theta, c, period).abs() <= 0.5 * settings.sector_width
             })
             .map(|(_, tc)| [tc.r, tc.c_rr, tc.c_tt])
             .collect();
@@ -298,7 +305,7 @@ pub fn report(
     for (v, p) in scene.lattice.rest.iter().enumerate() {
         let r = (p[0] * p[0] + p[1] * p[1]).sqrt();
         let th = crate::lattice::cone::angle(*p);
-        if centers.iter().any(|&c| angle_diff(th, c).abs() <= settings.sector_width) {
+        if centers.iter().any(|&c| angle_diff_in(th, c, period).abs() <= settings.sector_width) {
             let q = &x[3 * v..3 * v + 3];
             mer.push((r, (q[0] * q[0] + q[1] * q[1]).sqrt(), q[2]));
         }
