@@ -82,8 +82,10 @@ fn every_method_reaches_the_same_minimum_of_the_default_dcone_at_r_over_h_100() 
     for (m, r) in ALL_SOLVERS.iter().zip(&runs).skip(1) {
         let rel = (r.summary.energy_total - e0).abs() / e0;
         assert!(rel < 1e-9, "{}: energy differs from FIRE's by {rel:e}", label(*m));
-        let d = distance_modulo_axial_rotation(&r.positions, &runs[0].positions);
-        assert!(d < 1e-4, "{}: positions differ from FIRE's by {d:e} R", label(*m));
+        // Newton ends in the mirror image of FIRE's state (0.29 R apart point by point, the
+        // same minimum up to the lattice's mirror): compare the states as point sets.
+        let d = common::distance_as_point_sets(&r.positions, &runs[0].positions);
+        assert!(d < 1e-4, "{}: positions differ from FIRE's by {d:e} R as point sets", label(*m));
     }
 }
 

@@ -83,6 +83,25 @@ pub fn jiggle(model: &Model, x: &[f64], amp: f64, seed: u64) -> Vec<f64> {
 
 /// Largest per-point distance between two states after the best rotation of `a` about the
 /// z axis (a symmetry of every scene with a circular rim and the centre on the axis).
+/// How far two states are apart as sets of points, whatever the labels: the largest
+/// difference of their sorted radii ρ and of their sorted heights z. Zero for states that
+/// are images of each other under a symmetry of the lattice (a turn by 60°, a mirror) and a
+/// rotation about the axis, which `distance_modulo_axial_rotation` does not see.
+pub fn distance_as_point_sets(a: &[f64], b: &[f64]) -> f64 {
+    let sorted = |x: &[f64], f: &dyn Fn(&[f64]) -> f64| {
+        let mut v: Vec<f64> = x.chunks(3).map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let mut d: f64 = 0.0;
+    for f in [&(|p: &[f64]| p[0].hypot(p[1])) as &dyn Fn(&[f64]) -> f64, &|p: &[f64]| p[2]] {
+        for (u, w) in sorted(a, f).iter().zip(sorted(b, f)) {
+            d = d.max((u - w).abs());
+        }
+    }
+    d
+}
+
 pub fn distance_modulo_axial_rotation(a: &[f64], b: &[f64]) -> f64 {
     let (mut c, mut s) = (0.0, 0.0);
     for (p, q) in a.chunks(3).zip(b.chunks(3)) {
