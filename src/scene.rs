@@ -36,6 +36,7 @@ pub struct Resolved {
     pub rim_material_radius: Option<f64>,
 }
 
+#[derive(Clone)]
 pub struct Scene {
     pub config: SceneConfig,
     pub lattice: Lattice,

@@ -54,6 +54,16 @@ pub fn after_run(
     sub.write = false;
     sub.resume = false;
     sub.quiet = true;
+    // A perturbation is a test of symmetry breaking too: after a reduced run the
+    // re-minimizations run on the whole sheet (a reduction would average it away).
+    let whole;
+    let scene = match scene.symmetry {
+        Some(_) => {
+            whole = Scene { symmetry: None, ..scene.clone() };
+            &whole
+        }
+        None => scene,
+    };
     let spacing = scene.model.local_spacing();
     let mut results = Vec::new();
     if let Some(a) = amplitude {

@@ -330,3 +330,21 @@ fn six_sectors_of_a_wedge_relaxed_c_cone_agree_to_rounding() {
         assert!(spread < tol, "{symmetry}: the six sectors spread by {spread:e} (ratios {:?})", rep.sector_ratios);
     }
 }
+
+#[test]
+fn a_perturbed_re_minimization_after_a_reduced_run_runs_on_the_whole_sheet() {
+    // `run --perturb` after a mirror run: were the re-minimization reduced too, the
+    // perturbation would be averaged away and the saddle would look stable.
+    let text = dcone_text(14, 0.03, "mirror");
+    let s = scene(&text);
+    let dir = tempfile::tempdir().unwrap();
+    let mut o = RunOptions::for_scene(dir.path().to_path_buf(), &s.config.solver);
+    o.write = false;
+    o.quiet = true;
+    let r = run(&s, "test", &o).unwrap();
+    thinsheet::stability::after_run(&s, "test", &o, &r, Some(0.05), 1, 0).unwrap();
+    let js: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("stability.json")).unwrap()).unwrap();
+    let de = js[0]["relative_energy_change"].as_f64().unwrap();
+    assert!(de < -1e-7, "the whole sheet should leave the symmetric saddle downhill: ΔE/E = {de:e}");
+}
