@@ -28,7 +28,7 @@ fn gauss_newton(c: &mut Criterion) {
     for rings in [58usize, 150] {
         let scene = dcone_scene(rings, 0.01);
         let x = scene.loaded(scene.initial.clone());
-        let mut gn = GaussNewton::new(&scene.model, None, 10).unwrap();
+        let mut gn = GaussNewton::new(&scene.model, None, 10, None).unwrap();
         let n = scene.resolved.n_points;
         group.bench_function(format!("factor_{n}_points"), |bench| {
             bench.iter(|| gn.factor(&scene.model, &x, 0).expect("finite state"))

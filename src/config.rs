@@ -48,6 +48,9 @@ pub enum PreconditionerKind {
     Diagonal,
     /// Factorized Gauss–Newton Hessian (stretching + bending + wall).
     GaussNewton,
+    /// The Gauss–Newton Hessian inverted approximately by a multigrid V-cycle on the
+    /// lattice's own hierarchy (`multigrid`): memory linear in the points.
+    Multigrid,
 }
 
 impl PreconditionerKind {
@@ -55,6 +58,7 @@ impl PreconditionerKind {
         match self {
             PreconditionerKind::Diagonal => "diagonal",
             PreconditionerKind::GaussNewton => "gauss-newton",
+            PreconditionerKind::Multigrid => "multigrid",
         }
     }
 }
@@ -66,7 +70,72 @@ pub const DEFAULT_REFRESH_ITERS: u64 = 10;
 /// L-BFGS's initial inverse Hessian), checked for scene files and again after `run`'s flags
 /// have overridden them; each caller names the rule in its own vocabulary (field or flag).
 pub fn solver_pair_ok(method: Method, pre: PreconditionerKind) -> bool {
-    pre != PreconditionerKind::GaussNewton || matches!(method, Method::Lbfgs | Method::Auto)
+    pre == PreconditionerKind::Diagonal || matches!(method, Method::Lbfgs | Method::Auto)
+}
+
+/// The multigrid preconditioner's hierarchy (`[solver.multigrid]`, `multigrid`).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MultigridConfig {
+    /// Coarsen while a level has more points than this; the last level is factored.
+    #[serde(default = "default_coarse_points")]
+    pub coarse_points: usize,
+    /// Degree of the Chebyshev smoother, before and after each coarse correction.
+    #[serde(default = "default_degree")]
+    pub degree: usize,
+    /// The smoother damps the spectrum of D⁻¹A in [λ_max / smoothing_range, λ_max].
+    #[serde(default = "default_range")]
+    pub smoothing_range: f64,
+    /// V-cycles per application.
+    #[serde(default = "default_cycles")]
+    pub cycles: usize,
+}
+fn default_coarse_points() -> usize {
+    4000
+}
+fn default_degree() -> usize {
+    3
+}
+fn default_range() -> f64 {
+    20.0
+}
+fn default_cycles() -> usize {
+    1
+}
+impl Default for MultigridConfig {
+    fn default() -> Self {
+        MultigridConfig {
+            coarse_points: default_coarse_points(),
+            degree: default_degree(),
+            smoothing_range: default_range(),
+            cycles: default_cycles(),
+        }
+    }
+}
+
+impl MultigridConfig {
+    /// The rules, as (field under `solver.multigrid`, why).
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        if self.coarse_points < 7 {
+            return Err((
+                "coarse_points",
+                format!("is {}; it must be ≥ 7 (a hexagon of one ring)", self.coarse_points),
+            ));
+        }
+        if !(1..=20).contains(&self.degree) {
+            return Err(("degree", format!("is {}; it must be in 1..=20", self.degree)));
+        }
+        if !(self.smoothing_range.is_finite() && self.smoothing_range > 1.0) {
+            return Err((
+                "smoothing_range",
+                format!("is {}; it must be a finite number > 1", num(self.smoothing_range)),
+            ));
+        }
+        if !(1..=50).contains(&self.cycles) {
+            return Err(("cycles", format!("is {}; it must be in 1..=50", self.cycles)));
+        }
+        Ok(())
+    }
 }
 
 /// The bending rigidity κ = Yh³/(12(1−ν²)) (§II, after equation (2)): the one place it is
@@ -400,6 +469,9 @@ pub struct SolverConfig {
     /// Iterations between refactorizations of the Gauss–Newton preconditioner.
     #[serde(default = "default_refresh_iters")]
     pub refresh_iters: usize,
+    /// The hierarchy of preconditioner = "multigrid".
+    #[serde(default)]
+    pub multigrid: MultigridConfig,
     /// Convergence: max per-vertex force ≤ force_tol · force scale.
     #[serde(default = "default_force_tol")]
     pub force_tol: f64,
@@ -453,6 +525,7 @@ impl Default for SolverConfig {
             method: None,
             preconditioner: default_preconditioner(),
             refresh_iters: default_refresh_iters(),
+            multigrid: MultigridConfig::default(),
             force_tol: default_force_tol(),
             rms_tol: default_rms_tol(),
             force_scale: AutoOr::Auto,
@@ -876,7 +949,23 @@ impl SceneConfig {
         if s.method.is_some_and(|m| !solver_pair_ok(m, s.preconditioner)) {
             return Err(r.err(
                 "solver.preconditioner",
-                "\"gauss-newton\" needs solver.method = \"lbfgs\" (it is L-BFGS's initial inverse Hessian)".into(),
+                format!(
+                    "\"{}\" needs solver.method = \"lbfgs\" (it is L-BFGS's initial inverse Hessian)",
+                    s.preconditioner.name()
+                ),
+            ));
+        }
+        if let Err((field, why)) = s.multigrid.check() {
+            return Err(r.err(&format!("solver.multigrid.{field}"), why));
+        }
+        if s.preconditioner == PreconditionerKind::Multigrid && self.lattice.symmetry != SymmetryKind::None {
+            return Err(r.err(
+                "solver.preconditioner",
+                format!(
+                    "\"multigrid\" works on the whole sheet; lattice.symmetry = \"{}\" solves on a reduction \
+                     (use \"gauss-newton\" there)",
+                    self.lattice.symmetry.name()
+                ),
             ));
         }
         if !(s.max_seconds.is_finite() && s.max_seconds >= 0.0) {

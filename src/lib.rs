@@ -15,6 +15,7 @@ pub mod io;
 pub mod lattice;
 pub mod minimize;
 pub mod model;
+pub mod multigrid;
 pub mod run;
 pub mod scene;
 pub mod sparse;

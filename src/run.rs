@@ -608,6 +608,7 @@ pub fn run_with<B: Backend>(
             method: opts.method,
             preconditioner: opts.preconditioner,
             refresh_iters: opts.refresh_iters,
+            multigrid: sol.multigrid,
             x: xv,
             w: wv,
             cap: capv,

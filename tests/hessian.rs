@@ -93,7 +93,7 @@ fn wall_normal_stiffness_is_the_second_derivative_along_the_distance_gradient() 
 fn the_factor_solves_the_shifted_system() {
     let s = scene(&dcone(8, 0.03, ""));
     let x = jiggle(&s.model, &s.loaded(s.initial.clone()), 0.3, 3);
-    let mut gn = GaussNewton::new(&s.model, None, 10).unwrap();
+    let mut gn = GaussNewton::new(&s.model, None, 10, None).unwrap();
     gn.factor(&s.model, &x, 0).unwrap();
     let p = HessianPattern::new(&s.model, HessianKind::GaussNewton);
     let mut h = p.assemble(&s.model, &x);
@@ -117,7 +117,7 @@ fn a_non_finite_state_fails_the_factorization_with_a_reason_not_a_panic() {
     let s = scene(&dcone(6, 0.03, ""));
     let mut x = s.loaded(s.initial.clone());
     x[3 * 5 + 2] = f64::NAN;
-    let mut gn = GaussNewton::new(&s.model, None, 10).unwrap();
+    let mut gn = GaussNewton::new(&s.model, None, 10, None).unwrap();
     let e = gn.factor(&s.model, &x, 40).unwrap_err();
     assert!(e.contains("iteration 40") && e.contains("non-finite"), "{e}");
     assert_eq!(gn.failure.as_deref(), Some(e.as_str()));

@@ -95,6 +95,8 @@ pub struct Setup {
     pub method: Method,
     pub preconditioner: PreconditionerKind,
     pub refresh_iters: u64,
+    /// The hierarchy, for preconditioner multigrid.
+    pub multigrid: crate::config::MultigridConfig,
     /// Start positions (the vector becomes the solver's), inverse masses / diagonal
     /// preconditioner, and each point's displacement cap per step (FIRE).
     pub x: Vector,
@@ -134,7 +136,10 @@ pub fn build<'a, B: Backend + 'a>(b: &mut B, s: Setup) -> Result<Box<dyn Solver<
         Method::Lbfgs => {
             let pre = match s.preconditioner {
                 PreconditionerKind::GaussNewton => precond::Preconditioner::GaussNewton(Box::new(
-                    precond::GaussNewton::new(b.model(), b.symmetry(), s.refresh_iters)?,
+                    precond::GaussNewton::new(b.model(), b.symmetry(), s.refresh_iters, None)?,
+                )),
+                PreconditionerKind::Multigrid => precond::Preconditioner::GaussNewton(Box::new(
+                    precond::GaussNewton::new(b.model(), b.symmetry(), s.refresh_iters, Some(&s.multigrid))?,
                 )),
                 PreconditionerKind::Diagonal => precond::Preconditioner::Diagonal(s.w),
             };

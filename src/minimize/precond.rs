@@ -1,6 +1,8 @@
 //! Preconditioners of L-BFGS's initial inverse Hessian: the diagonal stiffness (cheap, stays
-//! on any backend) or the factorized Gauss–Newton Hessian of [`crate::model::hessian`], which
-//! removes the stretching/bending stiffness gap that makes ultra-thin sheets slow.
+//! on any backend) or the Gauss–Newton Hessian of [`crate::model::hessian`], which removes
+//! the stretching/bending stiffness gap that makes ultra-thin sheets slow — inverted either
+//! by its sparse Cholesky factor (exact, fill n·log n) or by a multigrid V-cycle on the
+//! lattice's hierarchy ([`crate::multigrid`]: approximate, memory linear in n).
 //!
 //! The Gauss–Newton factor lives on the host (sparse Cholesky, AMD ordering, supernodal, from
 //! faer): each application downloads one vector and uploads one, so on a GPU backend it costs
@@ -10,10 +12,11 @@
 
 use super::FactorStats;
 use crate::backend::{Backend, Vector};
-use crate::config::PreconditionerKind;
+use crate::config::{MultigridConfig, PreconditionerKind};
 use crate::model::hessian::HessianKind;
 use crate::model::symmetry::{Symmetry, SystemHessian};
 use crate::model::Model;
+use crate::multigrid::Multigrid;
 use crate::sparse::SparseFactor;
 use std::sync::Arc;
 use std::time::Instant;
@@ -23,10 +26,16 @@ use std::time::Instant;
 /// ×100 while the factorization fails.
 const SHIFT: f64 = 1e-8;
 
+/// How P⁻¹ is applied.
+enum Inverse {
+    Factor(SparseFactor),
+    Multigrid(Box<Multigrid>),
+}
+
 pub struct GaussNewton {
     /// The whole sheet's H, or on a symmetric reduction K = PᵀHP (`model::symmetry`).
     hessian: SystemHessian,
-    factor: SparseFactor,
+    inverse: Inverse,
     pub refresh: u64,
     /// Iteration of the current factorization, and the positions it was assembled at.
     pub at_iteration: Option<u64>,
@@ -37,13 +46,36 @@ pub struct GaussNewton {
 }
 
 impl GaussNewton {
-    pub fn new(m: &Model, symmetry: Option<&Arc<Symmetry>>, refresh: u64) -> Result<GaussNewton, String> {
+    /// With its sparse factor (`multigrid` None) or a multigrid hierarchy (whole sheets
+    /// only).
+    pub fn new(
+        m: &Model,
+        symmetry: Option<&Arc<Symmetry>>,
+        refresh: u64,
+        multigrid: Option<&MultigridConfig>,
+    ) -> Result<GaussNewton, String> {
         let hessian = SystemHessian::new(m, HessianKind::GaussNewton, symmetry);
-        let factor = hessian.factor()?;
-        let stats = FactorStats { nnz: hessian.nnz(), factor_nnz: factor.factor_nnz(), ..Default::default() };
+        let (inverse, factor_nnz) = match multigrid {
+            None => {
+                let f = hessian.factor()?;
+                let nnz = f.factor_nnz();
+                (Inverse::Factor(f), nnz)
+            }
+            Some(_) if hessian.is_reduced() => {
+                return Err("preconditioner multigrid works on the whole sheet, not on a symmetric reduction \
+                            (lattice.symmetry = \"none\", or preconditioner gauss-newton)"
+                    .into())
+            }
+            Some(params) => {
+                let p = &hessian.pattern;
+                let mg = Multigrid::new(&m.held, &p.col_ptr, &p.row_idx, *params)?;
+                (Inverse::Multigrid(Box::new(mg)), 0)
+            }
+        };
+        let stats = FactorStats { nnz: hessian.nnz(), factor_nnz, ..Default::default() };
         Ok(GaussNewton {
             hessian,
-            factor,
+            inverse,
             refresh: refresh.max(1),
             at_iteration: None,
             at_x: Vec::new(),
@@ -59,11 +91,21 @@ impl GaussNewton {
         let h = self.hessian.assemble(m, x);
         self.stats.assembly_seconds += t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let diag: Vec<f64> = self.factor.diagonal_slots().map(|s| h[s].abs()).collect();
         let mut mu = SHIFT;
         loop {
-            let shift: Vec<f64> = diag.iter().map(|d| mu * d + f64::MIN_POSITIVE).collect();
-            if self.factor.factor(&h, &shift) {
+            let ok = match &mut self.inverse {
+                Inverse::Factor(f) => {
+                    let shift: Vec<f64> = f.diagonal_slots().map(|s| mu * h[s].abs() + f64::MIN_POSITIVE).collect();
+                    f.factor(&h, &shift)
+                }
+                Inverse::Multigrid(mg) => {
+                    let p = &self.hessian.pattern;
+                    let ok = mg.setup(&p.col_ptr, &p.row_idx, &h, mu);
+                    self.stats.factor_nnz = mg.coarse_factor_nnz();
+                    ok
+                }
+            };
+            if ok {
                 break;
             }
             self.stats.failed_factorizations += 1;
@@ -71,8 +113,12 @@ impl GaussNewton {
             // rounding is all a retry has to overcome. Past μ = 1, H is not finite.
             if mu >= 1.0 {
                 let bad = h.iter().filter(|v| !v.is_finite()).count();
+                let what = match self.inverse {
+                    Inverse::Factor(_) => "Cholesky of H + diag(H)",
+                    Inverse::Multigrid(_) => "the multigrid hierarchy's coarsest Cholesky factor",
+                };
                 self.failure = Some(format!(
-                    "Gauss–Newton preconditioner: Cholesky of H + diag(H) failed at iteration {iteration} \
+                    "Gauss–Newton preconditioner: {what} failed at iteration {iteration} \
                      ({bad} non-finite entries in H)"
                 ));
                 return Err(self.failure.clone().unwrap_or_default());
@@ -92,13 +138,28 @@ impl GaussNewton {
     pub fn solve(&mut self, v: &mut [f64]) {
         let t = Instant::now();
         self.hessian.weight_rhs(v);
-        self.factor.solve(v);
+        match &mut self.inverse {
+            Inverse::Factor(f) => f.solve(v),
+            Inverse::Multigrid(mg) => mg.apply(v),
+        }
         self.stats.solves += 1;
         self.stats.solve_seconds += t.elapsed().as_secs_f64();
     }
 
+    pub fn is_multigrid(&self) -> bool {
+        matches!(self.inverse, Inverse::Multigrid(_))
+    }
+
+    /// The multigrid hierarchy's levels and bytes, where it is one.
+    pub fn multigrid(&self) -> Option<&Multigrid> {
+        match &self.inverse {
+            Inverse::Multigrid(mg) => Some(mg),
+            Inverse::Factor(_) => None,
+        }
+    }
+
     pub fn is_due(&self, iteration: u64) -> bool {
-        !self.factor.is_factored() || (iteration.is_multiple_of(self.refresh) && self.at_iteration != Some(iteration))
+        self.at_iteration.is_none() || (iteration.is_multiple_of(self.refresh) && self.at_iteration != Some(iteration))
     }
 }
 
@@ -111,6 +172,7 @@ impl Preconditioner {
     pub fn kind(&self) -> PreconditionerKind {
         match self {
             Preconditioner::Diagonal(_) => PreconditionerKind::Diagonal,
+            Preconditioner::GaussNewton(gn) if gn.is_multigrid() => PreconditionerKind::Multigrid,
             Preconditioner::GaussNewton(_) => PreconditionerKind::GaussNewton,
         }
     }

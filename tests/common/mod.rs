@@ -81,8 +81,6 @@ pub fn jiggle(model: &Model, x: &[f64], amp: f64, seed: u64) -> Vec<f64> {
     y
 }
 
-/// Largest per-point distance between two states after the best rotation of `a` about the
-/// z axis (a symmetry of every scene with a circular rim and the centre on the axis).
 /// How far two states are apart as sets of points, whatever the labels: the largest
 /// difference of their sorted radii ρ and of their sorted heights z. Zero for states that
 /// are images of each other under a symmetry of the lattice (a turn by 60°, a mirror) and a
@@ -102,6 +100,8 @@ pub fn distance_as_point_sets(a: &[f64], b: &[f64]) -> f64 {
     d
 }
 
+/// Largest per-point distance between two states after the best rotation of `a` about the
+/// z axis (a symmetry of every scene with a circular rim and the centre on the axis).
 pub fn distance_modulo_axial_rotation(a: &[f64], b: &[f64]) -> f64 {
     let (mut c, mut s) = (0.0, 0.0);
     for (p, q) in a.chunks(3).zip(b.chunks(3)) {
