@@ -124,3 +124,82 @@ pub fn ordering_table(rings: &[usize], numeric: bool) {
         }
     }
 }
+
+/// The direct factor against the multigrid hierarchy (issue 15): L-BFGS with each
+/// preconditioner, side by side in one process, on uniform d-cones of the given rings (or
+/// on the scene of `config`, rings ignored) at each R/h. Prints a table and returns the
+/// rows as CSV. The direct factor is left out where its estimate does not fit the memory.
+pub fn preconditioner_table(config: Option<&SceneConfig>, rings: &[usize], r_over_h: &[f64]) -> String {
+    use crate::config::{Method, PreconditionerKind};
+    use crate::run::{run, MemoryEstimate, MemoryLimit, RunOptions};
+    println!(
+        "| points | R/h | preconditioner | converged | iterations | evaluations | seconds | setup s | apply s | preconditioner MiB | energy |"
+    );
+    println!("|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    let mut csv = String::from(
+        "points,r_over_h,preconditioner,converged,iterations,evaluations,seconds,setup_seconds,apply_seconds,preconditioner_bytes,energy\n",
+    );
+    let scenes: Vec<SceneConfig> = match config {
+        Some(c) => vec![c.clone()],
+        None => rings.iter().map(|&n| dcone_scene(n, 0.01).config).collect(),
+    };
+    let limit = MemoryLimit::available();
+    for base in &scenes {
+        for &rh in r_over_h {
+            let mut cfg = base.clone();
+            cfg.material.thickness = cfg.container.as_ref().map_or(1.0, |c| c.radius) / rh;
+            cfg.solver.method = Some(Method::Lbfgs);
+            let scene = match Scene::build(&cfg) {
+                Ok(s) => s,
+                Err(e) => {
+                    println!("| | {rh} | | scene refused: {e} | | | | | | | |");
+                    continue;
+                }
+            };
+            for pre in [PreconditionerKind::GaussNewton, PreconditionerKind::Multigrid] {
+                let mut o = RunOptions::for_scene(Default::default(), &cfg.solver);
+                (o.method, o.preconditioner, o.write, o.certify) = (Method::Lbfgs, pre, false, false);
+                if let Err(e) = MemoryEstimate::for_run(&cfg, &o).check(&limit) {
+                    println!("| {} | {rh} | {} | not run: {e} | | | | | | | |", scene.resolved.n_points, pre.name());
+                    continue;
+                }
+                match run(&scene, "bench", &o) {
+                    Ok(r) => {
+                        let s = &r.summary;
+                        let f = s.preconditioner.unwrap_or_default();
+                        println!(
+                            "| {} | {rh} | {} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.0} | {:.10e} |",
+                            scene.resolved.n_points,
+                            pre.name(),
+                            s.converged,
+                            s.iterations,
+                            s.evaluations,
+                            s.wall_seconds,
+                            f.assembly_seconds + f.factor_seconds,
+                            f.solve_seconds,
+                            f.bytes as f64 / (1u64 << 20) as f64,
+                            s.energy_total
+                        );
+                        csv += &format!(
+                            "{},{rh},{},{},{},{},{:.3},{:.3},{:.3},{},{:.15e}\n",
+                            scene.resolved.n_points,
+                            pre.name(),
+                            s.converged,
+                            s.iterations,
+                            s.evaluations,
+                            s.wall_seconds,
+                            f.assembly_seconds + f.factor_seconds,
+                            f.solve_seconds,
+                            f.bytes,
+                            s.energy_total
+                        );
+                    }
+                    Err(e) => {
+                        println!("| {} | {rh} | {} | error: {e} | | | | | | | |", scene.resolved.n_points, pre.name())
+                    }
+                }
+            }
+        }
+    }
+    csv
+}

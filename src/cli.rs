@@ -286,6 +286,17 @@ pub enum Command {
         orderings: bool,
         #[arg(long)]
         numeric: bool,
+        /// Instead: L-BFGS with the Gauss–Newton factor and with the multigrid hierarchy,
+        /// side by side, to convergence on uniform d-cones of --rings (or on --config's
+        /// scene) at each --r-over-h (issue 15); --csv FILE also writes the rows.
+        #[arg(long)]
+        preconditioners: bool,
+        #[arg(long, value_delimiter = ',', default_values_t = vec![866.0])]
+        r_over_h: Vec<f64>,
+        #[arg(long)]
+        config: Option<PathBuf>,
+        #[arg(long)]
+        csv: Option<PathBuf>,
         #[arg(long)]
         adapter: Option<String>,
     },
@@ -900,6 +911,21 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                     a.max_storage_buffers_per_shader_stage,
                     a.max_compute_workgroup_storage_size >> 10
                 );
+            }
+            Ok(EXIT_OK)
+        }
+        Command::Bench { rings, preconditioners, r_over_h, config, csv, .. } if preconditioners => {
+            if r_over_h.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(fail(EXIT_BAD_INPUT, "--r-over-h: values must be finite and > 0"));
+            }
+            let cfg = match &config {
+                Some(p) => Some(load(Some(p))?.0),
+                None => None,
+            };
+            let rows = crate::bench::preconditioner_table(cfg.as_ref(), &rings, &r_over_h);
+            if let Some(path) = csv {
+                crate::io::atomic::write_atomic(&path, rows.as_bytes())
+                    .map_err(|e| fail(EXIT_BAD_INPUT, format!("{}: cannot write: {e}", path.display())))?;
             }
             Ok(EXIT_OK)
         }

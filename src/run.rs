@@ -208,6 +208,12 @@ pub fn analysis_skip_reason(status: Status, cfg: &SceneConfig) -> Option<&'stati
     }
 }
 
+/// Bytes per point of the multigrid preconditioner beyond the lattice and model: the
+/// Gauss–Newton pattern and one assembled copy of its values, the whole fine operator in
+/// 3×3 blocks, the coarse levels and transfers (measured on the 1,000,519-point d-cone,
+/// README "A million points").
+pub const MULTIGRID_BYTES_PER_POINT: u64 = 4_000;
+
 /// Peak host memory a run or an evaluation is estimated to need, from the scene file alone,
 /// so that it can be refused before the lattice is built.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -215,8 +221,11 @@ pub struct MemoryEstimate {
     /// Lattice, model and the minimizer's vectors (`config::BYTES_PER_POINT` per point).
     pub lattice_model_bytes: u64,
     /// The method's sparse factor (Gauss–Newton preconditioner, Newton), estimated as the
-    /// factor's own check does before its symbolic analysis.
+    /// factor's own check does before its symbolic analysis; or the multigrid hierarchy
+    /// (`MULTIGRID_BYTES_PER_POINT`).
     pub solver_factor_bytes: u64,
+    /// "sparse factor" or "multigrid hierarchy", for messages.
+    pub solver_factor_kind: &'static str,
     /// The stability certificate's factor of the exact Hessian, held beside the solver's.
     pub certificate_factor_bytes: u64,
     pub total_bytes: u64,
@@ -232,6 +241,7 @@ impl MemoryEstimate {
         MemoryEstimate {
             lattice_model_bytes,
             solver_factor_bytes,
+            solver_factor_kind: "sparse factor",
             certificate_factor_bytes,
             total_bytes: lattice_model_bytes + solver_factor_bytes + certificate_factor_bytes,
         }
@@ -240,7 +250,13 @@ impl MemoryEstimate {
     /// The estimate of a run with these options.
     pub fn for_run(cfg: &SceneConfig, opts: &RunOptions) -> MemoryEstimate {
         let factor = opts.method == Method::Newton || opts.preconditioner == PreconditionerKind::GaussNewton;
-        MemoryEstimate::new(cfg, factor, opts.certify)
+        let mut e = MemoryEstimate::new(cfg, factor, opts.certify);
+        if opts.method != Method::Newton && opts.preconditioner == PreconditionerKind::Multigrid {
+            e.solver_factor_bytes = cfg.n_points() as u64 * MULTIGRID_BYTES_PER_POINT;
+            e.solver_factor_kind = "multigrid hierarchy";
+            e.total_bytes += e.solver_factor_bytes;
+        }
+        e
     }
 
     /// One line for the terminal.
@@ -248,7 +264,7 @@ impl MemoryEstimate {
         let mib = |b: u64| format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64);
         let mut parts = vec![format!("lattice and model {}", mib(self.lattice_model_bytes))];
         if self.solver_factor_bytes > 0 {
-            parts.push(format!("sparse factor {}", mib(self.solver_factor_bytes)));
+            parts.push(format!("{} {}", self.solver_factor_kind, mib(self.solver_factor_bytes)));
         }
         if self.certificate_factor_bytes > 0 {
             parts.push(format!("certificate factor {}", mib(self.certificate_factor_bytes)));
@@ -264,7 +280,11 @@ impl MemoryEstimate {
         }
         let mut fixes = vec!["a coarser lattice"];
         if self.solver_factor_bytes > 0 {
-            fixes.push("a method without a sparse factor (fire, cg, lbfgs with the diagonal preconditioner)");
+            fixes.push(if self.solver_factor_kind == "sparse factor" {
+                "preconditioner multigrid (memory linear in the points) or a method without a sparse factor (fire, cg, lbfgs with the diagonal preconditioner)"
+            } else {
+                "a method without a preconditioner hierarchy (fire, cg, lbfgs with the diagonal preconditioner)"
+            });
         }
         if self.certificate_factor_bytes > 0 {
             fixes.push("no stability certificate");
@@ -280,8 +300,8 @@ impl MemoryEstimate {
 /// `method = "auto"`, resolved by the frontier's measurements (README, "Speed against
 /// accuracy"): L-BFGS + Gauss–Newton was the fastest configuration to every accuracy on every
 /// measured scene, so it is the choice wherever the run's estimate with its factor fits
-/// `limit`; where it does not, L-BFGS with the diagonal preconditioner, the fastest method
-/// without a factor. Returns what was chosen and why; other methods pass unchanged.
+/// `limit`; where it does not, L-BFGS with the multigrid hierarchy (whole sheets), and past
+/// that L-BFGS with the diagonal preconditioner, the fastest method without either. Returns what was chosen and why; other methods pass unchanged.
 pub fn resolve_auto(cfg: &SceneConfig, opts: &mut RunOptions, limit: &MemoryLimit) -> Option<String> {
     if opts.method != Method::Auto {
         return None;
@@ -289,15 +309,19 @@ pub fn resolve_auto(cfg: &SceneConfig, opts: &mut RunOptions, limit: &MemoryLimi
     (opts.method, opts.preconditioner) = (Method::Lbfgs, PreconditionerKind::GaussNewton);
     let mut lean = opts.clone();
     lean.certify = false;
-    match MemoryEstimate::for_run(cfg, &lean).check(limit) {
-        Ok(_) => Some("method auto: lbfgs + gauss-newton (its factor fits the memory)".into()),
-        Err(e) => {
-            opts.preconditioner = PreconditionerKind::Diagonal;
-            Some(format!(
-                "method auto: lbfgs with the diagonal preconditioner — the Gauss–Newton factor does not fit ({e})"
-            ))
-        }
+    let e = match MemoryEstimate::for_run(cfg, &lean).check(limit) {
+        Ok(_) => return Some("method auto: lbfgs + gauss-newton (its factor fits the memory)".into()),
+        Err(e) => e,
+    };
+    // The hierarchy's iteration counts match the factor's (README, "A million points"),
+    // at memory linear in the points; it needs the whole sheet.
+    lean.preconditioner = PreconditionerKind::Multigrid;
+    if cfg.lattice.symmetry.is_none() && MemoryEstimate::for_run(cfg, &lean).check(limit).is_ok() {
+        opts.preconditioner = PreconditionerKind::Multigrid;
+        return Some(format!("method auto: lbfgs + multigrid — the Gauss–Newton factor does not fit ({e})"));
     }
+    opts.preconditioner = PreconditionerKind::Diagonal;
+    Some(format!("method auto: lbfgs with the diagonal preconditioner — neither the Gauss–Newton factor nor the multigrid hierarchy fits ({e})"))
 }
 
 /// The f32 floor of the GPU's anchored f32 evaluation: the smallest max force (× the

@@ -154,10 +154,10 @@ fn newton_does_not_step_through_the_rim_wall() {
 }
 
 /// `method = "auto"` (scene file or `--method auto`) takes what the frontier measured as
-/// fastest, L-BFGS + Gauss–Newton, where its factor fits the memory, and L-BFGS with the
-/// diagonal preconditioner where it does not.
+/// fastest, L-BFGS + Gauss–Newton, where its factor fits the memory, L-BFGS with the
+/// multigrid hierarchy where only that fits, and the diagonal preconditioner below.
 #[test]
-fn auto_takes_gauss_newton_where_its_factor_fits_and_the_diagonal_where_it_does_not() {
+fn auto_takes_gauss_newton_where_its_factor_fits_then_multigrid_then_the_diagonal() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("auto.toml");
     std::fs::write(&scene, common::dcone(12, 0.03, "") + "[solver]\nmethod = \"auto\"\n").unwrap();
@@ -168,22 +168,24 @@ fn auto_takes_gauss_newton_where_its_factor_fits_and_the_diagonal_where_it_does_
     assert_eq!(s["method"], "lbfgs/gauss-newton", "{}", s["method"]);
     assert_eq!(s["status"], "converged");
 
-    // The thin scene's factor needs ≈ 240 MiB, its lattice and model ≈ 21 MiB.
+    // The thin scene's factor needs ≈ 240 MiB, its multigrid hierarchy ≈ 40 MiB, its
+    // lattice and model ≈ 21 MiB.
     let thin = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/dcone-thin.toml");
-    let out = dir.path().join("tight");
-    let st = common::run_command(&thin, &out)
-        .args(["--method", "auto", "--memory-limit", "100M", "--max-iters", "3", "--no-certify"])
-        .output()
-        .unwrap();
-    assert_eq!(
-        st.status.code(),
-        Some(3),
-        "a 3-iteration run stops on its limit: {}",
-        String::from_utf8_lossy(&st.stderr)
-    );
-    let s = json(&out.join("summary.json"));
-    let m = s["method"].as_str().unwrap();
-    assert!(m.starts_with("lbfgs") && !m.contains("gauss"), "{m}");
+    for (limit, expect) in [("100M", "lbfgs/multigrid"), ("30M", "lbfgs")] {
+        let out = dir.path().join(limit);
+        let st = common::run_command(&thin, &out)
+            .args(["--method", "auto", "--memory-limit", limit, "--max-iters", "3", "--no-certify"])
+            .output()
+            .unwrap();
+        assert_eq!(
+            st.status.code(),
+            Some(3),
+            "a 3-iteration run stops on its limit: {}",
+            String::from_utf8_lossy(&st.stderr)
+        );
+        let s = json(&out.join("summary.json"));
+        assert_eq!(s["method"], expect, "under --memory-limit {limit}");
+    }
 }
 
 /// `--stop-when-stable TOL` ends FIRE on the default d-cone before the force tolerance

@@ -52,6 +52,11 @@ pub struct FactorStats {
     /// Newton steps along the negative mode of a nearby saddle.
     #[serde(default)]
     pub negative_curvature_steps: u64,
+    /// Bytes the preconditioner holds: the factor (with the matrix's shifted copy and its
+    /// workspace), or the multigrid hierarchy (operators, transfers, smoother blocks, work
+    /// vectors and the coarsest factor).
+    #[serde(default)]
+    pub bytes: u64,
 }
 
 /// One minimization method. `B` is the backend its vectors live in.

@@ -72,7 +72,11 @@ impl GaussNewton {
                 (Inverse::Multigrid(Box::new(mg)), 0)
             }
         };
-        let stats = FactorStats { nnz: hessian.nnz(), factor_nnz, ..Default::default() };
+        let bytes = match &inverse {
+            Inverse::Factor(f) => f.factor_bytes(),
+            Inverse::Multigrid(mg) => mg.bytes(),
+        };
+        let stats = FactorStats { nnz: hessian.nnz(), factor_nnz, bytes, ..Default::default() };
         Ok(GaussNewton {
             hessian,
             inverse,
@@ -88,9 +92,16 @@ impl GaussNewton {
     /// Fails only if no μ ≤ 1 does, which for a PSD H means non-finite entries.
     pub fn factor(&mut self, m: &Model, x: &[f64], iteration: u64) -> Result<(), String> {
         let t = Instant::now();
-        let h = self.hessian.assemble(m, x);
+        let mut h = self.hessian.assemble(m, x);
         self.stats.assembly_seconds += t.elapsed().as_secs_f64();
         let t = Instant::now();
+        let bad = h.iter().filter(|v| !v.is_finite()).count();
+        if let Inverse::Multigrid(mg) = &mut self.inverse {
+            // The hierarchy keeps its own copy: free this one before the coarse levels are built.
+            let p = &self.hessian.pattern;
+            mg.load(&p.col_ptr, &p.row_idx, &h);
+            h = Vec::new();
+        }
         let mut mu = SHIFT;
         loop {
             let ok = match &mut self.inverse {
@@ -99,9 +110,8 @@ impl GaussNewton {
                     f.factor(&h, &shift)
                 }
                 Inverse::Multigrid(mg) => {
-                    let p = &self.hessian.pattern;
-                    let ok = mg.setup(&p.col_ptr, &p.row_idx, &h, mu);
-                    self.stats.factor_nnz = mg.coarse_factor_nnz();
+                    let ok = bad == 0 && mg.build(mu);
+                    (self.stats.factor_nnz, self.stats.bytes) = (mg.coarse_factor_nnz(), mg.bytes());
                     ok
                 }
             };
@@ -111,8 +121,7 @@ impl GaussNewton {
             self.stats.failed_factorizations += 1;
             // H is PSD, so H + μ diag(H) is definite for any μ > 0 in exact arithmetic;
             // rounding is all a retry has to overcome. Past μ = 1, H is not finite.
-            if mu >= 1.0 {
-                let bad = h.iter().filter(|v| !v.is_finite()).count();
+            if mu >= 1.0 || bad > 0 {
                 let what = match self.inverse {
                     Inverse::Factor(_) => "Cholesky of H + diag(H)",
                     Inverse::Multigrid(_) => "the multigrid hierarchy's coarsest Cholesky factor",

@@ -38,12 +38,11 @@ impl BlockMatrix {
         self.cols[span.clone()].binary_search(&(col as u32)).ok().map(|k| span.start + k)
     }
 
-    /// The whole matrix from a lower-triangle pattern in compressed columns over 3n unknowns
-    /// (the Hessian's layout, `model::hessian`): the block pattern and, for each of the
-    /// lower triangle's entries, where it lands.
-    pub fn from_lower(n: usize, col_ptr: &[usize], row_idx: &[usize], values: &[f64]) -> BlockMatrix {
+    /// The whole matrix's pattern (zero blocks) from a lower-triangle pattern in compressed
+    /// columns over 3n unknowns (the Hessian's layout, `model::hessian`).
+    pub fn pattern_from_lower(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> BlockMatrix {
         let mut nbrs: Vec<Vec<u32>> = (0..n as u32).map(|v| vec![v]).collect();
-        for c in 0..3 * n {
+        for c in (0..3 * n).step_by(3) {
             for &r in &row_idx[col_ptr[c]..col_ptr[c + 1]] {
                 let (v, w) = (c / 3, r / 3);
                 if v != w {
@@ -62,7 +61,12 @@ impl BlockMatrix {
             row_ptr.push(cols.len());
             *list = Vec::new();
         }
-        let mut m = BlockMatrix { n, row_ptr, blocks: vec![[0.0; 9]; cols.len()], cols };
+        BlockMatrix { n, row_ptr, blocks: vec![[0.0; 9]; cols.len()], cols }
+    }
+
+    /// The whole matrix of a lower triangle.
+    pub fn from_lower(n: usize, col_ptr: &[usize], row_idx: &[usize], values: &[f64]) -> BlockMatrix {
+        let mut m = BlockMatrix::pattern_from_lower(n, col_ptr, row_idx);
         m.fill_from_lower(col_ptr, row_idx, values);
         m
     }
@@ -122,61 +126,95 @@ impl BlockMatrix {
     }
 
     /// The Galerkin operator PᵀAP on the coarse points of `p` (a scalar interpolation
-    /// applied to each of the three components alike), row by row with a dense
-    /// accumulator per task (Gustavson's algorithm).
+    /// applied to each of the three components alike).
     pub fn galerkin(&self, p: &Prolongation) -> BlockMatrix {
-        let nc = p.n_coarse;
         let pt = p.transpose();
-        // Contiguous ranges of coarse rows, one dense accumulator each.
-        let tasks = (4 * rayon::current_num_threads()).clamp(1, nc.max(1));
-        let per = nc.div_ceil(tasks).max(1);
-        let parts: Vec<(Vec<usize>, Vec<u32>, Vec<Block>)> = (0..nc.div_ceil(per))
+        let mut out = self.galerkin_pattern(p, &pt);
+        self.galerkin_into(p, &pt, &mut out);
+        out
+    }
+
+    /// The pattern of PᵀAP (zero blocks): coarse I couples to J where some fine f of I's
+    /// support couples to some g of J's.
+    pub fn galerkin_pattern(&self, p: &Prolongation, pt: &Prolongation) -> BlockMatrix {
+        let nc = p.n_coarse;
+        let rows: Vec<Vec<u32>> = split_rows(nc)
             .into_par_iter()
-            .map(|t| {
-                let rows = t * per..((t + 1) * per).min(nc);
-                let (mut mark, mut acc) = (vec![u32::MAX; nc], vec![[0.0; 9]; nc]);
-                let (mut lens, mut cols, mut blocks) = (Vec::new(), Vec::new(), Vec::new());
-                let mut touched: Vec<u32> = Vec::new();
+            .map(|rows| {
+                let mut mark = vec![u32::MAX; nc];
+                let mut out = Vec::new();
                 for ci in rows {
-                    touched.clear();
-                    for (f, wf) in pt.row(ci) {
-                        for k in self.row_ptr[f]..self.row_ptr[f + 1] {
-                            let g = self.cols[k] as usize;
-                            let blk = &self.blocks[k];
-                            for (cj, wg) in p.row(g) {
-                                let w = wf * wg;
+                    let mut touched = Vec::new();
+                    for (f, _) in pt.row(ci) {
+                        for &g in &self.cols[self.row_ptr[f]..self.row_ptr[f + 1]] {
+                            for (cj, _) in p.row(g as usize) {
                                 if mark[cj] != ci as u32 {
                                     mark[cj] = ci as u32;
-                                    acc[cj] = [0.0; 9];
                                     touched.push(cj as u32);
-                                }
-                                let a = &mut acc[cj];
-                                for e in 0..9 {
-                                    a[e] += w * blk[e];
                                 }
                             }
                         }
                     }
                     touched.sort_unstable();
-                    lens.push(touched.len());
-                    cols.extend_from_slice(&touched);
-                    blocks.extend(touched.iter().map(|&c| acc[c as usize]));
+                    out.push(touched);
                 }
-                (lens, cols, blocks)
+                out
             })
+            .flatten()
             .collect();
         let mut row_ptr = Vec::with_capacity(nc + 1);
         row_ptr.push(0);
-        let total: usize = parts.iter().map(|r| r.1.len()).sum();
-        let (mut cols, mut blocks) = (Vec::with_capacity(total), Vec::with_capacity(total));
-        for (lens, c, b) in parts {
-            for l in lens {
-                row_ptr.push(row_ptr.last().unwrap() + l);
-            }
-            cols.extend(c);
-            blocks.extend(b);
+        let mut cols = Vec::with_capacity(rows.iter().map(|r| r.len()).sum());
+        for r in rows {
+            cols.extend(r);
+            row_ptr.push(cols.len());
         }
-        BlockMatrix { n: nc, row_ptr, cols, blocks }
+        BlockMatrix { n: nc, row_ptr, blocks: vec![[0.0; 9]; cols.len()], cols }
+    }
+
+    /// out ← PᵀAP on out's pattern (from [`BlockMatrix::galerkin_pattern`]), row by row with
+    /// a dense accumulator per task (Gustavson's algorithm), in place: a refresh allocates
+    /// no second copy of the coarse operator.
+    pub fn galerkin_into(&self, p: &Prolongation, pt: &Prolongation, out: &mut BlockMatrix) {
+        let nc = p.n_coarse;
+        // Disjoint slices of out's blocks, one per task's rows.
+        let mut tasks = Vec::new();
+        let mut rest: &mut [Block] = &mut out.blocks;
+        let mut taken = 0;
+        for rows in split_rows(nc) {
+            let end = out.row_ptr[rows.end];
+            let (mine, tail) = std::mem::take(&mut rest).split_at_mut(end - taken);
+            taken = end;
+            rest = tail;
+            tasks.push((rows, mine));
+        }
+        let (row_ptr, cols) = (&out.row_ptr, &out.cols);
+        tasks.into_par_iter().for_each(|(rows, blocks)| {
+            let mut acc = vec![[0.0; 9]; nc];
+            let base = row_ptr[rows.start];
+            for ci in rows {
+                let span = row_ptr[ci]..row_ptr[ci + 1];
+                for &c in &cols[span.clone()] {
+                    acc[c as usize] = [0.0; 9];
+                }
+                for (f, wf) in pt.row(ci) {
+                    for k in self.row_ptr[f]..self.row_ptr[f + 1] {
+                        let g = self.cols[k] as usize;
+                        let blk = &self.blocks[k];
+                        for (cj, wg) in p.row(g) {
+                            let w = wf * wg;
+                            let a = &mut acc[cj];
+                            for e in 0..9 {
+                                a[e] += w * blk[e];
+                            }
+                        }
+                    }
+                }
+                for k in span {
+                    blocks[k - base] = acc[cols[k] as usize];
+                }
+            }
+        });
     }
 
     /// The lower triangle in compressed columns over 3n unknowns (rows sorted, diagonal
@@ -204,6 +242,13 @@ impl BlockMatrix {
         }
         (col_ptr, row_idx, val)
     }
+}
+
+/// Contiguous ranges of rows, a few per thread, for tasks with their own accumulator.
+fn split_rows(n: usize) -> Vec<std::ops::Range<usize>> {
+    let tasks = (4 * rayon::current_num_threads()).clamp(1, n.max(1));
+    let per = n.div_ceil(tasks).max(1);
+    (0..n.div_ceil(per)).map(|t| t * per..((t + 1) * per).min(n)).collect()
 }
 
 /// Σ aᵢbᵢ in a fixed order (chunk sums, then their sum), whatever the thread count.

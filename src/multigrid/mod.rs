@@ -53,6 +53,8 @@ pub struct Multigrid {
     levels: Vec<Level>,
     coarse: Option<SparseFactor>,
     coarse_lower: (Vec<usize>, Vec<usize>),
+    /// The fine operator's diagonal blocks before the shift.
+    fine_diagonal: Vec<Block>,
 }
 
 /// Where a level sits in the hierarchy, for summaries and benchmarks.
@@ -85,8 +87,7 @@ impl Multigrid {
                 "the multigrid preconditioner needs the lattice's hexagon of rings: {n} points is not one"
             ));
         }
-        let zeros = vec![0.0; row_idx.len()];
-        let mut levels = vec![Level::new(BlockMatrix::from_lower(n, col_ptr, row_idx, &zeros), rings)];
+        let mut levels = vec![Level::new(BlockMatrix::pattern_from_lower(n, col_ptr, row_idx), rings)];
         let mut r = rings;
         while 3 * r * (r + 1) + 1 > params.coarse_points && r > 1 {
             let mut p = loop_subdivision(r);
@@ -95,24 +96,32 @@ impl Multigrid {
             }
             let pt = p.transpose();
             let last = levels.last_mut().unwrap();
-            let coarse = last.a.galerkin(&p);
+            let coarse = last.a.galerkin_pattern(&p, &pt);
             (last.p, last.pt) = (Some(p), Some(pt));
             r = coarse_rings(r);
             levels.push(Level::new(coarse, r));
         }
         let (col_ptr_c, row_idx_c, _) = levels.last().unwrap().a.to_lower();
-        Ok(Multigrid { params, levels, coarse: None, coarse_lower: (col_ptr_c, row_idx_c) })
+        Ok(Multigrid { params, levels, coarse: None, coarse_lower: (col_ptr_c, row_idx_c), fine_diagonal: Vec::new() })
     }
 
-    /// Values of the fine operator (the Hessian's lower triangle on the pattern given to
-    /// `new`, plus the relative diagonal shift μ·|Aᵢᵢ|): build every level's operator, its
-    /// smoother and the coarsest factor. False if the coarsest level is not definite.
-    pub fn setup(&mut self, col_ptr: &[usize], row_idx: &[usize], values: &[f64], mu: f64) -> bool {
+    /// Load the fine operator: the Hessian's lower triangle on the pattern given to `new`
+    /// (the caller may drop its values afterwards; [`Multigrid::build`] uses this copy).
+    pub fn load(&mut self, col_ptr: &[usize], row_idx: &[usize], values: &[f64]) {
+        let fine = &mut self.levels[0].a;
+        fine.fill_from_lower(col_ptr, row_idx, values);
+        self.fine_diagonal = (0..fine.n).map(|v| fine.blocks[fine.find(v, v).expect("diagonal block")]).collect();
+    }
+
+    /// With the loaded operator plus the relative diagonal shift μ·|Aᵢᵢ|: every level's
+    /// operator, its smoother and the coarsest factor. False if the coarsest level is not
+    /// definite.
+    pub fn build(&mut self, mu: f64) -> bool {
         {
             let fine = &mut self.levels[0].a;
-            fine.fill_from_lower(col_ptr, row_idx, values);
-            for v in 0..fine.n {
+            for (v, d0) in self.fine_diagonal.iter().enumerate() {
                 let k = fine.find(v, v).expect("diagonal block");
+                fine.blocks[k] = *d0;
                 for c in 0..3 {
                     let d = &mut fine.blocks[k][4 * c];
                     *d += mu * d.abs() + f64::MIN_POSITIVE;
@@ -120,9 +129,10 @@ impl Multigrid {
             }
         }
         for l in 0..self.levels.len() {
-            if let Some(p) = &self.levels[l].p {
-                let coarse = self.levels[l].a.galerkin(p);
-                self.levels[l + 1].a = coarse;
+            if l + 1 < self.levels.len() {
+                let (fine, coarse) = self.levels.split_at_mut(l + 1);
+                let f = &fine[l];
+                f.a.galerkin_into(f.p.as_ref().unwrap(), f.pt.as_ref().unwrap(), &mut coarse[0].a);
             }
             let level = &mut self.levels[l];
             level.dinv = level.a.diagonal_blocks().iter().map(invert).collect();
@@ -148,6 +158,12 @@ impl Multigrid {
             eps *= 100.0;
         }
         false
+    }
+
+    /// [`Multigrid::load`] and [`Multigrid::build`] in one.
+    pub fn setup(&mut self, col_ptr: &[usize], row_idx: &[usize], values: &[f64], mu: f64) -> bool {
+        self.load(col_ptr, row_idx, values);
+        self.build(mu)
     }
 
     /// v ← B v, B ≈ A⁻¹ (`cycles` V-cycles from zero).
