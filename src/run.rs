@@ -210,9 +210,10 @@ pub fn analysis_skip_reason(status: Status, cfg: &SceneConfig) -> Option<&'stati
 
 /// Bytes per point of the multigrid preconditioner beyond the lattice and model: the
 /// Gauss–Newton pattern and one assembled copy of its values, the whole fine operator in
-/// 3×3 blocks, the coarse levels and transfers (measured on the 1,000,519-point d-cone,
-/// README "A million points").
-pub const MULTIGRID_BYTES_PER_POINT: u64 = 4_000;
+/// 3×3 blocks, the coarse levels and transfers: the 1,000,519-point d-cone peaked at
+/// 7.48 GB with 2,000 bytes a point estimated for lattice and model (README, "A million
+/// points"), so 5,600 here keeps the estimate above that peak.
+pub const MULTIGRID_BYTES_PER_POINT: u64 = 5_600;
 
 /// Peak host memory a run or an evaluation is estimated to need, from the scene file alone,
 /// so that it can be refused before the lattice is built.

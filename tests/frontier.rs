@@ -168,7 +168,7 @@ fn auto_takes_gauss_newton_where_its_factor_fits_then_multigrid_then_the_diagona
     assert_eq!(s["method"], "lbfgs/gauss-newton", "{}", s["method"]);
     assert_eq!(s["status"], "converged");
 
-    // The thin scene's factor needs ≈ 240 MiB, its multigrid hierarchy ≈ 40 MiB, its
+    // The thin scene's factor needs ≈ 240 MiB, its multigrid hierarchy ≈ 59 MiB, its
     // lattice and model ≈ 21 MiB.
     let thin = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/dcone-thin.toml");
     for (limit, expect) in [("100M", "lbfgs/multigrid"), ("30M", "lbfgs")] {

@@ -33,6 +33,10 @@ const RUN_MAX_POINTS: usize = 5_000;
 /// wall time, so that a loaded machine does not make slow processes look hung; wall time
 /// still ends one at WALL_LIMIT.
 const EVAL_LIMIT: Duration = Duration::from_secs(10);
+/// Shipped scenes larger than this are not mutated: building the 1,000,519-point
+/// `dcone-million.toml` and evaluating it once takes about 16 s of CPU, past EVAL_LIMIT,
+/// and its fields are those of `dcone.toml`, which is mutated.
+const FUZZ_MAX_POINTS: usize = 200_000;
 const RUN_LIMIT: Duration = Duration::from_secs(30);
 const WALL_LIMIT: Duration = Duration::from_secs(300);
 
@@ -423,9 +427,12 @@ fn shipped_configs() -> Vec<(PathBuf, String, usize)> {
     v.into_iter()
         .map(|p| {
             let text = std::fs::read_to_string(&p).unwrap();
-            let points = thinsheet::config::SceneConfig::from_toml(&text, "x").unwrap().n_points();
-            (p, text, points)
+            // Points of the lattice the scene will have (an auto lattice's, once resolved).
+            let mut cfg = thinsheet::config::SceneConfig::from_toml(&text, "x").unwrap();
+            cfg.lattice = thinsheet::lattice::auto::resolve(&cfg).unwrap();
+            (p, text, cfg.n_points())
         })
+        .filter(|(_, _, points)| *points <= FUZZ_MAX_POINTS)
         .collect()
 }
 

@@ -1,4 +1,4 @@
-//! The data road (README, "Architecture"): config → lattice → model (and sparse, certificate)
+//! The data road (README, "Architecture"): config → lattice → model (and sparse, multigrid, certificate)
 //! → scene → backend → minimize, io → run → stability → analysis → bench, cli. A module
 //! may use the ones before it, never one after it, so data flows down the road. This test
 //! reads every `crate::…` path in src/ and fails on an import that points up it, except the
@@ -11,6 +11,7 @@ const ROAD: &[(&str, u32)] = &[
     ("lattice", 1),
     ("model", 2),
     ("sparse", 2),
+    ("multigrid", 2),
     ("scene", 3),
     ("backend", 4),
     ("minimize", 5),
