@@ -167,32 +167,26 @@ pub fn preconditioner_table(config: Option<&SceneConfig>, rings: &[usize], r_ove
                     Ok(r) => {
                         let s = &r.summary;
                         let f = s.preconditioner.unwrap_or_default();
-                        println!(
-                            "| {} | {rh} | {} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.0} | {:.10e} |",
-                            scene.resolved.n_points,
-                            pre.name(),
-                            s.converged,
-                            s.iterations,
-                            s.evaluations,
-                            s.wall_seconds,
-                            f.assembly_seconds + f.factor_seconds,
-                            f.solve_seconds,
-                            f.bytes as f64 / (1u64 << 20) as f64,
-                            s.energy_total
-                        );
-                        csv += &format!(
-                            "{},{rh},{},{},{},{},{:.3},{:.3},{:.3},{},{:.15e}\n",
-                            scene.resolved.n_points,
-                            pre.name(),
-                            s.converged,
-                            s.iterations,
-                            s.evaluations,
-                            s.wall_seconds,
-                            f.assembly_seconds + f.factor_seconds,
-                            f.solve_seconds,
-                            f.bytes,
-                            s.energy_total
-                        );
+                        // (table cell, CSV field) per column.
+                        let cells = [
+                            (scene.resolved.n_points.to_string(), scene.resolved.n_points.to_string()),
+                            (rh.to_string(), rh.to_string()),
+                            (pre.name().to_string(), pre.name().to_string()),
+                            (s.converged.to_string(), s.converged.to_string()),
+                            (s.iterations.to_string(), s.iterations.to_string()),
+                            (s.evaluations.to_string(), s.evaluations.to_string()),
+                            (format!("{:.1}", s.wall_seconds), format!("{:.3}", s.wall_seconds)),
+                            (
+                                format!("{:.1}", f.assembly_seconds + f.factor_seconds),
+                                format!("{:.3}", f.assembly_seconds + f.factor_seconds),
+                            ),
+                            (format!("{:.1}", f.solve_seconds), format!("{:.3}", f.solve_seconds)),
+                            (format!("{:.0}", f.bytes as f64 / (1u64 << 20) as f64), f.bytes.to_string()),
+                            (format!("{:.10e}", s.energy_total), format!("{:.15e}", s.energy_total)),
+                        ];
+                        let (table, fields): (Vec<String>, Vec<String>) = cells.into_iter().unzip();
+                        println!("| {} |", table.join(" | "));
+                        csv += &(fields.join(",") + "\n");
                     }
                     Err(e) => {
                         println!("| {} | {rh} | {} | error: {e} | | | | | | | |", scene.resolved.n_points, pre.name())

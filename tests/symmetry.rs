@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{run_command, scene, Lcg};
+use common::{assert_cut_and_resumed_run_is_bit_exact, run_command, scene, Lcg};
 use thinsheet::backend::cpu::CpuBackend;
 use thinsheet::backend::symmetric::SymmetricBackend;
 use thinsheet::backend::Backend;
@@ -283,28 +283,7 @@ fn a_reduced_run_writes_the_whole_sheet_and_nonsense_combinations_are_refused() 
 fn a_reduced_run_cut_and_resumed_ends_bit_for_bit_where_an_uninterrupted_one_does() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = write(dir.path(), "mirror.toml", &uniform_dcone("mirror"));
-    let (whole, cut) = (dir.path().join("whole"), dir.path().join("cut"));
-    let o = run_command(&cfg, &whole).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = run_command(&cfg, &cut).args(["--max-iters", "17"]).output().unwrap();
-    assert_eq!(o.status.code(), Some(3), "stopped by --max-iters: {}", String::from_utf8_lossy(&o.stderr));
-    assert!(cut.join("checkpoint.bin").exists());
-    let o = run_command(&cfg, &cut).arg("--resume").output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success() && !err.contains("no checkpoint"), "{err}");
-    let read = |d: &std::path::Path| {
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
-        let n = s["resolved"]["n_points"].as_u64().unwrap() as usize;
-        (
-            s["iterations"].clone(),
-            s["energy_total"].clone(),
-            thinsheet::io::state::read_positions(&d.join("state.vtu"), n).unwrap(),
-        )
-    };
-    let (a, b) = (read(&whole), read(&cut));
-    assert_eq!((&a.0, &a.1), (&b.0, &b.1));
-    assert!(a.2 == b.2, "positions differ after the resume");
+    assert_cut_and_resumed_run_is_bit_exact(&cfg, dir.path(), 17);
 }
 
 #[test]

@@ -119,3 +119,30 @@ pub fn distance_modulo_axial_rotation(a: &[f64], b: &[f64]) -> f64 {
         })
         .fold(0.0, f64::max)
 }
+
+/// Run `cfg` whole, and cut by `--max-iters CUT` then resumed, in `dir`; assert both end with
+/// the same iteration count, energy and positions, bit for bit.
+pub fn assert_cut_and_resumed_run_is_bit_exact(cfg: &std::path::Path, dir: &std::path::Path, cut_at: u64) {
+    let (whole, cut) = (dir.join("whole"), dir.join("cut"));
+    let o = run_command(cfg, &whole).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run_command(cfg, &cut).args(["--max-iters", &cut_at.to_string()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "stopped by --max-iters: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(cut.join("checkpoint.bin").exists());
+    let o = run_command(cfg, &cut).arg("--resume").output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && !err.contains("no checkpoint"), "{err}");
+    let read = |d: &std::path::Path| {
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+        let n = s["resolved"]["n_points"].as_u64().unwrap() as usize;
+        (
+            s["iterations"].clone(),
+            s["energy_total"].clone(),
+            thinsheet::io::state::read_positions(&d.join("state.vtu"), n).unwrap(),
+        )
+    };
+    let (a, b) = (read(&whole), read(&cut));
+    assert_eq!((&a.0, &a.1), (&b.0, &b.1));
+    assert!(a.2 == b.2, "positions differ after the resume");
+}
