@@ -159,14 +159,6 @@ impl GaussNewton {
         matches!(self.inverse, Inverse::Multigrid(_))
     }
 
-    /// The multigrid hierarchy's levels and bytes, where it is one.
-    pub fn multigrid(&self) -> Option<&Multigrid> {
-        match &self.inverse {
-            Inverse::Multigrid(mg) => Some(mg),
-            Inverse::Factor(_) => None,
-        }
-    }
-
     pub fn is_due(&self, iteration: u64) -> bool {
         self.at_iteration.is_none() || (iteration.is_multiple_of(self.refresh) && self.at_iteration != Some(iteration))
     }

@@ -17,14 +17,13 @@
 pub mod block;
 pub mod prolongation;
 
+use crate::config::MultigridConfig;
 use crate::sparse::SparseFactor;
 use block::{dot, Block, BlockMatrix};
 use nalgebra::Matrix3;
 use prolongation::{coarse_rings, loop_subdivision, Prolongation};
 use rayon::prelude::*;
 use serde::Serialize;
-
-pub use crate::config::MultigridConfig as MultigridParams;
 
 /// Lanczos steps that estimate the largest eigenvalue of D⁻¹A on each level.
 const LANCZOS_STEPS: usize = 12;
@@ -49,7 +48,7 @@ struct Level {
 }
 
 pub struct Multigrid {
-    params: MultigridParams,
+    params: MultigridConfig,
     levels: Vec<Level>,
     coarse: Option<SparseFactor>,
     coarse_lower: (Vec<usize>, Vec<usize>),
@@ -76,7 +75,7 @@ impl Multigrid {
         held: &[bool],
         col_ptr: &[usize],
         row_idx: &[usize],
-        params: MultigridParams,
+        params: MultigridConfig,
     ) -> Result<Multigrid, String> {
         params.check().map_err(|(f, why)| format!("solver.multigrid.{f} {why}"))?;
         let n = held.len();

@@ -34,10 +34,6 @@ impl Prolongation {
         self.cols[span.clone()].iter().map(|&c| c as usize).zip(self.weights[span].iter().copied())
     }
 
-    pub fn nnz(&self) -> usize {
-        self.cols.len()
-    }
-
     pub fn bytes(&self) -> u64 {
         (self.cols.len() * 12 + self.row_ptr.len() * 8) as u64
     }
