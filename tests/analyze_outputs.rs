@@ -114,6 +114,35 @@ fn a_one_fold_dcone_gives_one_lifted_region_and_rim_values_that_match_its_profil
     assert!(((eff - eps) - standoff).abs() <= 0.2 * standoff, "ε {eps}, effective {eff}, stand-off {standoff}");
     assert_eq!(summary["analysis"]["effective_deflection"].as_f64(), Some(eff));
 
+    // The lift-off against the inextensible d-cone (lift.csv, rim.json's `lift`): angles
+    // are measured from the buckled region's centre, so the sheet stands highest near 0;
+    // the bins above the rule's threshold are the buckled region's, no more and no fewer
+    // (one bin either side for where the region's edges fall); the theory's top is
+    // ε(ψ(0)/ε − 1) with ψ(0)/ε = 3.825 of the closed form (n = 3.8045, θ₁ = 69.49°).
+    let lift = &rim["lift"];
+    let rows: Vec<[f64; 3]> = std::fs::read_to_string(out.join("lift.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    assert!(rows.len() >= 8 && rows.windows(2).all(|w| w[0][0] < w[1][0]), "lift.csv sorted by angle");
+    let top = rows.iter().max_by(|a, b| a[1].total_cmp(&b[1])).unwrap();
+    let width = rim["buckled_region"]["width"].as_f64().unwrap();
+    assert!(top[0].to_radians().abs() < 0.25 * width, "highest at {}° of a {width} rad region", top[0]);
+    assert!((top[1] - lift["peak"].as_f64().unwrap()).abs() < 1e-15);
+    // Bins are as coarse as the points near the ring need (at most settings.bins); none empty.
+    let bin = TAU / rows.len() as f64;
+    assert!(rows.windows(2).all(|w| ((w[1][0] - w[0][0]).to_radians() - bin).abs() < 1e-6), "equal bins");
+    let above = rows.iter().filter(|r| r[1] > lift["threshold"].as_f64().unwrap()).count() as f64 * bin;
+    assert!((above - width).abs() <= 2.0 * bin + 1e-12, "{above} rad above the threshold, region {width}");
+    assert!((lift["peak_inextensible"].as_f64().unwrap() - eff * 2.825).abs() < 2e-3 * eff, "{lift}");
+    let w_in = lift["width_inextensible"].as_f64().unwrap();
+    assert!(w_in > 0.0 && w_in < 138.99f64.to_radians(), "the rule narrows the theory's 139°: {w_in}");
+
     // --compare and --color draw: the normalized profiles of two runs and a coloured top view.
     let other = dir.path().join("other");
     relax(&scene(dir.path(), "thick", "configs/dcone.toml", &[]), &other);

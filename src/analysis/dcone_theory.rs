@@ -35,6 +35,28 @@ impl InextensibleDcone {
     }
 }
 
+impl InextensibleDcone {
+    /// Height of the sheet above the ring at angle θ from the lifted region's centre, ÷R:
+    /// ε(ψ/ε − 1) at r = R, the gap a relaxed sheet's lift-off profile is compared with.
+    pub fn lift(&self, theta: f64, eps: f64) -> f64 {
+        eps * (self.slope(theta) - 1.0)
+    }
+
+    /// Angular width of the part of the lifted region that stands more than `gap`·εR above
+    /// the ring: what a contact rule with that height threshold would call lifted. 2θ₁ at
+    /// `gap` ≤ 0, shrinking to 0 at the lift's top (ψ/ε decreases from θ = 0 to θ₁).
+    pub fn width_above(&self, gap: f64) -> f64 {
+        let top = self.slope(0.0) - 1.0;
+        if gap <= 0.0 {
+            return self.lifted_width();
+        }
+        if gap >= top {
+            return 0.0;
+        }
+        2.0 * bisect(|t| self.slope(t) - 1.0 - gap, 0.0, self.theta1 * (1.0 - 1e-12)).unwrap_or(0.0)
+    }
+}
+
 fn coefficients(n: f64, t1: f64) -> (f64, f64) {
     let k = n * n - 1.0;
     (n * n / (k * t1.cos()), -1.0 / (k * (n * t1).cos()))
@@ -109,5 +131,22 @@ mod tests {
         // ψ is continuous at θ₁ (= ε) and lifts the sheet off the ring inside.
         assert!((s.slope(s.theta1 - 1e-9) - 1.0).abs() < 1e-6);
         assert!(s.slope(0.0) > 1.0 && s.slope(3.0) == 1.0);
+    }
+
+    #[test]
+    fn the_width_above_a_gap_shrinks_from_the_whole_region_to_nothing() {
+        let s = solve();
+        assert_eq!(s.width_above(0.0), s.lifted_width());
+        assert_eq!(s.width_above(s.slope(0.0)), 0.0);
+        // At the threshold's own edge the lift is the threshold, and the width decreases.
+        let mut last = s.lifted_width();
+        for g in [0.01, 0.05, 0.1, 0.5, 1.0, 2.0] {
+            let w = s.width_above(g);
+            assert!(w < last, "width above {g}: {w} not below {last}");
+            assert!((s.lift(0.5 * w, 0.1) - 0.1 * g).abs() < 1e-9, "lift at the edge for {g}");
+            last = w;
+        }
+        // Independent numbers (the closed form summed on a fine grid): 109.7° above 0.1 εR.
+        assert!((s.width_above(0.1).to_degrees() - 109.7).abs() < 0.2, "{}", s.width_above(0.1).to_degrees());
     }
 }

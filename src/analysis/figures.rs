@@ -72,6 +72,29 @@ pub fn normalized_profiles(stem: &Path, runs: &[(String, Vec<[f64; 3]>)]) -> Res
     write_chart(&c, stem).map(|_| ()).map_err(|e| e.to_string())
 }
 
+/// A d-cone's height above the ring against the angle from its lifted region's centre,
+/// beside the inextensible d-cone's at the same effective deflection `eps`.
+pub fn lift_profile(
+    dir: &Path,
+    rows: &[(f64, f64)],
+    theory: &super::dcone_theory::InextensibleDcone,
+    eps: f64,
+) -> Result<(), String> {
+    let mut c =
+        Chart::new("Height of the sheet above the ring", "angle from the lifted region's centre (°)", "gap / R");
+    c.series.push(Series::new(
+        "simulation",
+        rows.iter().map(|&(t, g)| (t.to_degrees(), g)).collect(),
+        Style::LinePoints,
+    ));
+    let curve = (0..=720).map(|k| {
+        let t = -std::f64::consts::PI + std::f64::consts::TAU * k as f64 / 720.0;
+        (t.to_degrees(), theory.lift(t, eps))
+    });
+    c.series.push(Series::new(format!("inextensible d-cone, ε = {eps:.4}"), curve.collect(), Style::Line));
+    write_chart(&c, &dir.join("lift_profile")).map(|_| ()).map_err(|e| e.to_string())
+}
+
 /// Top view coloured by a chosen per-point field, side view (ρ, z) coloured by material
 /// radius.
 pub fn shape(dir: &Path, x: &[f64], colour: &[f64], colour_label: &str, rest_radius: &[f64]) -> Result<(), String> {

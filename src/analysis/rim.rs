@@ -57,6 +57,9 @@ pub struct RimReport {
     pub ratio: f64,
     /// |C_rr/C_θθ| of each sector on its own (their spread is the sector uncertainty, §II).
     pub sector_ratios: Vec<f64>,
+    /// Each sector's rim C_rr and C_θθ (the means of its four largest C_rr and their C_θθ).
+    pub sector_c_rr: Vec<f64>,
+    pub sector_c_tt: Vec<f64>,
     /// Material radius of the peak and the FWHM b of the C_rr peak (sector means).
     pub peak_radius: f64,
     pub width_b: f64,
@@ -72,6 +75,8 @@ pub struct RimReport {
     pub effective_deflection: Option<f64>,
     pub contact_z: Option<f64>,
     pub contact_standoff: Option<f64>,
+    /// A buckled d-cone's lift-off against the inextensible d-cone's (None otherwise).
+    pub lift: Option<LiftOff>,
     /// c-cones in force control: the analytic linear solution's C_rr peak and FWHM at the
     /// same h, R, Y, ν, θ₀, F (§IV), and simulated/analytic peak ratio.
     pub analytic_c_rr_peak: Option<f64>,
@@ -92,14 +97,11 @@ pub struct RimReport {
 /// lattice noise: an axisymmetric sheet has no lifted region. Returns (centre, width) of
 /// every region, widest first.
 pub fn lifted_regions(x: &[f64], rim: f64, max_bins: usize, roughness: f64) -> Vec<Buckle> {
-    let near = ring_bins(x, rim, max_bins);
-    let dmin = near.iter().map(|b| b.0).fold(f64::INFINITY, f64::min);
-    if !dmin.is_finite() {
+    let Some(ring) = RingContact::new(x, rim, max_bins, roughness) else {
         return Vec::new();
-    }
-    let bins = near.len();
-    let limit = lift_limit(dmin, roughness);
-    let lifted: Vec<bool> = near.iter().map(|&(d, _)| d > limit).collect();
+    };
+    let bins = ring.near.len();
+    let lifted: Vec<bool> = ring.near.iter().map(|&(d, _)| d > ring.limit).collect();
     let Some(start) = lifted.iter().position(|&l| !l) else {
         return Vec::new(); // lifted everywhere: not touching the ring at all
     };
@@ -124,6 +126,27 @@ pub fn lifted_regions(x: &[f64], rim: f64, max_bins: usize, roughness: f64) -> V
     }
     runs.sort_by(|a, b| b.width.total_cmp(&a.width));
     runs
+}
+
+/// The ring's azimuthal bins (closest approach and its height, [`ring_bins`]) and the
+/// contact rule's threshold on the closest approach ([`lift_limit`]).
+struct RingContact {
+    near: Vec<(f64, f64)>,
+    limit: f64,
+}
+
+impl RingContact {
+    /// None when no point lies near the ring.
+    fn new(x: &[f64], rim: f64, max_bins: usize, roughness: f64) -> Option<RingContact> {
+        let near = ring_bins(x, rim, max_bins);
+        let dmin = near.iter().map(|b| b.0).fold(f64::INFINITY, f64::min);
+        dmin.is_finite().then(|| RingContact { near, limit: lift_limit(dmin, roughness) })
+    }
+
+    /// The bins in contact: (closest approach, height).
+    fn touching(&self) -> Vec<(f64, f64)> {
+        self.near.iter().copied().filter(|b| b.0.is_finite() && b.0 <= self.limit).collect()
+    }
 }
 
 /// The closest approach beyond which a bin is lifted: twice the closest anywhere (the wall's
@@ -164,15 +187,66 @@ fn ring_bins(x: &[f64], rim: f64, max_bins: usize) -> Vec<(f64, f64)> {
 /// mean distance from the ring line (the stand-off the r⁻⁸ wall leaves, about one radial
 /// spacing with the automatic wall constant). None when nothing touches the ring.
 pub fn contact_line(x: &[f64], rim: f64, max_bins: usize, roughness: f64) -> Option<(f64, f64)> {
-    let near = ring_bins(x, rim, max_bins);
-    let dmin = near.iter().map(|b| b.0).fold(f64::INFINITY, f64::min);
-    let limit = lift_limit(dmin, roughness);
-    let touching: Vec<&(f64, f64)> = near.iter().filter(|b| b.0.is_finite() && b.0 <= limit).collect();
+    let touching = RingContact::new(x, rim, max_bins, roughness)?.touching();
     if touching.is_empty() {
         return None;
     }
     let n = touching.len() as f64;
     Some((touching.iter().map(|b| b.1).sum::<f64>() / n, touching.iter().map(|b| b.0).sum::<f64>() / n))
+}
+
+/// How a d-cone's region off the ring compares with the inextensible d-cone's (issue 12:
+/// the relaxed sheets lift off over far less than its 139°).
+#[derive(Debug, Clone, Serialize)]
+pub struct LiftOff {
+    /// The top of the lifted region above the contact line, ÷R: the largest excess of the
+    /// sheet's closest approach to the ring line over the contact stand-off.
+    pub peak: f64,
+    /// The inextensible d-cone's at the same effective deflection ε: ε(ψ(0)/ε − 1).
+    pub peak_inextensible: f64,
+    /// The contact rule's threshold as a height above the contact line, ÷R: a bin whose
+    /// sheet stands higher is lifted ([`lifted_regions`]).
+    pub threshold: f64,
+    /// The width (rad) the rule would give the inextensible d-cone: the part of its lifted
+    /// region higher than `threshold` — the like-for-like theory beside `buckled_region`.
+    pub width_inextensible: f64,
+}
+
+/// The sheet's height above the contact line around the ring: per azimuthal bin, (angle
+/// from `center` in (−π, π], closest approach minus the contact stand-off, ÷R), by angle;
+/// and the rule's threshold as such a height. None when nothing touches the ring.
+pub fn lift_profile(
+    x: &[f64],
+    rim: f64,
+    max_bins: usize,
+    roughness: f64,
+    center: f64,
+) -> Option<(Vec<(f64, f64)>, f64)> {
+    let ring = RingContact::new(x, rim, max_bins, roughness)?;
+    let touching = ring.touching();
+    if touching.is_empty() {
+        return None;
+    }
+    let standoff = touching.iter().map(|b| b.0).sum::<f64>() / touching.len() as f64;
+    let w = TAU / ring.near.len() as f64;
+    let mut rows: Vec<(f64, f64)> = (ring.near.iter().enumerate())
+        .filter(|(_, b)| b.0.is_finite())
+        .map(|(k, b)| (angle_diff((k as f64 + 0.5) * w, center), (b.0 - standoff) / rim))
+        .collect();
+    rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Some((rows, (ring.limit - standoff) / rim))
+}
+
+/// The comparison of [`LiftOff`] for a buckled d-cone riding at effective deflection `eps`.
+fn lift_off(x: &[f64], rim: f64, max_bins: usize, roughness: f64, buckle: &Buckle, eps: f64) -> Option<LiftOff> {
+    let (rows, threshold) = lift_profile(x, rim, max_bins, roughness, buckle.center)?;
+    let theory = super::dcone_theory::solve();
+    Some(LiftOff {
+        peak: rows.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max),
+        peak_inextensible: theory.lift(0.0, eps),
+        threshold,
+        width_inextensible: theory.width_above(threshold / eps),
+    })
 }
 
 /// The rim peak of one sector's radially ordered profile.
@@ -225,6 +299,11 @@ fn angle_diff_in(a: f64, b: f64, period: f64) -> f64 {
     (a - b + 0.5 * period).rem_euclid(period) - 0.5 * period
 }
 
+/// Half the radial row spacing (√3/2 of the edge) at the rim: the lattice's roughness.
+fn ring_roughness(scene: &Scene) -> f64 {
+    scene.resolved.spacing_rim.map(|s| 0.25 * 3f64.sqrt() * s).unwrap_or(0.0)
+}
+
 pub fn report(
     scene: &Scene,
     x: &[f64],
@@ -239,8 +318,7 @@ pub fn report(
     let period = scene.lattice.period.unwrap_or(TAU);
     let curv: Vec<[f64; 3]> = triangle_tensors(&scene.model, x).into_iter().map(|(_, c)| c).collect();
     let tri = analyze(&scene.lattice, &curv);
-    // Half the radial row spacing (√3/2 of the edge) at the rim: the lattice's roughness.
-    let roughness = scene.resolved.spacing_rim.map(|s| 0.25 * 3f64.sqrt() * s).unwrap_or(0.0);
+    let roughness = ring_roughness(scene);
     let lifted = lifted_regions(x, rim, settings.bins, roughness);
     let contact = contact_line(x, rim, settings.bins, roughness);
     // A c-cone's profile is taken anywhere (it is axisymmetric) — unless it has buckled.
@@ -329,6 +407,8 @@ pub fn report(
         None
     };
     let c = scene.model.center;
+    let effective = contact.map(|(z, _)| (x[3 * c + 2] - z) / rim);
+    let lift = buckle.as_ref().zip(effective).and_then(|(b, eps)| lift_off(x, rim, settings.bins, roughness, b, eps));
     let analytic = pushing
         .and_then(|f| super::ccone_theory::params_for(cfg, f))
         .and_then(|p| super::ccone_theory::CconeSolution::new(&p).ok())
@@ -347,13 +427,16 @@ pub fn report(
         c_tt_rim: c_tt,
         ratio: (c_rr / c_tt).abs(),
         sector_ratios: ratios,
+        sector_c_rr: peaks.iter().map(|p| p.c_rr).collect(),
+        sector_c_tt: peaks.iter().map(|p| p.c_tt).collect(),
         peak_radius: rp,
         width_b: b,
         depth_d: depth,
         deflection: x[3 * c + 2] / rim,
-        effective_deflection: contact.map(|(z, _)| (x[3 * c + 2] - z) / rim),
+        effective_deflection: effective,
         contact_z: contact.map(|(z, _)| z / rim),
         contact_standoff: contact.map(|(_, s)| s / rim),
+        lift,
         pushing_force: pushing,
         reaction_force: reaction,
     };
@@ -495,6 +578,19 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<RimReport, Analy
     };
     write("profile.csv", csv.as_bytes())?;
     write("rim.json", serde_json::to_string_pretty(&rep).unwrap().as_bytes())?;
+    // A buckled d-cone's height above the ring around it, beside the inextensible d-cone's.
+    let rim = cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0);
+    let lift = (rep.buckled_region.as_ref().zip(rep.effective_deflection))
+        .and_then(|(b, eps)| Some((lift_profile(&x, rim, rep.settings.bins, ring_roughness(&scene), b.center)?, eps)));
+    if let Some(((rows, _), eps)) = &lift {
+        let theory = super::dcone_theory::solve();
+        let mut csv = String::from("angle_from_center_deg,gap,gap_inextensible\n");
+        for (t, g) in rows {
+            csv.push_str(&format!("{:.6},{:e},{:e}\n", t.to_degrees(), g, theory.lift(*t, *eps)));
+        }
+        write("lift.csv", csv.as_bytes())?;
+        super::figures::lift_profile(dir, rows, &theory, *eps)?;
+    }
     // Figures: the profile (with the analytic c-cone curve), shape views, convergence.
     let analytic = js["pushing_force"]
         .as_f64()

@@ -159,7 +159,7 @@ pub fn draw(out: &Path) -> Result<FiguresReport, String> {
     )?;
     profiles(&mut rep, out, &dir, &rows)?;
     force_laws(&mut rep, &dir, &rows)?;
-    lifted_width(&mut rep, &dir, &rows)?;
+    lifted_width(&mut rep, out, &dir, &rows)?;
     let fp = out.join(FITS_FILE);
     crate::io::atomic::write_atomic(&fp, serde_json::to_string_pretty(&rep).unwrap().as_bytes())
         .map_err(|e| format!("{}: {e}", fp.display()))?;
@@ -317,7 +317,7 @@ fn profiles(rep: &mut FiguresReport, out: &Path, dir: &Path, rows: &[&Row]) -> R
 
 /// The angular width of the d-cones' region off the ring against h/R, beside the classical
 /// inextensible d-cone's 2θ₁ ≈ 139° (analysis::dcone_theory).
-fn lifted_width(rep: &mut FiguresReport, dir: &Path, rows: &[&Row]) -> Result<(), String> {
+fn lifted_width(rep: &mut FiguresReport, out: &Path, dir: &Path, rows: &[&Row]) -> Result<(), String> {
     let mut chart = Chart::new("Width of the region off the ring (d-cones)", "h/R", "lifted width (degrees)");
     chart.log_x = true;
     let mut lo_hi: Option<(f64, f64)> = None;
@@ -331,13 +331,28 @@ fn lifted_width(rep: &mut FiguresReport, dir: &Path, rows: &[&Row]) -> Result<()
             lo_hi = Some(lo_hi.map_or((p.0, p.0), |(a, b)| (a.min(p.0), b.max(p.0))));
         }
         chart.series.push(Series::new(format!("ε = {eps:.2}"), pts, Style::LinePoints).colored(k));
+        // The inextensible d-cone read by the same contact rule (rim::LiftOff).
+        let mut like: Vec<(f64, f64)> = dcones_at(rows, eps)
+            .into_iter()
+            .filter(|r| num(r, "buckled_width").is_some())
+            .filter_map(|r| {
+                Some((num(r, "thickness")? / num(r, "radius")?, num(r, "lifted_width_inextensible")?.to_degrees()))
+            })
+            .collect();
+        like.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if !like.is_empty() {
+            chart.series.push(
+                Series::new(format!("inextensible, by the same contact rule, ε = {eps:.2}"), like, Style::Dashed)
+                    .colored(k),
+            );
+        }
     }
     let Some((lo, hi)) = lo_hi else {
         rep.not_drawn.push("lifted_width_vs_thickness: no converged d-cone with a buckled region".into());
         return Ok(());
     };
     let w = crate::analysis::dcone_theory::solve().lifted_width().to_degrees();
-    let n = chart.series.len();
+    let n = deflections(rows).len();
     chart.series.push(
         Series::new(
             format!("inextensible d-cone, small ε: {w:.1}°"),
@@ -346,7 +361,52 @@ fn lifted_width(rep: &mut FiguresReport, dir: &Path, rows: &[&Row]) -> Result<()
         )
         .colored(n),
     );
-    save(rep, dir, &chart, "lifted_width_vs_thickness")
+    save(rep, dir, &chart, "lifted_width_vs_thickness")?;
+    lift_profiles(rep, out, dir, rows)
+}
+
+/// The d-cones' height above the ring divided by their effective deflection, against the
+/// angle from the lifted region's centre (each case's lift.csv), thinnest last, beside the
+/// inextensible d-cone's ψ/ε − 1 (the same for every ε).
+fn lift_profiles(rep: &mut FiguresReport, out: &Path, dir: &Path, rows: &[&Row]) -> Result<(), String> {
+    let mut chart =
+        Chart::new("d-cones: height above the ring ÷ εR", "angle from the lifted region's centre (°)", "gap / (εR)");
+    let mut sel: Vec<&&Row> = rows.iter().filter(|r| is_dcone(r) && num(r, "effective_deflection").is_some()).collect();
+    sel.sort_by(|a, b| num(b, "thickness").unwrap_or(0.0).total_cmp(&num(a, "thickness").unwrap_or(0.0)));
+    for r in sel {
+        let (Some(case_dir), Some(eps)) = (r.get("dir").and_then(Value::as_str), num(r, "effective_deflection")) else {
+            continue;
+        };
+        let Ok(text) = std::fs::read_to_string(out.join(super::sweep::CASES_DIR).join(case_dir).join("lift.csv"))
+        else {
+            continue;
+        };
+        let pts: Vec<(f64, f64)> = text
+            .lines()
+            .skip(1)
+            .filter_map(|l| {
+                let mut f = l.split(',').map(|v| v.trim().parse::<f64>().ok());
+                Some((f.next()??, f.next()?? / eps))
+            })
+            .collect();
+        let label = format!(
+            "R/h = {:.0}, ε = {:.2}",
+            num(r, "radius_over_thickness").unwrap_or(f64::NAN),
+            num(r, "deflection").unwrap_or(f64::NAN)
+        );
+        chart.series.push(Series::new(label, pts, Style::Line));
+    }
+    if chart.series.is_empty() {
+        rep.not_drawn.push("lift_profiles: no converged d-cone has a lift.csv".into());
+        return Ok(());
+    }
+    let theory = crate::analysis::dcone_theory::solve();
+    let curve = (0..=720).map(|k| {
+        let t = -std::f64::consts::PI + std::f64::consts::TAU * k as f64 / 720.0;
+        (t.to_degrees(), theory.lift(t, 1.0))
+    });
+    chart.series.push(Series::new("inextensible d-cone, small ε", curve.collect(), Style::Dashed));
+    save(rep, dir, &chart, "lift_profiles")
 }
 
 /// The d-cone force F_d against R/h per ε: power law against logarithm.

@@ -170,6 +170,10 @@ fn rim_columns(row: &mut Row, r: Option<&Value>) {
         ("lifted_regions", r["lifted_regions"].clone()),
         ("buckled_center", r["buckled_region"]["center"].clone()),
         ("buckled_width", r["buckled_region"]["width"].clone()),
+        ("effective_deflection", r["effective_deflection"].clone()),
+        ("lift_peak", r["lift"]["peak"].clone()),
+        ("lift_peak_inextensible", r["lift"]["peak_inextensible"].clone()),
+        ("lifted_width_inextensible", r["lift"]["width_inextensible"].clone()),
         ("analytic_c_rr_peak", r["analytic_c_rr_peak"].clone()),
         ("peak_ratio_to_analytic", r["peak_ratio_to_analytic"].clone()),
     ];
