@@ -173,3 +173,36 @@ fn a_two_fold_dcone_and_a_buckled_ccone_are_flagged() {
     assert!(json(&big.join("rim.json"))["lifted_regions"].as_u64().unwrap() >= 1);
     assert!(String::from_utf8_lossy(&a.stderr).contains("this c-cone has buckled"));
 }
+
+#[test]
+fn an_axisymmetric_ccone_agrees_across_symmetric_sectors_and_records_its_orientation_spread() {
+    // configs/ccone.toml (h = R/866, 0.67 F_d, 37 iterations): an axisymmetric minimum.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ccone");
+    relax(Path::new(&format!("{}/configs/ccone.toml", env!("CARGO_MANIFEST_DIR"))), &out);
+    let a = thinsheet(&["analyze", out.to_str().unwrap(), "--sectors", "8"]);
+    assert_eq!(a.status.code(), Some(0), "{}", String::from_utf8_lossy(&a.stderr));
+    let rim = json(&out.join("rim.json"));
+    assert_eq!(rim["lifted_regions"], 0, "axisymmetric: {rim}");
+    let v = |k: &str| -> Vec<f64> { rim[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect() };
+    let (ratio, c_rr, c_tt) = (v("sector_ratios"), v("sector_c_rr"), v("sector_c_tt"));
+    assert_eq!(ratio.len(), 8);
+    // Derived: the eight sectors, 45° apart from the one opposite the seam, fall at four
+    // orientations against the hexagonal lattice (0°, 15°, 30°, 45° ≡ 15° modulo its 60°
+    // turns and 30° mirrors), and the relaxed state has the lattice's symmetry to the
+    // relaxation's tolerance (forces 10⁻⁶ F): sectors of one orientation agree to 10⁻⁶.
+    for (i, j) in [(0, 4), (2, 6), (1, 3), (1, 5), (1, 7)] {
+        for (name, x) in [("ratio", &ratio), ("C_rr", &c_rr), ("C_θθ", &c_tt)] {
+            assert!((x[i] - x[j]).abs() <= 1e-6 * x[i].abs(), "sectors {i} and {j}: {name} {} against {}", x[i], x[j]);
+        }
+    }
+    // Regression bounds, not derived (measured 2026-12-17, docs/measurements/sectors/): the
+    // orientations do NOT agree — the per-triangle curvature of the paper's model reads a
+    // 21% larger ratio across a lattice row (30°: 1.371) than near one (15°: 1.129; 0°:
+    // 1.197), on this graded lattice and under refinement too (README "Analysis"); the
+    // eight-sector mean C_rr equals the analytic peak (1.004) where one sector reads 0.894.
+    let spread = ratio.iter().cloned().fold(f64::MIN, f64::max) / ratio.iter().cloned().fold(f64::MAX, f64::min);
+    assert!((1.15..1.30).contains(&spread), "orientation spread of the ratio {spread} (measured 1.215)");
+    let mean = rim["peak_ratio_to_analytic"].as_f64().unwrap();
+    assert!((0.97..1.04).contains(&mean), "eight-sector mean peak / analytic {mean} (measured 1.004)");
+}

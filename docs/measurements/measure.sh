@@ -7,8 +7,20 @@
 #   ccone-forces/F=<force>/summary.json, rim.json                (the c-cone force table)
 #   paper-dcone/summary.json, rim.json, profile.csv, convergence.csv
 #       (configs/dcone-paper.toml, the paper's figure 1 sheet: 13–40 min on 2 cores)
-# Usage: docs/measurements/measure.sh [small|iterations|forces|paper|all] (default small), from the
-# repository root, after `cargo build --release`. THINSHEET=path overrides the binary.
+# The targets below keep summary.json, rim.json, profile.csv, convergence.csv of every run
+# (and scene.toml where the scene is a modified copy):
+#   sectors/{dcone-one-sector,dcone-sectors6,dcone-sectors12,dcone-width0.3,
+#            ccone-one-sector,ccone-sectors8}/  (`analyze --sectors K` / `--sector-width W`
+#       on the relaxed default d-cone and configs/ccone.toml; seconds)
+#   ccone-small/rings{24,36,48,64}/, ccone-small/F3.4e-6-rings24/{gauss-newton,diagonal}/
+#       (configs/ccone-small.toml refined, and the bistable force on 24 rings; seconds)
+#   standoff/{dcone,dcone-thin}/{auto,halved}/   (container.wall = C_p/2^9 and
+#       initial.gap = s/2 against the automatic wall; dcone-thin ~1 min)
+#   symmetry-small/{whole,mirror}/               (configs/dcone.toml, whole sheet and
+#       [lattice] symmetry = "mirror", L-BFGS + Gauss–Newton; seconds)
+# Usage: docs/measurements/measure.sh [small|iterations|forces|paper|sectors|ccone-small|
+# standoff|symmetry-small|all] (default small), from the repository root, after
+# `cargo build --release`. THINSHEET=path overrides the binary.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 bin="${THINSHEET:-${CARGO_TARGET_DIR:-target}/release/thinsheet}"
@@ -18,6 +30,15 @@ tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
 
 # keep DIR: copy a run directory's small JSON outputs here (not state.vtu or figures).
 keep() { mkdir -p "$here/$2"; cp "$1"/summary.json "$here/$2/"; [ -f "$1/rim.json" ] && cp "$1/rim.json" "$here/$2/" || true; }
+# keepall DIR NAME [SCENE]: the same plus profile.csv and convergence.csv, and SCENE as scene.toml.
+keepall() {
+  keep "$1" "$2"
+  for f in profile.csv convergence.csv; do [ -f "$1/$f" ] && cp "$1/$f" "$here/$2/" || true; done
+  [ -n "${3:-}" ] && cp "$3" "$here/$2/scene.toml" || true
+}
+# resolved FIELD OF RUN: a number from summary.json's "resolved" (e.g. wall_cp, gap).
+resolved() { jq -r ".resolved.$1" "$2/summary.json"; }
+gnflags=(--quiet --method lbfgs --preconditioner gauss-newton)
 
 if [ "$what" = small ] || [ "$what" = all ]; then
   for h in 0.03 0.02 0.01; do
@@ -50,4 +71,67 @@ if [ "$what" = paper ] || [ "$what" = all ]; then
   "$bin" run configs/dcone-paper.toml --out "$tmp/paper" --quiet
   keep "$tmp/paper" paper-dcone
   cp "$tmp/paper/profile.csv" "$tmp/paper/convergence.csv" "$here/paper-dcone/"
+fi
+if [ "$what" = sectors ] || [ "$what" = all ]; then
+  # The default d-cone relaxed once, then analyzed again over several sectors and a wider
+  # sector (analyze rewrites rim.json and profile.csv in the run directory: kept after each);
+  # configs/ccone.toml (R/h = 866) over eight sectors.
+  "$bin" run configs/dcone.toml --out "$tmp/sec" --quiet
+  keepall "$tmp/sec" sectors/dcone-one-sector
+  for k in 6 12; do
+    "$bin" analyze "$tmp/sec" --sectors $k; keepall "$tmp/sec" sectors/dcone-sectors$k
+  done
+  "$bin" analyze "$tmp/sec" --sector-width 0.3; keepall "$tmp/sec" sectors/dcone-width0.3
+  "$bin" run configs/ccone.toml --out "$tmp/sec-cc" --quiet
+  keepall "$tmp/sec-cc" sectors/ccone-one-sector
+  "$bin" analyze "$tmp/sec-cc" --sectors 8; keepall "$tmp/sec-cc" sectors/ccone-sectors8
+  # The orientation scan: 72 sectors 5° apart (sector_ratios, sector_c_rr, sector_c_tt).
+  "$bin" analyze "$tmp/sec-cc" --sectors 72; keep "$tmp/sec-cc" sectors/ccone-orientation72
+  # configs/ccone-small.toml without its rim density region (a uniform lattice), refined:
+  # 12 sectors 30° apart alternate between the two orientations, along and across a row.
+  for n in 36 72 108; do
+    d=sectors/ccone-small-uniform-rings$n; mkdir -p "$here/$d"
+    sed -e "s/^rings = 36/rings = $n/" -e '/^\[\[lattice.density\]\]/,/^s = -0.006/d' \
+      configs/ccone-small.toml > "$here/$d/scene.toml"
+    "$bin" run "$here/$d/scene.toml" --out "$tmp/ccu-$n" --quiet
+    "$bin" analyze "$tmp/ccu-$n" --sectors 12; keep "$tmp/ccu-$n" "$d"
+  done
+fi
+if [ "$what" = ccone-small ] || [ "$what" = all ]; then
+  # configs/ccone-small.toml (36 rings) and copies with rings changed; the scene's solver
+  # (L-BFGS + Gauss–Newton). Then F = 3.4e-6 on 24 rings with Gauss–Newton and diagonal L-BFGS.
+  for n in 24 36 48 64; do
+    if [ $n = 36 ]; then scene=configs/ccone-small.toml; else
+      scene="$tmp/ccone-small-$n.toml"; sed "s/^rings = 36/rings = $n/" configs/ccone-small.toml > "$scene"; fi
+    "$bin" run "$scene" --out "$tmp/ccs-$n" --quiet
+    if [ $n = 36 ]; then keepall "$tmp/ccs-$n" ccone-small/rings$n; else keepall "$tmp/ccs-$n" ccone-small/rings$n "$scene"; fi
+  done
+  sed "s/^rings = 36/rings = 24/; s/^force = 2e-6/force = 3.4e-6/" configs/ccone-small.toml > "$tmp/ccs-bi.toml"
+  "$bin" run "$tmp/ccs-bi.toml" --out "$tmp/ccs-bi-gn" --quiet || echo "F = 3.4e-6, Gauss–Newton: exit $?"
+  "$bin" run "$tmp/ccs-bi.toml" --out "$tmp/ccs-bi-dg" --quiet --preconditioner diagonal || echo "F = 3.4e-6, diagonal: exit $?"
+  keepall "$tmp/ccs-bi-gn" ccone-small/F3.4e-6-rings24/gauss-newton "$tmp/ccs-bi.toml"
+  keepall "$tmp/ccs-bi-dg" ccone-small/F3.4e-6-rings24/diagonal "$tmp/ccs-bi.toml"
+fi
+if [ "$what" = standoff ] || [ "$what" = all ]; then
+  # Each scene with the automatic wall, then a copy with the stand-off halved: container.wall =
+  # C_p/2^9 and initial.gap = s/2, C_p and s (= the automatic gap) read from the first run's
+  # summary.json. L-BFGS + Gauss–Newton for all four.
+  for sc in dcone dcone-thin; do
+    "$bin" run configs/$sc.toml --out "$tmp/so-$sc-auto" "${gnflags[@]}"
+    keepall "$tmp/so-$sc-auto" standoff/$sc/auto
+    cp=$(awk -v c="$(resolved wall_cp "$tmp/so-$sc-auto")" 'BEGIN{printf "%.17g", c/512}')
+    gap=$(awk -v g="$(resolved gap "$tmp/so-$sc-auto")" 'BEGIN{printf "%.17g", g/2}')
+    grep -v '^wall = ' configs/$sc.toml | sed "/^\[container\]/a wall = $cp
+/^\[initial\]/a gap = $gap" > "$tmp/so-$sc-half.toml"
+    "$bin" run "$tmp/so-$sc-half.toml" --out "$tmp/so-$sc-half" "${gnflags[@]}"
+    keepall "$tmp/so-$sc-half" standoff/$sc/halved "$tmp/so-$sc-half.toml"
+  done
+fi
+if [ "$what" = symmetry-small ] || [ "$what" = all ]; then
+  # configs/dcone.toml whole and on its mirror half, L-BFGS + Gauss–Newton, each certified.
+  sed '/^kind = "disk"/a symmetry = "mirror"' configs/dcone.toml > "$tmp/dcone-mirror.toml"
+  "$bin" run configs/dcone.toml --out "$tmp/sym-whole" "${gnflags[@]}"
+  "$bin" run "$tmp/dcone-mirror.toml" --out "$tmp/sym-mirror" "${gnflags[@]}"
+  keepall "$tmp/sym-whole" symmetry-small/whole
+  keepall "$tmp/sym-mirror" symmetry-small/mirror "$tmp/dcone-mirror.toml"
 fi
