@@ -29,7 +29,7 @@ const SIGMA0: f64 = 1e-10;
 /// the scaled Hessian, whose O(1) entries are sums of some twenty per-triangle terms.
 pub const MARGINAL: f64 = 1e-13;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Stability {
     Minimum,
@@ -37,7 +37,7 @@ pub enum Stability {
     Marginal,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct Certificate {
     pub stability: Stability,
     /// The lowest eigenvalues of D^{-1/2} H D^{-1/2}, ascending, rotation about the axis

@@ -114,7 +114,7 @@ impl RunOptions {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Status {
     Converged,
@@ -122,7 +122,10 @@ pub enum Status {
     Diverged,
 }
 
-#[derive(Debug, Clone, Serialize)]
+/// summary.json: written by `run` (`write_summary`), read back by `analyze`, `sweep` and its
+/// table (`read_summary`) — one schema both ways. Fields added after the first studies were
+/// committed default when an older file lacks them.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Summary {
     pub thinsheet_version: String,
     pub scene: String,
@@ -167,7 +170,7 @@ pub struct Summary {
     pub config: SceneConfig,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum AnalysisStatus {
     Ok,
@@ -177,7 +180,7 @@ pub enum AnalysisStatus {
 
 /// The analysis of a run's final state: `thinsheet run` fills it in after the relaxation;
 /// its failure does not change the run's exit status (that is the relaxation's).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct AnalysisRecord {
     pub status: AnalysisStatus,
     pub reason: Option<String>,
@@ -217,7 +220,7 @@ pub const MULTIGRID_BYTES_PER_POINT: u64 = 5_600;
 
 /// Peak host memory a run or an evaluation is estimated to need, from the scene file alone,
 /// so that it can be refused before the lattice is built.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MemoryEstimate {
     /// Lattice, model and the minimizer's vectors (`config::BYTES_PER_POINT` per point).
     pub lattice_model_bytes: u64,
@@ -225,8 +228,10 @@ pub struct MemoryEstimate {
     /// factor's own check does before its symbolic analysis; or the multigrid hierarchy
     /// (`MULTIGRID_BYTES_PER_POINT`).
     pub solver_factor_bytes: u64,
-    /// "sparse factor" or "multigrid hierarchy", for messages.
-    pub solver_factor_kind: &'static str,
+    /// "sparse factor" or "multigrid hierarchy", for messages (absent from summaries
+    /// written before the multigrid preconditioner).
+    #[serde(default)]
+    pub solver_factor_kind: std::borrow::Cow<'static, str>,
     /// The stability certificate's factor of the exact Hessian, held beside the solver's.
     pub certificate_factor_bytes: u64,
     pub total_bytes: u64,
@@ -242,7 +247,7 @@ impl MemoryEstimate {
         MemoryEstimate {
             lattice_model_bytes,
             solver_factor_bytes,
-            solver_factor_kind: "sparse factor",
+            solver_factor_kind: "sparse factor".into(),
             certificate_factor_bytes,
             total_bytes: lattice_model_bytes + solver_factor_bytes + certificate_factor_bytes,
         }
@@ -254,7 +259,7 @@ impl MemoryEstimate {
         let mut e = MemoryEstimate::new(cfg, factor, opts.certify);
         if opts.method != Method::Newton && opts.preconditioner == PreconditionerKind::Multigrid {
             e.solver_factor_bytes = cfg.n_points() as u64 * MULTIGRID_BYTES_PER_POINT;
-            e.solver_factor_kind = "multigrid hierarchy";
+            e.solver_factor_kind = "multigrid hierarchy".into();
             e.total_bytes += e.solver_factor_bytes;
         }
         e
@@ -485,7 +490,7 @@ pub fn run(scene: &Scene, scene_name: &str, opts: &RunOptions) -> Result<RunResu
 }
 
 /// Why a run stopped.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case", tag = "kind", content = "detail")]
 pub enum StopReason {
     Converged {
@@ -787,11 +792,20 @@ fn write_final<B: Backend>(
 ) -> Result<(), RunError> {
     if let Some((positions, gradient)) = state {
         write_checkpoint(b, m, hash, book, ck_path)?;
-        let extra = crate::analysis::cell_fields(scene, positions);
+        let extra = crate::io::state::curvature_fields(&scene.lattice, &scene.model, positions);
         write_state(&out.join("state.vtu"), &scene.lattice, &scene.model, positions, Some(gradient), &extra)
             .map_err(|e| RunError(e.to_string()))?;
     }
     write_history(&out.join("convergence.csv"), &book.history).map_err(|e| RunError(e.to_string()))
+}
+
+pub const SUMMARY_FILE: &str = "summary.json";
+
+/// Read DIR/summary.json; the error names the file and what is wrong with it.
+pub fn read_summary(dir: &Path) -> Result<Summary, String> {
+    let p = dir.join(SUMMARY_FILE);
+    let text = std::fs::read_to_string(&p).map_err(|e| format!("{}: cannot be read: {e}", p.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: not a thinsheet summary: {e}", p.display()))
 }
 
 /// Write OUT/summary.json atomically.

@@ -13,7 +13,7 @@ use serde::Serialize;
 pub const FORCE_PER_KAPPA_EPSILON: f64 = 300.0;
 
 /// The derived parameters behind every "auto", written into summaries.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct Resolved {
     pub n_points: usize,
     pub n_triangles: usize,

@@ -3,13 +3,13 @@
 
 mod common;
 use common::*;
-use thinsheet::analysis::curvature::analyze;
 use thinsheet::analysis::rim::{report, RimSettings};
 use thinsheet::backend::cpu_eval::triangle_tensors;
 use thinsheet::minimize::Method;
+use thinsheet::model::curvature::analyze;
 use thinsheet::run::{run, RunOptions, Status};
 
-fn wrapped(shape: &str, radius: f64, rings: usize) -> Vec<thinsheet::analysis::curvature::TriangleCurvature> {
+fn wrapped(shape: &str, radius: f64, rings: usize) -> Vec<thinsheet::model::curvature::TriangleCurvature> {
     let s = scene(&format!(
         "[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 0.5\n[material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.01\n\
          [loading]\nmode = \"none\"\n[initial]\nshape = \"{shape}\"\nradius = {radius}\n"
@@ -130,7 +130,7 @@ fn a_fold_start_relaxes_to_the_one_fold_dcone_on_its_axis() {
 fn graph(
     rings: usize,
     f: impl Fn(f64, f64) -> f64,
-) -> (thinsheet::scene::Scene, Vec<thinsheet::analysis::curvature::TriangleCurvature>) {
+) -> (thinsheet::scene::Scene, Vec<thinsheet::model::curvature::TriangleCurvature>) {
     let s = scene(&format!(
         "[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 0.5\n[material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.01\n\
          [loading]\nmode = \"none\"\n[initial]\nshape = \"flat\"\n"

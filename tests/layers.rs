@@ -31,8 +31,6 @@ const KNOWN: &[(&str, &str)] = &[
     // The density map validates `[[lattice.density]]` against monotonicity; the check belongs
     // in Scene::build (issue 9/14).
     ("src/config.rs", "lattice"),
-    // state.vtu's per-triangle curvature fields (C_rr, C_θθ, principal curvatures).
-    ("src/run.rs", "analysis"),
 ];
 
 fn rank(m: &str) -> Option<u32> {

@@ -2,9 +2,8 @@
 //! the rim values of C_rr and C_θθ and their ratio, the rim width b (FWHM of the C_rr
 //! peak) and depth d, for d-cones and c-cones.
 
-use super::curvature::analyze;
 use crate::backend::cpu_eval::triangle_tensors;
-use crate::config::SceneConfig;
+use crate::model::curvature::analyze;
 use crate::scene::Scene;
 use serde::Serialize;
 use std::f64::consts::{PI, TAU};
@@ -553,18 +552,14 @@ impl std::fmt::Display for AnalyzeError {
 pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<RimReport, AnalyzeError> {
     let quiet = opts.quiet;
     let input = AnalyzeError::Input;
-    let sp = dir.join("summary.json");
-    let text = std::fs::read_to_string(&sp).map_err(|e| input(format!("{}: cannot be read: {e}", sp.display())))?;
-    let js: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| input(format!("{}: not JSON: {e}", sp.display())))?;
-    let cfg: SceneConfig = serde_json::from_value(js["config"].clone())
-        .map_err(|e| input(format!("{}: field `config`: {e}", sp.display())))?;
+    let sp = dir.join(crate::run::SUMMARY_FILE);
+    let summary = crate::run::read_summary(dir).map_err(input)?;
+    let cfg = &summary.config;
     cfg.validate(&sp.display().to_string()).map_err(|e| input(e.to_string()))?;
-    let scene = Scene::build(&cfg).map_err(|e| input(e.in_file(&sp.display().to_string()).to_string()))?;
+    let scene = Scene::build(cfg).map_err(|e| input(e.in_file(&sp.display().to_string()).to_string()))?;
     let x = crate::io::state::read_positions(&dir.join("state.vtu"), scene.resolved.n_points).map_err(input)?;
-    let (mut rep, profile) =
-        report(&scene, &x, opts.settings, js["pushing_force"].as_f64(), js["reaction_force"].as_f64())?;
-    rep.converged = js["converged"].as_bool();
+    let (mut rep, profile) = report(&scene, &x, opts.settings, summary.pushing_force, summary.reaction_force)?;
+    rep.converged = Some(summary.converged);
     if rep.converged == Some(false) && !quiet {
         eprintln!("warning: {} holds a state that is NOT converged; its rim values are provisional", dir.display());
     }
@@ -592,9 +587,9 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<RimReport, Analy
         super::figures::lift_profile(dir, rows, &theory, *eps)?;
     }
     // Figures: the profile (with the analytic c-cone curve), shape views, convergence.
-    let analytic = js["pushing_force"]
-        .as_f64()
-        .and_then(|f| super::ccone_theory::params_for(&cfg, f))
+    let analytic = summary
+        .pushing_force
+        .and_then(|f| super::ccone_theory::params_for(cfg, f))
         .and_then(|p| super::ccone_theory::CconeSolution::new(&p).ok())
         .map(|s| {
             let (lo, hi) = (profile.first().unwrap()[0], profile.last().unwrap()[0]);
@@ -621,7 +616,7 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<RimReport, Analy
         super::figures::normalized_profiles(&dir.join("profiles_normalized"), &runs)?;
     }
     if let Ok(rows) = crate::io::history::read_history(&dir.join("convergence.csv")) {
-        super::figures::convergence(dir, &rows, js["force_scale"].as_f64().unwrap_or(1.0))?;
+        super::figures::convergence(dir, &rows, summary.force_scale)?;
     }
     if !quiet {
         println!(

@@ -28,7 +28,7 @@ pub enum Precision {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Vector(pub usize);
 
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct BackendInfo {
     /// "cpu" or "gpu".
     pub kind: String,

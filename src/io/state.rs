@@ -12,6 +12,20 @@ use std::path::Path;
 /// Extra per-triangle fields (name, components, data).
 pub type CellFields = Vec<(String, usize, Vec<f64>)>;
 
+/// Per-triangle curvature in material polar coordinates about the centre, for state files:
+/// C_rr, C_θθ, C_rθ and the principal curvatures k1 ≥ k2 (`model::curvature`).
+pub fn curvature_fields(lattice: &Lattice, model: &Model, x: &[f64]) -> CellFields {
+    let curv: Vec<[f64; 3]> = triangle_tensors(model, x).into_iter().map(|(_, c)| c).collect();
+    let a = crate::model::curvature::analyze(lattice, &curv);
+    vec![
+        ("C_rr".into(), 1, a.iter().map(|t| t.c_rr).collect()),
+        ("C_tt".into(), 1, a.iter().map(|t| t.c_tt).collect()),
+        ("C_rt".into(), 1, a.iter().map(|t| t.c_rt).collect()),
+        ("k1".into(), 1, a.iter().map(|t| t.k1).collect()),
+        ("k2".into(), 1, a.iter().map(|t| t.k2).collect()),
+    ]
+}
+
 /// Per-triangle energy densities and tensors at positions x.
 pub fn triangle_fields(model: &Model, x: &[f64]) -> CellFields {
     let tens = triangle_tensors(model, x);

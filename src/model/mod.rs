@@ -1,6 +1,7 @@
 //! The model: everything one energy-and-gradient evaluation needs, as flat arrays that the
 //! CPU backend reads directly and the GPU backend uploads once.
 
+pub mod curvature;
 pub mod external;
 pub mod geometry;
 pub mod hessian;

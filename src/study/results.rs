@@ -8,8 +8,8 @@
 use super::spec::Study;
 use super::sweep::{case_path, case_state, CaseState};
 use crate::analysis::rim::{report, RimSettings};
-use crate::config::SceneConfig;
 use crate::io::atomic::write_atomic;
+use crate::run::{read_summary, Summary};
 use crate::scene::Scene;
 use serde_json::{json, Map, Value};
 use std::path::Path;
@@ -65,7 +65,7 @@ pub fn collect(study: &Study, out: &Path) -> Result<(Vec<Row>, Tally), String> {
             row.push((p.name.clone(), toml_to_json(&p.value)));
         }
         row.push(("state".into(), serde_json::to_value(state).unwrap()));
-        let summary = read_json(&dir.join("summary.json"));
+        let summary = read_summary(&dir).ok();
         let rim = read_json(&dir.join("rim.json"));
         let sectors = match (&summary, state) {
             (Some(s), CaseState::Converged | CaseState::Saddle | CaseState::NotConverged) => {
@@ -109,50 +109,84 @@ fn toml_to_json(v: &toml::Value) -> Value {
 }
 
 /// Columns from summary.json (null where the case has none).
-fn summary_columns(row: &mut Row, s: Option<&Value>) {
-    let null = Value::Null;
-    let s = s.unwrap_or(&null);
-    let cfg = &s["config"];
-    let radius = cfg["container"]["radius"].as_f64().unwrap_or(1.0);
-    let h = cfg["material"]["thickness"].as_f64();
-    let young = cfg["material"]["young"].as_f64();
-    let force = s["pushing_force"].as_f64().or(s["reaction_force"].as_f64());
-    let eig = s["certificate"]["lowest_eigenvalues"].get(0).cloned().unwrap_or(Value::Null);
-    let cols: Vec<(&str, Value)> = vec![
-        ("scene_kind", cfg["lattice"]["kind"].clone()),
-        ("loading", cfg["loading"]["mode"].clone()),
-        ("n_points", s["resolved"]["n_points"].clone()),
-        ("spacing_rim", s["resolved"]["spacing_rim"].clone()),
-        ("thickness", json!(h)),
-        ("radius_over_thickness", json!(h.map(|h| radius / h))),
-        ("young", json!(young)),
-        ("poisson", cfg["material"]["poisson"].clone()),
-        ("radius", json!(radius)),
-        ("deflection", s["deflection"].clone()),
-        ("force", json!(force)),
-        ("pushing_force", s["pushing_force"].clone()),
-        ("reaction_force", s["reaction_force"].clone()),
-        ("method", s["method"].clone()),
-        ("converged", s["converged"].clone()),
-        ("stop", s["stop"]["kind"].clone()),
-        ("iterations", s["iterations"].clone()),
-        ("evaluations", s["evaluations"].clone()),
-        ("wall_seconds", s["wall_seconds"].clone()),
-        ("peak_memory_bytes", s["peak_memory_bytes"].clone()),
-        ("energy_total", s["energy_total"].clone()),
-        ("energy_stretching", s["energy"]["stretching"].clone()),
-        ("energy_bending_mean", s["energy"]["bending_mean"].clone()),
-        ("energy_bending_gauss", s["energy"]["bending_gauss"].clone()),
-        ("energy_rim", s["energy"]["rim"].clone()),
-        ("energy_push", s["energy"]["push"].clone()),
-        ("max_force", s["max_force"].clone()),
-        ("rms_force", s["rms_force"].clone()),
-        ("force_scale", s["force_scale"].clone()),
-        ("stability", s["certificate"]["stability"].clone()),
-        ("lowest_eigenvalue", eig),
-        ("escapes", s["escapes"].clone()),
+fn summary_columns(row: &mut Row, s: Option<&Summary>) {
+    let names = [
+        "scene_kind",
+        "loading",
+        "n_points",
+        "spacing_rim",
+        "thickness",
+        "radius_over_thickness",
+        "young",
+        "poisson",
+        "radius",
+        "deflection",
+        "force",
+        "pushing_force",
+        "reaction_force",
+        "method",
+        "converged",
+        "stop",
+        "iterations",
+        "evaluations",
+        "wall_seconds",
+        "peak_memory_bytes",
+        "energy_total",
+        "energy_stretching",
+        "energy_bending_mean",
+        "energy_bending_gauss",
+        "energy_rim",
+        "energy_push",
+        "max_force",
+        "rms_force",
+        "force_scale",
+        "stability",
+        "lowest_eigenvalue",
+        "escapes",
     ];
-    row.extend(cols.into_iter().map(|(k, v)| (k.to_string(), v)));
+    let Some(s) = s else {
+        row.extend(names.iter().map(|k| (k.to_string(), Value::Null)));
+        return;
+    };
+    let (cfg, e) = (&s.config, &s.energy);
+    let radius = cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0);
+    let h = cfg.material.thickness;
+    let cert = s.certificate.as_ref();
+    let values = [
+        json!(cfg.lattice.kind),
+        json!(cfg.loading.mode),
+        json!(s.resolved.n_points),
+        json!(s.resolved.spacing_rim),
+        json!(h),
+        json!(radius / h),
+        json!(cfg.material.young),
+        json!(cfg.material.poisson),
+        json!(radius),
+        json!(s.deflection),
+        json!(s.pushing_force.or(s.reaction_force)),
+        json!(s.pushing_force),
+        json!(s.reaction_force),
+        json!(s.method),
+        json!(s.converged),
+        serde_json::to_value(&s.stop).map(|v| v["kind"].clone()).unwrap_or(Value::Null),
+        json!(s.iterations),
+        json!(s.evaluations),
+        json!(s.wall_seconds),
+        json!(s.peak_memory_bytes),
+        json!(s.energy_total),
+        json!(e.stretching),
+        json!(e.bending_mean),
+        json!(e.bending_gauss),
+        json!(e.rim),
+        json!(e.push),
+        json!(s.max_force),
+        json!(s.rms_force),
+        json!(s.force_scale),
+        json!(cert.map(|c| c.stability)),
+        json!(cert.and_then(|c| c.lowest_eigenvalues.first())),
+        json!(s.escapes),
+    ];
+    row.extend(names.iter().zip(values).map(|(k, v)| (k.to_string(), v)));
 }
 
 /// Columns from rim.json: the paper's sector (5π/6 from the buckled region).
@@ -230,7 +264,7 @@ pub fn mean_spread(v: &[f64]) -> (f64, f64) {
 }
 
 /// The rim values over `k` sectors, from the case's state.vtu (cached in sectors.json).
-fn sector_values(dir: &Path, summary: &Value, k: usize) -> Result<SectorValues, String> {
+fn sector_values(dir: &Path, summary: &Summary, k: usize) -> Result<SectorValues, String> {
     let state = dir.join("state.vtu");
     let cache = dir.join(SECTORS_FILE);
     // A case kept without its state (a committed study keeps only the small files) uses
@@ -246,12 +280,10 @@ fn sector_values(dir: &Path, summary: &Value, k: usize) -> Result<SectorValues, 
     if let Some(v) = fresh(&cache) {
         return Ok(v);
     }
-    let cfg: SceneConfig =
-        serde_json::from_value(summary["config"].clone()).map_err(|e| format!("summary.json config: {e}"))?;
-    let scene = Scene::build(&cfg).map_err(|e| e.to_string())?;
+    let scene = Scene::build(&summary.config).map_err(|e| e.to_string())?;
     let x = crate::io::state::read_positions(&state, scene.resolved.n_points)?;
     let settings = RimSettings { sectors: k, ..Default::default() };
-    let (rep, _) = report(&scene, &x, settings, summary["pushing_force"].as_f64(), summary["reaction_force"].as_f64())?;
+    let (rep, _) = report(&scene, &x, settings, summary.pushing_force, summary.reaction_force)?;
     let v = SectorValues {
         asked: k,
         sectors: rep.sector_ratios.len(),

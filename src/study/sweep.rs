@@ -55,18 +55,21 @@ impl CaseState {
 
 /// The state of the case in `dir`, and why it failed if it did.
 pub fn case_state(dir: &Path) -> (CaseState, Option<String>) {
-    if let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) {
-        let Ok(js) = serde_json::from_str::<serde_json::Value>(&text) else {
-            return (CaseState::Failed, Some(format!("{}: not JSON", dir.join("summary.json").display())));
+    if dir.join(crate::run::SUMMARY_FILE).exists() {
+        let s = match crate::run::read_summary(dir) {
+            Ok(s) => s,
+            Err(e) => return (CaseState::Failed, Some(e)),
         };
-        let state = match js["status"].as_str() {
-            Some("converged") if js["certificate"]["stability"].as_str() == Some("saddle") => CaseState::Saddle,
-            Some("converged") => CaseState::Converged,
-            Some("not-converged") => CaseState::NotConverged,
-            Some("diverged") => CaseState::Diverged,
-            other => return (CaseState::Failed, Some(format!("summary.json: unknown status {other:?}"))),
+        use crate::certificate::Stability;
+        use crate::run::Status;
+        let saddle = s.certificate.as_ref().is_some_and(|c| c.stability == Stability::Saddle);
+        let state = match s.status {
+            Status::Converged if saddle => CaseState::Saddle,
+            Status::Converged => CaseState::Converged,
+            Status::NotConverged => CaseState::NotConverged,
+            Status::Diverged => CaseState::Diverged,
         };
-        return (state, js["stop_reason"].as_str().map(str::to_string));
+        return (state, Some(s.stop_reason));
     }
     match std::fs::read_to_string(dir.join(EXIT_STATUS_FILE)) {
         Ok(code) => {

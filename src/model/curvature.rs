@@ -1,5 +1,6 @@
-//! Per-triangle curvature analysis (§II, end): principal curvatures of C and its radial and
-//! azimuthal components C_rr, C_θθ in material polar coordinates about the centre.
+//! The per-triangle curvature tensor C read as the analysis reads it (§II, end): its
+//! principal curvatures, and its radial and azimuthal components C_rr, C_θθ in material
+//! polar coordinates about the centre (state.vtu's fields and the rim observables).
 
 use crate::lattice::{cone, Lattice};
 
