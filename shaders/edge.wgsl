@@ -45,7 +45,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     if dims.anchored != 0u {
         q = eref[eref_q(e)];
     }
-    edge_val[2u * e] = ((q + real(2.0) * dot3(ref_e, d)) + dot3(d, d)) / (real(2.0) * l0);
+    edge_val[2u * e] = edge_strain(q, ref_e, d, l0);
 
     var theta = real(0.0);
     var g: array<vec3<real>, 4>;
@@ -54,26 +54,14 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     g[2] = g[0];
     g[3] = g[0];
     if ed.w != NONE {
-        // geometry::hinge_angle, operation for operation.
         let ea = ref_vec(e, 1u) + (pt(ed.z) - up);   // x_a − x_p
         let eb = ref_vec(e, 2u) + (pt(ed.w) - up);   // x_b − x_p
-        let n1 = cross3(ev, ea);
-        let n2 = cross3(eb, ev);
-        let le2 = dot3(ev, ev);
-        let le = sqrt(le2);
-        let n1n = dot3(n1, n1);
-        let n2n = dot3(n2, n2);
-        let sin_part = dot3(cross3(n2, n1), ev) / le;
-        let cos_part = dot3(n1, n2);
-        theta = atan2r(sin_part, cos_part);
-        let ua = n1 * (le / n1n);
-        let ub = n2 * (le / n2n);
-        let aa = dot3(ea, ev) / le2;
-        let ab = dot3(eb, ev) / le2;
-        g[0] = -(real(1.0) - aa) * ua - (real(1.0) - ab) * ub;
-        g[1] = -aa * ua - ab * ub;
-        g[2] = ua;
-        g[3] = ub;
+        let h = hinge_angle(ev, ea, eb);
+        theta = h.theta;
+        g[0] = h.gp;
+        g[1] = h.gq;
+        g[2] = h.ga;
+        g[3] = h.gb;
     }
     edge_val[2u * e + 1u] = theta;
     let base = 12u * e;

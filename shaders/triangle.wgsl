@@ -45,32 +45,19 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         let base = 20u * t;
         let d = vec3<real>(edge_val[2u * te0], edge_val[2u * te1], edge_val[2u * te2]);
         let gamma = apply(base + 2u, d);
-        // Material::stretching
-        let nu1 = prm[P_POISSON] - real(1.0);
-        let c = prm[P_STRETCH];
-        let tr = gamma.x + gamma.y;
-        let det = gamma.x * gamma.y - gamma.z * gamma.z;
-        let e_s = c * (tr * tr + real(2.0) * nu1 * det);
-        let des = vec3<real>(c * (real(2.0) * tr + real(2.0) * nu1 * gamma.y),
-                             c * (real(2.0) * tr + real(2.0) * nu1 * gamma.x),
-                             real(-4.0) * c * nu1 * gamma.z);
+        let st = material_stretching(gamma, prm[P_POISSON], prm[P_STRETCH]);
         let a = tri_data[base];
-        let gd = apply_t(base + 2u, des);
-        es = acc(a * e_s);
+        let gd = apply_t(base + 2u, st.de);
+        es = acc(a * st.e);
         let ab = tri_data[base + 1u];
         var gt = vec3<real>(real(0.0));
         if ab > real(0.0) {
             let th = vec3<real>(edge_val[2u * te0 + 1u], edge_val[2u * te1 + 1u], edge_val[2u * te2 + 1u]);
             let cv = apply(base + 11u, th);
-            // Material::bending
-            let kappa = prm[P_KAPPA];
-            let kg = prm[P_KAPPAG];
-            let trc = cv.x + cv.y;
-            let detc = cv.x * cv.y - cv.z * cv.z;
-            em = acc(ab * (real(0.5) * kappa * trc * trc));
-            eg = acc(ab * (kg * detc));
-            let deb = vec3<real>(kappa * trc + kg * cv.y, kappa * trc + kg * cv.x, real(-2.0) * kg * cv.z);
-            gt = apply_t(base + 11u, deb);
+            let bd = material_bending(cv, prm[P_KAPPA], prm[P_KAPPAG]);
+            em = acc(ab * bd.mean);
+            eg = acc(ab * bd.gauss);
+            gt = apply_t(base + 11u, bd.de);
         }
         let o = 6u * t;
         tri_grad[o] = a * gd.x;

@@ -45,38 +45,21 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         let up = vec3<real>(x[i], x[i + 1u], x[i + 2u]);
         let p = ap + up;
         if dims.wall_on != 0u {
-            // Wall::point
             let rho = sqrt(p.x * p.x + p.y * p.y);
             var dr = rho - prm[P_WALL_R];
             if dims.anchored != 0u {
+                // Wall::gap_from_anchor
                 dr = ((anchor[ia + 3u] + real(2.0) * (ap.x * up.x + ap.y * up.y)) + (up.x * up.x + up.y * up.y))
                     / (rho + prm[P_WALL_R]);
             }
-            let s2 = dr * dr + p.z * p.z;
-            let s4 = s2 * s2;
-            let u = prm[P_WALL_CP] / (s4 * s4);
-            let f = real(-4.0) * u / s2;
-            var radial = real(0.0);
-            if rho > real(0.0) {
-                radial = real(2.0) * dr / rho;
-            }
-            rim = acc(u);
-            s = s + vec3<real>(f * radial * p.x, f * radial * p.y, f * real(2.0) * p.z);
+            let w = wall_point(p, rho, dr, prm[P_WALL_CP]);
+            rim = acc(w.e);
+            s = s + w.grad;
         }
         if dims.push_on != 0u && v == dims.push_pt {
-            // Push::point
-            let xi = prm[P_PUSH_XI];
-            let force = prm[P_PUSH_F];
-            let tx = p.x / xi;
-            let ty = p.y / xi;
-            let gx = real(1.0) / (real(1.0) + tx * tx);
-            let gy = real(1.0) / (real(1.0) + ty * ty);
-            let gg = gx * gy;
-            let zc = p.z + prm[P_PUSH_OFF];
-            let dgx = real(-2.0) * p.x / (xi * xi) * gx * gx * gy;
-            let dgy = real(-2.0) * p.y / (xi * xi) * gy * gy * gx;
-            rpart[dims.n_wg_pts] = acc(-zc * gg * force);
-            s = s + vec3<real>(-zc * dgx * force, -zc * dgy * force, -gg * force);
+            let ps = push_point(p, prm[P_PUSH_XI], prm[P_PUSH_F], prm[P_PUSH_OFF]);
+            rpart[dims.n_wg_pts] = acc(ps.e);
+            s = s + ps.grad;
         }
         if v == dims.center {
             rpart[dims.n_wg_pts + 1u] = acc(s.z);

@@ -319,8 +319,12 @@ fn every_shader_variant_compiles() {
 /// `(` that are neither declared functions, types, conversions nor keywords.
 fn builtin_calls(src: &str) -> Vec<String> {
     let text: String = src.lines().map(|l| l.split("//").next().unwrap()).collect::<Vec<_>>().join("\n");
-    let declared: Vec<String> =
-        text.split("fn ").skip(1).map(|s| s.split('(').next().unwrap().trim().to_string()).collect();
+    // Declared functions, and structs (their constructors look like calls).
+    let name_after = |kw: &str, end: char| -> Vec<String> {
+        text.split(kw).skip(1).map(|s| s.split(end).next().unwrap().trim().to_string()).collect()
+    };
+    let mut declared = name_after("fn ", '(');
+    declared.extend(name_after("struct ", '{'));
     let skip = [
         "if", "for", "while", "return", "loop", "switch", "real", "acc", "f32", "f64", "u32", "i32", "bool", "vec2",
         "vec3", "vec4", "array",
@@ -355,7 +359,7 @@ fn builtin_calls(src: &str) -> Vec<String> {
 fn shaders_call_only_exactly_rounded_builtins() {
     for (file, src) in kernels::SHADER_FILES {
         // Every file with the shared snippets a kernel may be assembled with.
-        let mut all = format!("{}\n{}\n", kernels::COMMON, kernels::REDUCE_PARTIALS);
+        let mut all = format!("{}\n{}\n{}\n", kernels::COMMON, kernels::PHYSICS, kernels::REDUCE_PARTIALS);
         all.push_str(src);
         for call in builtin_calls(&all) {
             assert!(

@@ -1,5 +1,5 @@
 //! The WGSL kernels: one source file per kernel in `shaders/`, assembled as
-//! `header + shaders/common.wgsl + shaders/<kernel>.wgsl`, where the header fixes the scalar
+//! `header + shaders/common.wgsl (+ shaders/physics.wgsl) + shaders/<kernel>.wgsl`, where the header fixes the scalar
 //! types (`alias real = f32|f64; alias acc = f32|f64;`). Naga's WGSL needs no `enable`
 //! for f64: the device feature `SHADER_F64` alone admits the type.
 //!
@@ -37,6 +37,10 @@ pub enum Kernel {
 }
 
 pub const COMMON: &str = include_str!("../../../shaders/common.wgsl");
+/// The energy terms of `model/`, one function each (edge strain, hinge angle, stretching,
+/// bending, wall, push); appended to the kernels that evaluate them.
+pub const PHYSICS: &str = include_str!("../../../shaders/physics.wgsl");
+const USES_PHYSICS: [&str; 3] = ["edge.wgsl", "triangle.wgsl", "vertex.wgsl"];
 /// The partials reduction of `reduce4` and `fire_scalars`: it reads their bindings, so it is
 /// appended to those kernels only.
 pub const REDUCE_PARTIALS: &str = include_str!("../../../shaders/reduce_partials.wgsl");
@@ -45,6 +49,7 @@ const USES_PARTIALS: [&str; 2] = ["reduce4.wgsl", "fire_scalars.wgsl"];
 /// (file name, source) of every shader file.
 pub const SHADER_FILES: &[(&str, &str)] = &[
     ("common.wgsl", COMMON),
+    ("physics.wgsl", PHYSICS),
     ("reduce_partials.wgsl", REDUCE_PARTIALS),
     ("edge.wgsl", include_str!("../../../shaders/edge.wgsl")),
     ("triangle.wgsl", include_str!("../../../shaders/triangle.wgsl")),
@@ -170,7 +175,8 @@ pub fn header(real: Precision, acc: Precision) -> String {
 pub fn source(kernel: Kernel, real: Precision, acc: Precision) -> String {
     let (f, _) = kernel.file_and_entry();
     let partials = if USES_PARTIALS.contains(&f) { REDUCE_PARTIALS } else { "" };
-    format!("{}\n{}\n{}\n{}", header(real, acc), COMMON, partials, file(f))
+    let physics = if USES_PHYSICS.contains(&f) { PHYSICS } else { "" };
+    format!("{}\n{}\n{}\n{}\n{}", header(real, acc), COMMON, physics, partials, file(f))
 }
 
 /// The (real, acc) variants an adapter with or without SHADER_F64 can run.
