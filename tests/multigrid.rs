@@ -51,6 +51,14 @@ fn the_coarse_operator_is_pt_a_p() {
     let err = av.iter().zip(&reference).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
     let scale = reference.iter().map(|x| x.abs()).fold(0.0, f64::max);
     assert!(err <= 1e-13 * scale, "block product off by {err:e} (scale {scale:e})");
+    // Back to the lower triangle (the coarsest level's factor reads it): the pattern and
+    // the values come back exactly, and the values-only refill gives the same numbers.
+    let (col_ptr, row_idx, val) = a.to_lower();
+    assert_eq!((&col_ptr, &row_idx), (&p.col_ptr, &p.row_idx));
+    assert_eq!(val, h);
+    let mut refill = vec![1.0; 3];
+    a.lower_values_into(&mut refill);
+    assert_eq!(refill, h);
     let pr = loop_subdivision(11);
     let ac = a.galerkin(&pr);
     let xc = random(3 * pr.n_coarse, 4);

@@ -223,9 +223,36 @@ impl BlockMatrix {
         let mut col_ptr = Vec::with_capacity(3 * self.n + 1);
         col_ptr.push(0);
         let (mut row_idx, mut val) = (Vec::new(), Vec::new());
+        self.visit_lower(|col_end, row, value| {
+            if let Some(r) = row {
+                row_idx.push(r);
+                val.push(value);
+            } else {
+                debug_assert_eq!(col_end, row_idx.len());
+                col_ptr.push(row_idx.len());
+            }
+        });
+        (col_ptr, row_idx, val)
+    }
+
+    /// The values of [`BlockMatrix::to_lower`] alone, into `val` (its pattern is fixed):
+    /// what a refactorization needs without rebuilding the pattern.
+    pub fn lower_values_into(&self, val: &mut Vec<f64>) {
+        val.clear();
+        self.visit_lower(|_, row, value| {
+            if row.is_some() {
+                val.push(value);
+            }
+        });
+    }
+
+    /// The lower triangle column by column: `f(entries so far, Some(row), value)` per
+    /// entry and `f(entries so far, None, 0)` at the end of each column. Column 3v+a holds
+    /// rows 3w+b with w ≥ v (b ≥ a where w = v); block (w, v) is the transpose of (v, w),
+    /// so its entry (b, a) is (v, w)'s entry (a, b).
+    fn visit_lower(&self, mut f: impl FnMut(usize, Option<usize>, f64)) {
+        let mut count = 0;
         for v in 0..self.n {
-            // Column 3v+a holds rows 3w+b with w ≥ v (b ≥ a where w = v); block (w, v) is
-            // the transpose of (v, w), so its entry (b, a) is (v, w)'s entry (a, b).
             for a in 0..3 {
                 for k in self.row_ptr[v]..self.row_ptr[v + 1] {
                     let w = self.cols[k] as usize;
@@ -233,14 +260,13 @@ impl BlockMatrix {
                         continue;
                     }
                     for b in if w == v { a..3 } else { 0..3 } {
-                        row_idx.push(3 * w + b);
-                        val.push(self.blocks[k][3 * a + b]);
+                        f(count, Some(3 * w + b), self.blocks[k][3 * a + b]);
+                        count += 1;
                     }
                 }
-                col_ptr.push(row_idx.len());
+                f(count, None, 0.0);
             }
         }
-        (col_ptr, row_idx, val)
     }
 }
 

@@ -52,6 +52,8 @@ pub struct Multigrid {
     levels: Vec<Level>,
     coarse: Option<SparseFactor>,
     coarse_lower: (Vec<usize>, Vec<usize>),
+    /// The coarsest operator's lower-triangle values, refilled in place at every build.
+    coarse_values: Vec<f64>,
     /// The fine operator's diagonal blocks before the shift.
     fine_diagonal: Vec<Block>,
 }
@@ -101,7 +103,14 @@ impl Multigrid {
             levels.push(Level::new(coarse, r));
         }
         let (col_ptr_c, row_idx_c, _) = levels.last().unwrap().a.to_lower();
-        Ok(Multigrid { params, levels, coarse: None, coarse_lower: (col_ptr_c, row_idx_c), fine_diagonal: Vec::new() })
+        Ok(Multigrid {
+            params,
+            levels,
+            coarse: None,
+            coarse_lower: (col_ptr_c, row_idx_c),
+            coarse_values: Vec::new(),
+            fine_diagonal: Vec::new(),
+        })
     }
 
     /// Load the fine operator: the Hessian's lower triangle on the pattern given to `new`
@@ -138,7 +147,7 @@ impl Multigrid {
             level.lambda_max = LAMBDA_MARGIN * level.largest_eigenvalue();
         }
         let last = self.levels.last().unwrap();
-        let (_, _, val) = last.a.to_lower();
+        last.a.lower_values_into(&mut self.coarse_values);
         if self.coarse.is_none() {
             let (c, r) = &self.coarse_lower;
             match SparseFactor::new(3 * last.a.n, c.clone(), r.clone()) {
@@ -146,12 +155,12 @@ impl Multigrid {
                 Err(_) => return false,
             }
         }
-        let f = self.coarse.as_mut().unwrap();
+        let (f, val) = (self.coarse.as_mut().unwrap(), &self.coarse_values);
         let diag: Vec<f64> = f.diagonal_slots().map(|s| val[s].abs()).collect();
         let mut eps = 1e-14;
         while eps <= 1e-6 {
             let shift: Vec<f64> = diag.iter().map(|d| eps * d + f64::MIN_POSITIVE).collect();
-            if f.factor(&val, &shift) {
+            if f.factor(val, &shift) {
                 return true;
             }
             eps *= 100.0;
