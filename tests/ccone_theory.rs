@@ -69,8 +69,9 @@ fn matching_conditions_hold_at_rim() {
 /// Sample points on both sides of the rim, in units of the decay length ℓ.
 const OFFSETS: [f64; 8] = [-6.0, -2.5, -1.0, -0.3, 0.3, 1.0, 2.5, 6.0];
 
-#[test]
-fn ode_residual_vanishes_analytic_derivatives() {
+/// The largest relative residual of r²φ'''' + 4rφ''' + A1φ over every case and sample
+/// point, `derivs(solution, r, ℓ)` giving (φ''', φ''''); fails where one exceeds `bound`.
+fn worst_residual(derivs: &dyn Fn(&CconeSolution, f64, f64) -> (f64, f64), bound: f64, what: &str) -> f64 {
     let mut worst = 0.0_f64;
     for p in cases() {
         let s = solve(&p);
@@ -80,13 +81,24 @@ fn ode_residual_vanishes_analytic_derivatives() {
             if r < 0.1 * rc {
                 continue; // thick sheet: the boundary layer reaches the apex
             }
+            let (d3, d4) = derivs(&s, r, l);
             let d = s.branch_derivatives(r, s.branch_at(r));
-            let res = r * r * d[4] + 4.0 * r * d[3] + a1 * d[0];
+            let res = r * r * d4 + 4.0 * r * d3 + a1 * d[0];
             let rel = res.abs() / (a1 * envelope(&d, l));
-            assert!(rel < 1e-10, "{p:?} at rc{off:+}l: relative residual {rel:e}");
+            assert!(rel < bound, "{p:?} at rc{off:+}l: {what} relative residual {rel:e}");
             worst = worst.max(rel);
         }
     }
+    worst
+}
+
+#[test]
+fn ode_residual_vanishes_analytic_derivatives() {
+    let analytic = |s: &CconeSolution, r: f64, _: f64| {
+        let d = s.branch_derivatives(r, s.branch_at(r));
+        (d[3], d[4])
+    };
+    let worst = worst_residual(&analytic, 1e-10, "analytic");
     println!("worst relative ODE residual (analytic derivatives): {worst:e}");
 }
 
@@ -108,25 +120,11 @@ fn fd34(f: &dyn Fn(f64) -> f64, r: f64, step: f64) -> (f64, f64) {
 /// Independent of the module's derivative algebra: only φ(r) values of one branch.
 #[test]
 fn ode_residual_vanishes_finite_differences() {
-    let mut worst = 0.0_f64;
-    for p in cases() {
-        let s = solve(&p);
-        let (rc, l, a1) = (s.rim_distance(), s.decay_length(), s.a1());
-        for off in OFFSETS {
-            let r = rc + off * l;
-            if r < 0.1 * rc {
-                continue;
-            }
-            let branch = s.branch_at(r);
-            let phi = |x: f64| s.branch_derivatives(x, branch)[0];
-            let (d3, d4) = fd34(&phi, r, 0.1 * l);
-            let d = s.branch_derivatives(r, branch);
-            let res = r * r * d4 + 4.0 * r * d3 + a1 * d[0];
-            let rel = res.abs() / (a1 * envelope(&d, l));
-            assert!(rel < 1e-6, "{p:?} at rc{off:+}l: FD relative residual {rel:e}");
-            worst = worst.max(rel);
-        }
-    }
+    let differences = |s: &CconeSolution, r: f64, l: f64| {
+        let branch = s.branch_at(r);
+        fd34(&|x: f64| s.branch_derivatives(x, branch)[0], r, 0.1 * l)
+    };
+    let worst = worst_residual(&differences, 1e-6, "FD");
     println!("worst relative ODE residual (finite differences): {worst:e}");
 }
 

@@ -15,18 +15,9 @@ fn scene(text: &str) -> Scene {
 }
 
 fn open(s: &Scene, opts: GpuOptions) -> GpuBackend {
-    match GpuBackend::new(s.model.clone(), &opts) {
-        Ok(b) => {
-            println!(
-                "adapter: {} (precision {}, reductions {})",
-                b.adapter_description(),
-                b.precision().name(),
-                b.accumulation().name()
-            );
-            b
-        }
-        Err(e) => panic!("GPU backend unavailable: {e}"),
-    }
+    let b = GpuBackend::new(s.model.clone(), &opts).unwrap_or_else(|e| panic!("GPU backend unavailable: {e}"));
+    println!("{}", b.describe());
+    b
 }
 
 fn opts(p: Precision) -> GpuOptions {

@@ -19,18 +19,10 @@ fn scene(text: &str) -> Scene {
 }
 
 fn open(s: &Scene, p: Precision) -> GpuBackend {
-    match GpuBackend::new(s.model.clone(), &GpuOptions { precision: p, ..Default::default() }) {
-        Ok(b) => {
-            println!(
-                "adapter: {} (precision {}, reductions {})",
-                b.adapter_description(),
-                b.precision().name(),
-                b.accumulation().name()
-            );
-            b
-        }
-        Err(e) => panic!("GPU backend unavailable: {e}"),
-    }
+    let opts = GpuOptions { precision: p, ..Default::default() };
+    let b = GpuBackend::new(s.model.clone(), &opts).unwrap_or_else(|e| panic!("GPU backend unavailable: {e}"));
+    println!("{}", b.describe());
+    b
 }
 
 fn dcone(rings: usize, h: f64, solver: &str) -> String {

@@ -26,12 +26,9 @@ const ROAD: &[(&str, u32)] = &[
     ("cli", 11),
 ];
 
-/// (file, module it reaches up to): known, with the reason, to be removed one by one.
-const KNOWN: &[(&str, &str)] = &[
-    // The density map validates `[[lattice.density]]` against monotonicity; the check belongs
-    // in Scene::build (issue 9/14).
-    ("src/config.rs", "lattice"),
-];
+/// (file, module it reaches up to): edges allowed for a reason given here. None are left;
+/// a new one needs its reason beside it, or better a move of the code to its rank.
+const KNOWN: &[(&str, &str)] = &[];
 
 fn rank(m: &str) -> Option<u32> {
     ROAD.iter().find(|(n, _)| *n == m).map(|(_, r)| *r)

@@ -55,12 +55,38 @@ impl Progress {
     pub fn at(eval: Eval) -> Progress {
         Progress { eval, ..Default::default() }
     }
+    /// Whether the (max, RMS) force targets `tol` are met; marks the progress converged if
+    /// they are.
+    pub fn meets(&mut self, tol: (f64, f64)) -> bool {
+        self.converged |= self.max_force <= tol.0 && self.rms_force <= tol.1;
+        self.converged
+    }
     /// At a point evaluated as `eval`, with the force norms of its gradient `g`.
     pub fn measured<B: Backend>(b: &mut B, eval: Eval, g: Vector) -> Progress {
         let (max_force, rms_force) = b.point_norms(g);
         Progress { eval, max_force, rms_force, ..Default::default() }
     }
 }
+
+/// `alloc`, `upload` and `download` of a backend that keeps its vectors in host memory
+/// (a field `vecs: Vec<Vec<f64>>`, each vector `len()` reals): the CPU backend and the
+/// symmetric reduction.
+macro_rules! host_vectors {
+    () => {
+        fn alloc(&mut self) -> Vector {
+            let n = self.len();
+            self.vecs.push(vec![0.0; n]);
+            Vector(self.vecs.len() - 1)
+        }
+        fn upload(&mut self, v: Vector, data: &[f64]) {
+            self.vecs[v.0].copy_from_slice(data);
+        }
+        fn download(&mut self, v: Vector) -> Vec<f64> {
+            self.vecs[v.0].clone()
+        }
+    };
+}
+pub(crate) use host_vectors;
 
 #[allow(clippy::len_without_is_empty)] // a vector length, never empty
 pub trait Backend {

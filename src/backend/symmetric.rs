@@ -49,16 +49,7 @@ impl<B: Backend> Backend for SymmetricBackend<B> {
     fn symmetry(&self) -> Option<&Arc<Symmetry>> {
         Some(&self.sym)
     }
-    fn alloc(&mut self) -> Vector {
-        self.vecs.push(vec![0.0; 3 * self.sym.n_reduced()]);
-        Vector(self.vecs.len() - 1)
-    }
-    fn upload(&mut self, v: Vector, data: &[f64]) {
-        self.vecs[v.0].copy_from_slice(data);
-    }
-    fn download(&mut self, v: Vector) -> Vec<f64> {
-        self.vecs[v.0].clone()
-    }
+    super::host_vectors!();
     fn evaluate(&mut self, x: Vector, g: Vector) -> Eval {
         assert_ne!(x, g, "aliasing vector arguments");
         self.sym.expand_into(&self.vecs[x.0], &mut self.scratch);

@@ -2,7 +2,8 @@
 
 pub mod auto;
 pub mod cone;
-pub mod density;
+/// The radial map lives with the `[[lattice.density]]` entries it gives meaning to.
+pub use crate::config::density;
 pub mod hexagon;
 pub mod topology;
 

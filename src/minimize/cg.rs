@@ -63,8 +63,7 @@ impl CgState {
         }
         let mut p = Progress::measured(b, self.last, self.g);
         for _ in 0..n {
-            if p.max_force <= tol.0 && p.rms_force <= tol.1 {
-                p.converged = true;
+            if p.meets(tol) {
                 break;
             }
             let mut slope0 = b.dot(self.g, self.d);
@@ -102,7 +101,7 @@ impl CgState {
             p = Progress::measured(b, acc.eval, self.g);
             p.steps += 1;
         }
-        p.converged |= p.max_force <= tol.0 && p.rms_force <= tol.1;
+        p.meets(tol);
         p
     }
 }
@@ -120,17 +119,8 @@ impl<B: Backend> super::Solver<B> for CgState {
     fn steps(&mut self, b: &mut B, n: usize, tol: (f64, f64)) -> Progress {
         CgState::steps(self, b, n, tol)
     }
-    fn x(&self) -> Vector {
-        self.x
-    }
-    fn g(&self) -> Vector {
-        self.g
-    }
-    fn iterations(&self) -> u64 {
-        self.s.iteration
-    }
-    fn evaluations(&self) -> u64 {
-        self.s.evaluations
+    fn position(&self) -> super::Position {
+        super::Position { x: self.x, g: self.g, iterations: self.s.iteration, evaluations: self.s.evaluations }
     }
     fn save(&self, b: &mut B) -> super::Saved {
         super::Saved {
@@ -138,12 +128,7 @@ impl<B: Backend> super::Solver<B> for CgState {
             scalars: serde_json::json!({"cg": self.s}),
         }
     }
-    fn restore(
-        &mut self,
-        b: &mut B,
-        vector: &dyn Fn(&str) -> Result<Vec<f64>, String>,
-        scalars: &serde_json::Value,
-    ) -> Result<(), String> {
+    fn restore(&mut self, b: &mut B, vector: super::VectorLookup, scalars: &serde_json::Value) -> Result<(), String> {
         self.s = super::scalars_of(scalars, "cg")?;
         b.upload_positions(self.x, &vector("x")?);
         b.upload(self.d, &vector("d")?);

@@ -2,7 +2,7 @@
 //! published defaults, semi-implicit Euler, the half step back on uphill motion, per-point
 //! masses (a diagonal preconditioner) and a cap on each point's displacement per step.
 
-use crate::backend::{Backend, Vector};
+use crate::backend::Backend;
 
 pub use crate::backend::fire_batch::{update_scalars, FireBatch, FireParams, FireScalars, FireState};
 
@@ -67,17 +67,9 @@ impl<B: Backend> super::Solver<B> for FireState {
     fn batch(&self) -> usize {
         200
     }
-    fn x(&self) -> Vector {
-        self.x
-    }
-    fn g(&self) -> Vector {
-        self.g
-    }
-    fn iterations(&self) -> u64 {
-        self.s.iteration
-    }
-    fn evaluations(&self) -> u64 {
-        self.s.iteration + 1
+    /// One evaluation per iteration, and the first.
+    fn position(&self) -> super::Position {
+        super::Position { x: self.x, g: self.g, iterations: self.s.iteration, evaluations: self.s.iteration + 1 }
     }
     fn save(&self, b: &mut B) -> super::Saved {
         super::Saved {
@@ -85,12 +77,7 @@ impl<B: Backend> super::Solver<B> for FireState {
             scalars: serde_json::json!({"fire": self.s, "params": self.params}),
         }
     }
-    fn restore(
-        &mut self,
-        b: &mut B,
-        vector: &dyn Fn(&str) -> Result<Vec<f64>, String>,
-        scalars: &serde_json::Value,
-    ) -> Result<(), String> {
+    fn restore(&mut self, b: &mut B, vector: super::VectorLookup, scalars: &serde_json::Value) -> Result<(), String> {
         self.s = super::scalars_of(scalars, "fire")?;
         self.params = super::scalars_of(scalars, "params")?;
         b.upload_positions(self.x, &vector("x")?);

@@ -70,21 +70,24 @@ pub trait Solver<B: Backend> {
     fn batch(&self) -> usize {
         20
     }
-    /// The vectors holding the current positions and the gradient there.
-    fn x(&self) -> Vector;
-    fn g(&self) -> Vector;
-    fn iterations(&self) -> u64;
-    /// Energy-and-gradient evaluations so far.
-    fn evaluations(&self) -> u64;
+    /// Where it stands: the vectors of its positions and gradient, and its counters.
+    fn position(&self) -> Position;
+    fn x(&self) -> Vector {
+        self.position().x
+    }
+    fn g(&self) -> Vector {
+        self.position().g
+    }
+    fn iterations(&self) -> u64 {
+        self.position().iterations
+    }
+    fn evaluations(&self) -> u64 {
+        self.position().evaluations
+    }
     fn save(&self, b: &mut B) -> Saved;
     /// Continue from a checkpoint's content (`vector` looks a stored vector up by name), so
     /// that the run proceeds bit for bit as if uninterrupted.
-    fn restore(
-        &mut self,
-        b: &mut B,
-        vector: &dyn Fn(&str) -> Result<Vec<f64>, String>,
-        scalars: &serde_json::Value,
-    ) -> Result<(), String>;
+    fn restore(&mut self, b: &mut B, vector: VectorLookup, scalars: &serde_json::Value) -> Result<(), String>;
     /// Cost of its sparse factorizations, if it has any.
     fn factor_stats(&self) -> Option<FactorStats> {
         None
@@ -94,6 +97,37 @@ pub trait Solver<B: Backend> {
         None
     }
 }
+
+/// A solver's current state as the executor reads it ([`Solver::position`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Position {
+    /// The vectors holding the current positions and the gradient there.
+    pub x: Vector,
+    pub g: Vector,
+    pub iterations: u64,
+    /// Energy-and-gradient evaluations so far.
+    pub evaluations: u64,
+}
+
+/// The progress at `x`: evaluated into `g` (and counted in `evaluations`) unless `last`
+/// already holds that evaluation (`fresh`), as a batch of steps begins.
+pub(crate) fn progress_at<B: Backend>(
+    b: &mut B,
+    (x, g): (Vector, Vector),
+    fresh: &mut bool,
+    last: &mut crate::backend::Eval,
+    evaluations: &mut u64,
+) -> Progress {
+    if !*fresh {
+        *last = b.evaluate(x, g);
+        *evaluations += 1;
+        *fresh = true;
+    }
+    Progress::measured(b, *last, g)
+}
+
+/// How `Solver::restore` looks up a stored vector by name.
+pub type VectorLookup<'a> = &'a dyn Fn(&str) -> Result<Vec<f64>, String>;
 
 /// Everything a solver is built from.
 pub struct Setup {

@@ -174,15 +174,9 @@ impl<B: Backend> super::Solver<B> for NewtonState {
 
     fn steps(&mut self, b: &mut B, n: usize, tol: (f64, f64)) -> Progress {
         let ls = LineSearch { c: 0.9, max_evals: 30 };
-        if !self.fresh {
-            self.last = b.evaluate(self.x, self.g);
-            self.s.evaluations += 1;
-            self.fresh = true;
-        }
-        let mut p = Progress::measured(b, self.last, self.g);
+        let mut p = super::progress_at(b, (self.x, self.g), &mut self.fresh, &mut self.last, &mut self.s.evaluations);
         for _ in 0..n {
-            if p.max_force <= tol.0 && p.rms_force <= tol.1 {
-                p.converged = true;
+            if p.meets(tol) {
                 break;
             }
             let t = Instant::now();
@@ -266,7 +260,7 @@ impl<B: Backend> super::Solver<B> for NewtonState {
             p = Progress::measured(b, acc.eval, self.g);
             p.steps += 1;
         }
-        p.converged |= p.max_force <= tol.0 && p.rms_force <= tol.1;
+        p.meets(tol);
         p
     }
 
@@ -274,27 +268,13 @@ impl<B: Backend> super::Solver<B> for NewtonState {
     fn batch(&self) -> usize {
         1
     }
-    fn x(&self) -> Vector {
-        self.x
-    }
-    fn g(&self) -> Vector {
-        self.g
-    }
-    fn iterations(&self) -> u64 {
-        self.s.iteration
-    }
-    fn evaluations(&self) -> u64 {
-        self.s.evaluations
+    fn position(&self) -> super::Position {
+        super::Position { x: self.x, g: self.g, iterations: self.s.iteration, evaluations: self.s.evaluations }
     }
     fn save(&self, b: &mut B) -> Saved {
         Saved { vectors: vec![("x".into(), b.download(self.x))], scalars: serde_json::json!({ "newton": self.s }) }
     }
-    fn restore(
-        &mut self,
-        b: &mut B,
-        vector: &dyn Fn(&str) -> Result<Vec<f64>, String>,
-        scalars: &serde_json::Value,
-    ) -> Result<(), String> {
+    fn restore(&mut self, b: &mut B, vector: super::VectorLookup, scalars: &serde_json::Value) -> Result<(), String> {
         self.s = super::scalars_of(scalars, "newton")?;
         b.upload_positions(self.x, &vector("x")?);
         self.last = b.evaluate(self.x, self.g);

@@ -48,6 +48,16 @@ pub fn paper_sg_inverse(xb: f64, yb: f64, xc: f64) -> Matrix3<f64> {
     s * g.try_inverse().unwrap()
 }
 
+/// Distance d of the opposite point D_k from the line of the triangle's local edge k (the
+/// edge from v_{k+1} to v_{k+2}): the lever arm of its hinge, z_D ≈ d θ (appendix A).
+fn opposite_distance(patch: &[[f64; 2]; 6], k: usize) -> f64 {
+    let p = patch[(k + 1) % 3];
+    let q = patch[(k + 2) % 3];
+    let d = patch[3 + k];
+    let e = [q[0] - p[0], q[1] - p[1]];
+    ((d[0] - p[0]) * e[1] - (d[1] - p[1]) * e[0]).abs() / (e[0] * e[0] + e[1] * e[1]).sqrt()
+}
+
 /// K_t from the six patch points (triangle v0..v2, then the opposite points D0..D2 across
 /// local edges 0..2, unwrapped rest coordinates); None for a degenerate patch (six points on
 /// one conic, or non-finite coordinates).
@@ -66,11 +76,7 @@ pub fn curvature_operator(patch: &[[f64; 2]; 6]) -> Option<Op> {
     let minv = m.try_inverse()?;
     let mut out = [0.0; 9];
     for k in 0..3 {
-        let p = patch[(k + 1) % 3];
-        let q = patch[(k + 2) % 3];
-        let d = patch[3 + k];
-        let e = [q[0] - p[0], q[1] - p[1]];
-        let dist = ((d[0] - p[0]) * e[1] - (d[1] - p[1]) * e[0]).abs() / (e[0] * e[0] + e[1] * e[1]).sqrt();
+        let dist = opposite_distance(patch, k);
         // z_D = d θ (physical units); a₄ etc. scale as 1/size².
         let s2 = size * size;
         out[k] = 2.0 * minv[(3, 3 + k)] * dist / s2; // C_xx
@@ -141,12 +147,7 @@ mod tests {
         let zr = |p: [f64; 2]| z(p) - coef[0] - coef[1] * p[0] - coef[2] * p[1];
         let mut theta = [0.0; 3];
         for k in 0..3 {
-            let p = patch[(k + 1) % 3];
-            let q = patch[(k + 2) % 3];
-            let d = patch[3 + k];
-            let e = [q[0] - p[0], q[1] - p[1]];
-            let dist = ((d[0] - p[0]) * e[1] - (d[1] - p[1]) * e[0]).abs() / (e[0] * e[0] + e[1] * e[1]).sqrt();
-            theta[k] = zr(d) / dist;
+            theta[k] = zr(patch[3 + k]) / opposite_distance(patch, k);
         }
         let cv = apply(&op, theta);
         assert!((cv[0] - a).abs() < 1e-12 && (cv[1] - c).abs() < 1e-12 && (cv[2] - b).abs() < 1e-12, "{cv:?}");

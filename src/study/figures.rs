@@ -123,40 +123,34 @@ pub fn draw(out: &Path) -> Result<FiguresReport, String> {
             })
             .collect()
     };
-    figure(
-        &mut rep,
-        &dir,
-        "fig4_ratio_vs_force",
-        "Rim |C_rr/C_θθ| against (R/h)^5/2 F/(YR²) (paper fig. 4)",
-        ("(R/h)^5/2 F/(YR²)", "|C_rr/C_θθ| at the rim"),
-        by_kind(&|r| force_scaled(r, 2.5, 2), &|r| num(r, "ratio"), "sector_ratio_std"),
-        &|_| Some(1.0),
-        None,
-    )?;
-    figure(
-        &mut rep,
-        &dir,
-        "fig6_depth_vs_force",
-        "Rim depth d against (R/h)^3/2 F/(YR) (paper fig. 6)",
-        ("(R/h)^3/2 F/(YR)", "d / R"),
-        by_kind(&|r| force_scaled(r, 1.5, 1), &|r| Some(num(r, "depth_d")? / num(r, "radius")?), ""),
-        &|_| Some(1.0),
-        None,
-    )?;
-    figure(
-        &mut rep,
-        &dir,
-        "fig7_width_vs_sqrt_hr",
-        "Rim width b (FWHM of C_rr) against √(hR) (paper fig. 7)",
-        ("√(hR) / R", "b / R"),
-        by_kind(
-            &|r| Some((num(r, "thickness")? * num(r, "radius")?).sqrt() / num(r, "radius")?),
-            &|r| Some(num(r, "width_b")? / num(r, "radius")?),
-            "",
+    // Figs. 4, 6, 7: one series per kind, the paper's slope 1 for each.
+    let collapses = [
+        (
+            "fig4_ratio_vs_force",
+            "Rim |C_rr/C_θθ| against (R/h)^5/2 F/(YR²) (paper fig. 4)",
+            ("(R/h)^5/2 F/(YR²)", "|C_rr/C_θθ| at the rim"),
+            by_kind(&|r| force_scaled(r, 2.5, 2), &|r| num(r, "ratio"), "sector_ratio_std"),
         ),
-        &|_| Some(1.0),
-        None,
-    )?;
+        (
+            "fig6_depth_vs_force",
+            "Rim depth d against (R/h)^3/2 F/(YR) (paper fig. 6)",
+            ("(R/h)^3/2 F/(YR)", "d / R"),
+            by_kind(&|r| force_scaled(r, 1.5, 1), &|r| Some(num(r, "depth_d")? / num(r, "radius")?), ""),
+        ),
+        (
+            "fig7_width_vs_sqrt_hr",
+            "Rim width b (FWHM of C_rr) against √(hR) (paper fig. 7)",
+            ("√(hR) / R", "b / R"),
+            by_kind(
+                &|r| Some((num(r, "thickness")? * num(r, "radius")?).sqrt() / num(r, "radius")?),
+                &|r| Some(num(r, "width_b")? / num(r, "radius")?),
+                "",
+            ),
+        ),
+    ];
+    for (stem, title, labels, sets) in collapses {
+        figure(&mut rep, &dir, stem, title, labels, sets, &|_| Some(1.0), None)?;
+    }
     profiles(&mut rep, out, &dir, &rows)?;
     force_laws(&mut rep, &dir, &rows)?;
     lifted_width(&mut rep, out, &dir, &rows)?;

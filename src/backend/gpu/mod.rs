@@ -375,6 +375,15 @@ impl GpuBackend {
     pub fn adapter_description(&self) -> String {
         self.adapter.describe()
     }
+    /// The adapter with the evaluation's precision and the reductions' accumulator type.
+    pub fn describe(&self) -> String {
+        format!(
+            "adapter: {} (precision {}, reductions {})",
+            self.adapter.describe(),
+            self.precision().name(),
+            self.accumulation().name()
+        )
+    }
     pub fn adapter_report(&self) -> &AdapterReport {
         &self.adapter
     }

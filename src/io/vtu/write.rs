@@ -26,8 +26,9 @@ pub fn write_vtu(
     point_data: &[Field],
     cell_data: &[Field],
 ) -> Result<(), VtuError> {
-    validate(path, points, triangles, point_data, cell_data)?;
-    let xml = render(points, triangles, point_data, cell_data);
+    let grid = Grid { points, triangles, point_data, cell_data };
+    validate(path, grid)?;
+    let xml = render(grid);
     crate::io::atomic::write_atomic(path, xml.as_bytes()).map_err(|source| VtuError::Io {
         path: path.to_path_buf(),
         action: "cannot be written".to_string(),
@@ -35,13 +36,17 @@ pub fn write_vtu(
     })
 }
 
-fn validate(
-    path: &Path,
-    points: &[[f64; 3]],
-    triangles: &[[u32; 3]],
-    point_data: &[Field],
-    cell_data: &[Field],
-) -> Result<(), VtuError> {
+/// The parts of one UnstructuredGrid piece.
+#[derive(Clone, Copy)]
+struct Grid<'a> {
+    points: &'a [[f64; 3]],
+    triangles: &'a [[u32; 3]],
+    point_data: &'a [Field<'a>],
+    cell_data: &'a [Field<'a>],
+}
+
+fn validate(path: &Path, grid: Grid) -> Result<(), VtuError> {
+    let Grid { points, triangles, point_data, cell_data } = grid;
     let invalid = |message: String| VtuError::InvalidInput { path: path.to_path_buf(), message };
     for (index, p) in points.iter().enumerate() {
         if let Some(component) = p.iter().position(|v| !v.is_finite()) {
@@ -180,7 +185,8 @@ fn push_int_array(out: &mut String, ty: &str, name: &str, values: impl Iterator<
     out.push_str("        </DataArray>\n");
 }
 
-fn render(points: &[[f64; 3]], triangles: &[[u32; 3]], point_data: &[Field], cell_data: &[Field]) -> String {
+fn render(grid: Grid) -> String {
+    let Grid { points, triangles, point_data, cell_data } = grid;
     let mut out = String::with_capacity(64 * (points.len() + triangles.len()) + 1024);
     out.push_str("<?xml version=\"1.0\"?>\n");
     out.push_str(

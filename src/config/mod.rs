@@ -6,12 +6,14 @@
 //! exit status 2. Lengths are in units of the container radius R unless a table says
 //! otherwise; energies in units of Y·R³ when `young = 1`.
 
+pub mod density;
+
 use serde::{Deserialize, Deserializer, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// The embedded default scene (`configs/dcone.toml`), used by `thinsheet run` without a CONFIG.
-pub const DEFAULT_SCENE: &str = include_str!("../configs/dcone.toml");
+pub const DEFAULT_SCENE: &str = include_str!("../../configs/dcone.toml");
 pub const DEFAULT_SCENE_NAME: &str = "configs/dcone.toml (embedded default)";
 
 /// Minimizers a scene or `run --method` can name (src/minimize/ has one file each).
@@ -605,7 +607,7 @@ impl SceneConfig {
 
     /// Every rule that does not need the built lattice. Density-map folding and the rim
     /// position are checked here too, since they only need the radial map; the mapped
-    /// lattice itself is checked by [`crate::lattice::Lattice::build`].
+    /// lattice itself is checked by `Lattice::build` (the lattice module).
     pub fn validate(&self, file: &str) -> Result<(), ConfigError> {
         let r = Rules { file };
         self.validate_lattice(&r)?;
@@ -743,10 +745,10 @@ impl SceneConfig {
                 ));
             }
         }
-        let map = crate::lattice::density::RadialMap::new(&l.density);
+        let map = density::RadialMap::new(&l.density);
         match map.uniform_radius_for(l.side) {
             Ok(_) => {}
-            Err(crate::lattice::density::MapError::Fold(fold)) => {
+            Err(density::MapError::Fold(fold)) => {
                 return Err(r.err(
                     &format!("lattice.density[{}]", fold.region),
                     format!(
@@ -755,7 +757,7 @@ impl SceneConfig {
                     ),
                 ))
             }
-            Err(crate::lattice::density::MapError::Unresolved { steps }) => {
+            Err(density::MapError::Unresolved { steps }) => {
                 return Err(r.err(
                     "lattice.density",
                     format!(

@@ -2,7 +2,7 @@
 //! r̃(r) = r + Σ_i g_i(r; r_i, w_i, s_i), g_i = (s_i/w_i)[atan((r−r_i)/w_i) − atan(−r_i/w_i)],
 //! ∂g_i/∂r = s_i/((r−r_i)² + w_i²). The local point density becomes ρ_init/(r̃′ · r̃/r).
 
-use crate::config::DensityRegion;
+use super::DensityRegion;
 
 #[derive(Debug, Clone, Default)]
 pub struct RadialMap {
