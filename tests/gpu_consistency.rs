@@ -4,7 +4,7 @@
 //! prints the adapter it ran on.
 
 use thinsheet::backend::cpu::CpuBackend;
-use thinsheet::backend::gpu::{self, kernels, GpuBackend, GpuError, GpuOptions, Precision, PrecisionExt};
+use thinsheet::backend::gpu::{self, kernels, GpuBackend, GpuError, GpuOptions, Precision};
 use thinsheet::backend::{Backend, Eval};
 use thinsheet::config::SceneConfig;
 use thinsheet::scene::Scene;

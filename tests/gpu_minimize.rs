@@ -4,7 +4,7 @@
 //! host-side Gauss–Newton factor) reaching the CPU minimum. A test that finds no adapter fails with the how-to message.
 
 use thinsheet::backend::cpu::CpuBackend;
-use thinsheet::backend::gpu::{GpuBackend, GpuOptions, Precision, PrecisionExt};
+use thinsheet::backend::gpu::{GpuBackend, GpuOptions, Precision};
 use thinsheet::backend::{Backend, Vector};
 use thinsheet::config::SceneConfig;
 use thinsheet::minimize::fire::{reference_steps, FireBatch, FireParams, FireState};

@@ -147,7 +147,7 @@ mod tests {
         let zr = |p: [f64; 2]| z(p) - coef[0] - coef[1] * p[0] - coef[2] * p[1];
         let mut theta = [0.0; 3];
         for k in 0..3 {
-            theta[k] = zr(patch[3 + k]) / opposite_distance(patch, k);
+            theta[k] = zr(patch[3 + k]) / opposite_distance(&patch, k);
         }
         let cv = apply(&op, theta);
         assert!((cv[0] - a).abs() < 1e-12 && (cv[1] - c).abs() < 1e-12 && (cv[2] - b).abs() < 1e-12, "{cv:?}");
