@@ -96,35 +96,39 @@ pub struct RimReport {
 /// lattice noise: an axisymmetric sheet has no lifted region. Returns (centre, width) of
 /// every region, widest first.
 pub fn lifted_regions(x: &[f64], rim: f64, max_bins: usize, roughness: f64) -> Vec<Buckle> {
-    let Some(ring) = RingContact::new(x, rim, max_bins, roughness) else {
-        return Vec::new();
-    };
-    let bins = ring.near.len();
-    let lifted: Vec<bool> = ring.near.iter().map(|&(d, _)| d > ring.limit).collect();
-    let Some(start) = lifted.iter().position(|&l| !l) else {
-        return Vec::new(); // lifted everywhere: not touching the ring at all
-    };
-    // Circular runs, starting just after a bin in contact.
-    let w = TAU / bins as f64;
-    let mut runs = Vec::new();
-    let (mut run, mut run_start) = (0, 0);
-    for i in 1..=bins {
-        let k = (start + i) % bins;
-        if lifted[k] {
-            if run == 0 {
-                run_start = k;
+    RingContact::new(x, rim, max_bins, roughness).map(|r| r.lifted_regions()).unwrap_or_default()
+}
+
+impl RingContact {
+    /// [`lifted_regions`] of these bins.
+    fn lifted_regions(&self) -> Vec<Buckle> {
+        let bins = self.near.len();
+        let lifted: Vec<bool> = self.near.iter().map(|&(d, _)| d > self.limit).collect();
+        let Some(start) = lifted.iter().position(|&l| !l) else {
+            return Vec::new(); // lifted everywhere: not touching the ring at all
+        };
+        // Circular runs, starting just after a bin in contact.
+        let w = TAU / bins as f64;
+        let mut runs = Vec::new();
+        let (mut run, mut run_start) = (0, 0);
+        for i in 1..=bins {
+            let k = (start + i) % bins;
+            if lifted[k] {
+                if run == 0 {
+                    run_start = k;
+                }
+                run += 1;
+            } else if run > 0 {
+                if run >= 2 && (run as f64) * w >= 0.1 {
+                    let center = ((run_start as f64 + run as f64 / 2.0) * w).rem_euclid(TAU);
+                    runs.push(Buckle { center, width: run as f64 * w });
+                }
+                run = 0;
             }
-            run += 1;
-        } else if run > 0 {
-            if run >= 2 && (run as f64) * w >= 0.1 {
-                let center = ((run_start as f64 + run as f64 / 2.0) * w).rem_euclid(TAU);
-                runs.push(Buckle { center, width: run as f64 * w });
-            }
-            run = 0;
         }
+        runs.sort_by(|a, b| b.width.total_cmp(&a.width));
+        runs
     }
-    runs.sort_by(|a, b| b.width.total_cmp(&a.width));
-    runs
 }
 
 /// The ring's azimuthal bins (closest approach and its height, [`ring_bins`]) and the
@@ -186,12 +190,7 @@ fn ring_bins(x: &[f64], rim: f64, max_bins: usize) -> Vec<(f64, f64)> {
 /// mean distance from the ring line (the stand-off the r⁻⁸ wall leaves, about one radial
 /// spacing with the automatic wall constant). None when nothing touches the ring.
 pub fn contact_line(x: &[f64], rim: f64, max_bins: usize, roughness: f64) -> Option<(f64, f64)> {
-    let touching = RingContact::new(x, rim, max_bins, roughness)?.touching();
-    if touching.is_empty() {
-        return None;
-    }
-    let n = touching.len() as f64;
-    Some((touching.iter().map(|b| b.1).sum::<f64>() / n, touching.iter().map(|b| b.0).sum::<f64>() / n))
+    RingContact::new(x, rim, max_bins, roughness)?.contact_line()
 }
 
 /// How a d-cone's region off the ring compares with the inextensible d-cone's (issue 12:
@@ -221,24 +220,36 @@ pub fn lift_profile(
     roughness: f64,
     center: f64,
 ) -> Option<(Vec<(f64, f64)>, f64)> {
-    let ring = RingContact::new(x, rim, max_bins, roughness)?;
-    let touching = ring.touching();
-    if touching.is_empty() {
-        return None;
+    RingContact::new(x, rim, max_bins, roughness)?.lift_profile(rim, center)
+}
+
+impl RingContact {
+    /// [`contact_line`] of these bins.
+    fn contact_line(&self) -> Option<(f64, f64)> {
+        let touching = self.touching();
+        if touching.is_empty() {
+            return None;
+        }
+        let n = touching.len() as f64;
+        Some((touching.iter().map(|b| b.1).sum::<f64>() / n, touching.iter().map(|b| b.0).sum::<f64>() / n))
     }
-    let standoff = touching.iter().map(|b| b.0).sum::<f64>() / touching.len() as f64;
-    let w = TAU / ring.near.len() as f64;
-    let mut rows: Vec<(f64, f64)> = (ring.near.iter().enumerate())
-        .filter(|(_, b)| b.0.is_finite())
-        .map(|(k, b)| (angle_diff((k as f64 + 0.5) * w, center), (b.0 - standoff) / rim))
-        .collect();
-    rows.sort_by(|a, b| a.0.total_cmp(&b.0));
-    Some((rows, (ring.limit - standoff) / rim))
+
+    /// [`lift_profile`] of these bins.
+    fn lift_profile(&self, rim: f64, center: f64) -> Option<(Vec<(f64, f64)>, f64)> {
+        let (_, standoff) = self.contact_line()?;
+        let w = TAU / self.near.len() as f64;
+        let mut rows: Vec<(f64, f64)> = (self.near.iter().enumerate())
+            .filter(|(_, b)| b.0.is_finite())
+            .map(|(k, b)| (angle_diff((k as f64 + 0.5) * w, center), (b.0 - standoff) / rim))
+            .collect();
+        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Some((rows, (self.limit - standoff) / rim))
+    }
 }
 
 /// The comparison of [`LiftOff`] for a buckled d-cone riding at effective deflection `eps`.
-fn lift_off(x: &[f64], rim: f64, max_bins: usize, roughness: f64, buckle: &Buckle, eps: f64) -> Option<LiftOff> {
-    let (rows, threshold) = lift_profile(x, rim, max_bins, roughness, buckle.center)?;
+fn lift_off(ring: &RingContact, rim: f64, buckle: &Buckle, eps: f64) -> Option<LiftOff> {
+    let (rows, threshold) = ring.lift_profile(rim, buckle.center)?;
     let theory = super::dcone_theory::solve();
     Some(LiftOff {
         peak: rows.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max),
@@ -318,8 +329,10 @@ pub fn report(
     let curv: Vec<[f64; 3]> = triangle_tensors(&scene.model, x).into_iter().map(|(_, c)| c).collect();
     let tri = analyze(&scene.lattice, &curv);
     let roughness = ring_roughness(scene);
-    let lifted = lifted_regions(x, rim, settings.bins, roughness);
-    let contact = contact_line(x, rim, settings.bins, roughness);
+    // One binning of the ring serves the lifted regions, the contact line and the lift-off.
+    let ring = RingContact::new(x, rim, settings.bins, roughness);
+    let lifted = ring.as_ref().map(|r| r.lifted_regions()).unwrap_or_default();
+    let contact = ring.as_ref().and_then(|r| r.contact_line());
     // A c-cone's profile is taken anywhere (it is axisymmetric) — unless it has buckled.
     let buckle = if scene.lattice.half_angle.is_some() { None } else { lifted.first().cloned() };
     // Material angle of the sector centre lines: the buckle's azimuth + separation (d-cones
@@ -407,7 +420,7 @@ pub fn report(
     };
     let c = scene.model.center;
     let effective = contact.map(|(z, _)| (x[3 * c + 2] - z) / rim);
-    let lift = buckle.as_ref().zip(effective).and_then(|(b, eps)| lift_off(x, rim, settings.bins, roughness, b, eps));
+    let lift = (ring.as_ref().zip(buckle.as_ref()).zip(effective)).and_then(|((r, b), eps)| lift_off(r, rim, b, eps));
     let analytic = pushing
         .and_then(|f| super::ccone_theory::params_for(cfg, f))
         .and_then(|p| super::ccone_theory::CconeSolution::new(&p).ok())
