@@ -6,7 +6,7 @@
 
 use super::observe::{Observables, NAMES};
 use super::{build, save, with_solver};
-use crate::config::{Method, PreconditionerKind, SceneConfig};
+use crate::config::SceneConfig;
 use crate::run::{run, RunOptions};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -58,8 +58,8 @@ impl ResolutionReport {
     }
 }
 
-/// Relax `cfg` at each ring-count factor (L-BFGS + Gauss–Newton to the scene's tolerance,
-/// at most `max_seconds` each).
+/// Relax `cfg` at each ring-count factor with the scene's solver (`[solver] method`, "auto"
+/// where it names none) to the scene's tolerance, at most `max_seconds` each.
 pub fn check(
     cfg: &SceneConfig,
     name: &str,
@@ -83,8 +83,9 @@ pub fn check(
         }
         c.validate(name).map_err(|e| e.to_string())?;
         let scene = build(&c, name)?;
-        let mut o = RunOptions::new(PathBuf::new());
-        (o.method, o.preconditioner, o.write, o.quiet) = (Method::Lbfgs, PreconditionerKind::GaussNewton, false, true);
+        // The scene's own solver ("auto" where it names none: the factor where it fits).
+        let mut o = RunOptions::for_scene(PathBuf::new(), &c.solver);
+        (o.write, o.quiet) = (false, true);
         let r = run(&scene, name, &o).map_err(|e| format!("{name} at {} rings: {e}", scene.config.lattice.rings))?;
         let s = &r.summary;
         let obs = Observables::of(&scene, &r.positions, s.energy_total);
