@@ -7,7 +7,7 @@
 //! from the reference: each f32 configuration restarted at the f64 reference state, where
 //! what it keeps of the answer is what f32 can represent ("held" columns).
 
-use super::{cell, reference, save, trajectory, FrontierOptions, Reference, RunRecord};
+use super::{cell, csv_row, reference, save, trajectory, FrontierOptions, Reference, RunRecord};
 use crate::analysis::plots::{write_chart, Chart, Series, Style};
 use crate::certificate::Stability;
 use crate::config::SceneConfig;
@@ -264,16 +264,9 @@ pub fn write(out: &Path, rep: &MapReport) -> Result<Vec<String>, String> {
         "configuration,r_over_h,min_max_force,best_ratio_error,held_min_max_force,held_ratio_error,held_energy_error\n",
     );
     for f in &rep.f32_floor {
-        floor += &format!(
-            "{},{},{},{},{},{},{}\n",
-            f.configuration,
-            f.r_over_h,
-            cell(f.min_max_force),
-            cell(f.best_ratio_error),
-            cell(f.held_min_max_force),
-            cell(f.held_ratio_error),
-            cell(f.held_energy_error)
-        );
+        let values =
+            [f.min_max_force, f.best_ratio_error, f.held_min_max_force, f.held_ratio_error, f.held_energy_error];
+        floor += &csv_row([f.configuration.to_string(), f.r_over_h.to_string()].into_iter().chain(values.map(cell)));
     }
     files.push(save(&out.join("f32-floor.csv"), &floor)?);
 

@@ -402,6 +402,11 @@ impl RunRecord {
     }
 }
 
+/// One CSV line of already formatted cells.
+pub fn csv_row(cells: impl IntoIterator<Item = String>) -> String {
+    cells.into_iter().collect::<Vec<_>>().join(",") + "\n"
+}
+
 /// A number for a CSV cell (empty when not finite).
 pub fn cell(v: f64) -> String {
     if v.is_finite() {
@@ -473,15 +478,8 @@ fn write_scene(dir: &Path, rep: &SceneReport) -> Result<Vec<String>, String> {
             names.map(|n| format!("error_{n}_vs_finest")).join(",")
         );
         for l in &rep.lattices {
-            t += &format!(
-                "{},{},{},{},{},{}\n",
-                l.rings,
-                l.points,
-                cell(l.seconds),
-                cell(l.max_force),
-                l.observables.values().map(cell).join(","),
-                l.errors.map(cell).join(",")
-            );
+            let head = [l.rings.to_string(), l.points.to_string(), cell(l.seconds), cell(l.max_force)];
+            t += &csv_row(head.into_iter().chain(l.observables.values().map(cell)).chain(l.errors.map(cell)));
         }
         files.push(save(&dir.join("lattices.csv"), &t)?);
     }
