@@ -109,10 +109,14 @@ fn excess_length(n: f64) -> Option<f64> {
 }
 
 /// The inextensible d-cone: n from inextensibility, θ₁ from the matching condition.
+/// A constant of the theory, solved once per process (every rim report compares with it).
 pub fn solve() -> InextensibleDcone {
-    // excess_length changes sign once between n = 3.6 and 4 (checked by the tests).
-    let n = bisect(|n| excess_length(n).unwrap_or(f64::NAN), 3.6, 4.0).expect("the d-cone root lies in [3.6, 4]");
-    InextensibleDcone { n, theta1: theta1(n).expect("θ₁ exists for the root n") }
+    static SOLUTION: std::sync::OnceLock<InextensibleDcone> = std::sync::OnceLock::new();
+    *SOLUTION.get_or_init(|| {
+        // excess_length changes sign once between n = 3.6 and 4 (checked by the tests).
+        let n = bisect(|n| excess_length(n).unwrap_or(f64::NAN), 3.6, 4.0).expect("the d-cone root lies in [3.6, 4]");
+        InextensibleDcone { n, theta1: theta1(n).expect("θ₁ exists for the root n") }
+    })
 }
 
 #[cfg(test)]
