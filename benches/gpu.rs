@@ -1,5 +1,6 @@
 //! GPU benchmark (harness = false): evaluations/s and FIRE iterations/s for d-cone lattices,
-//! f32 and f64, beside the memory floor of one evaluation.
+//! f32 and f64, beside the memory floor of one evaluation; then one multigrid V-cycle on the
+//! host and on the device, beside its memory floor.
 //!
 //!   cargo bench --bench gpu -- [--points 10k,68k,270k,1M] [--precision f32,f64]
 //!                              [--bandwidth GB/s] [--budget seconds] [--adapter NAME]
@@ -11,7 +12,7 @@
 //! (the nearest hexagonal lattice of 3n(n+1)+1 points is used). The adapter follows
 //! WGPU_BACKEND / WGPU_ADAPTER_NAME like every GPU path.
 
-use thinsheet::backend::gpu::{bench_gpu, bench_table, parse_precision, Precision};
+use thinsheet::backend::gpu::{bench_gpu, bench_multigrid, bench_table, multigrid_table, parse_precision, Precision};
 
 fn rings_for(points: f64) -> usize {
     // 3n² + 3n + 1 = N
@@ -61,6 +62,16 @@ pub fn run(args: Vec<String>) {
             .map(|b| format!(" ({b} GB/s)"))
             .unwrap_or_else(|| " (not given: --bandwidth or THINSHEET_BANDWIDTH_GBS)".into())
     ));
+    match bench_multigrid(&rings, &precisions, bandwidth, budget, get("--adapter")) {
+        Ok(rows) => {
+            table.push_str(
+                "\nThe multigrid preconditioner, one V-cycle (default parameters) on the Gauss–Newton Hessian:\n\n",
+            );
+            table.push_str(&multigrid_table(&rows, bandwidth));
+            table.push_str("\nFloor: bytes one application must move (every operator, transfer and vector each operation touches, once) ÷ bandwidth.\n");
+        }
+        Err(e) => table.push_str(&format!("\nmultigrid: not run: {e}\n")),
+    }
     print!("{table}");
     if let Some(dir) = std::path::Path::new(&out).parent() {
         let _ = std::fs::create_dir_all(dir);

@@ -164,3 +164,12 @@ fn capped(d: vec3<real>, c: real) -> vec3<real> {
     }
     return d;
 }
+
+// One multigrid operation's sizes and switches (layout mirrored by `MgOp` in
+// src/backend/gpu/multigrid.rs): the level's rows (points), the Chebyshev step, a flag.
+struct MgOp {
+    n: u32,
+    k: u32,
+    flag: u32,
+    pad: u32,
+}

@@ -953,6 +953,17 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                         }
                     }
                     println!("{}", crate::backend::gpu::bench_table(&rows, bandwidth));
+                    let mut mg_rows = Vec::new();
+                    for &r in &rings {
+                        for p in [Precision::F32, Precision::F64] {
+                            match crate::backend::gpu::bench_multigrid(&[r], &[p], bandwidth, seconds, adapter.clone())
+                            {
+                                Ok(mut v) => mg_rows.append(&mut v),
+                                Err(e) => refused.push(format!("multigrid, {} rings, {p:?}: {e}", r)),
+                            }
+                        }
+                    }
+                    println!("{}", crate::backend::gpu::multigrid_table(&mg_rows, bandwidth));
                     for r in &refused {
                         println!("not run: {r}");
                     }

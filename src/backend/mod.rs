@@ -150,6 +150,16 @@ pub trait Backend {
     fn syncs(&self) -> u64 {
         0
     }
+    /// r ← B q, B one application of a multigrid hierarchy built for this backend's
+    /// lattice. Returns whether it ran on a device: a GPU runs the cycle's smoothers and
+    /// transfers as kernels beside the evaluation (`gpu::multigrid`, the host solving only
+    /// the coarsest level); the default downloads q, applies on the host and uploads r.
+    fn multigrid_apply(&mut self, mg: &mut crate::multigrid::Multigrid, q: Vector, r: Vector) -> bool {
+        let mut v = self.download(q);
+        mg.apply(&mut v);
+        self.upload(r, &v);
+        false
+    }
     /// Advance FIRE by up to `steps` iterations on the device, where the backend can run
     /// FIRE's iterations itself (one status record per call); None where it cannot, and the
     /// minimizer runs its host-driven reference on the operations above.

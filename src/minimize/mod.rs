@@ -57,6 +57,10 @@ pub struct FactorStats {
     /// vectors and the coarsest factor).
     #[serde(default)]
     pub bytes: u64,
+    /// Applications of the preconditioner that ran on the backend's device (the multigrid
+    /// cycle on a GPU); the rest of `solves` ran on the host.
+    #[serde(default)]
+    pub device_solves: u64,
 }
 
 /// One minimization method. `B` is the backend its vectors live in.

@@ -6,7 +6,8 @@
 //!
 //! The Gauss–Newton factor lives on the host (sparse Cholesky, AMD ordering, supernodal, from
 //! faer): each application downloads one vector and uploads one, so on a GPU backend it costs
-//! two transfers of 3N reals per iteration. It is refactored every `refresh` iterations, at
+//! two transfers of 3N reals per iteration. The multigrid cycle runs where the vectors are
+//! (on a GPU, as kernels; only its coarsest solve on the host). It is refactored every `refresh` iterations, at
 //! iterations that are multiples of `refresh`, from positions that checkpoints store, so a
 //! resumed run factors exactly the matrices an uninterrupted one would.
 
@@ -155,6 +156,25 @@ impl GaussNewton {
         self.stats.solve_seconds += t.elapsed().as_secs_f64();
     }
 
+    /// r ← P⁻¹ q where the backend keeps its vectors: the multigrid cycle runs on the
+    /// backend's device where it has one (`Backend::multigrid_apply`); the factor's solve
+    /// is on the host between a download and an upload.
+    fn apply_on<B: Backend>(&mut self, b: &mut B, q: Vector, r: Vector) {
+        if let Inverse::Multigrid(mg) = &mut self.inverse {
+            // A whole sheet (multigrid refuses reductions), so the right-hand side has no weights.
+            let t = Instant::now();
+            if b.multigrid_apply(mg, q, r) {
+                self.stats.device_solves += 1;
+            }
+            self.stats.solves += 1;
+            self.stats.solve_seconds += t.elapsed().as_secs_f64();
+            return;
+        }
+        let mut v = b.download(q);
+        self.solve(&mut v);
+        b.upload(r, &v);
+    }
+
     pub fn is_multigrid(&self) -> bool {
         matches!(self.inverse, Inverse::Multigrid(_))
     }
@@ -185,11 +205,7 @@ impl Preconditioner {
                 b.axpby(0.0, q, 0.0, r);
                 b.axpy_weighted(1.0, *w, q, r);
             }
-            Preconditioner::GaussNewton(gn) => {
-                let mut v = b.download(q);
-                gn.solve(&mut v);
-                b.upload(r, &v);
-            }
+            Preconditioner::GaussNewton(gn) => gn.apply_on(b, q, r),
         }
     }
 

@@ -15,15 +15,19 @@
 //! symmetric positive definite operator, as L-BFGS needs of its initial inverse Hessian.
 
 pub mod block;
+pub mod cycle;
 pub mod prolongation;
 
 use crate::config::MultigridConfig;
 use crate::sparse::SparseFactor;
 use block::{dot, Block, BlockMatrix};
+use cycle::{Chebyshev, CycleOps, Schedule, Slot};
 use nalgebra::Matrix3;
 use prolongation::{coarse_rings, loop_subdivision, Prolongation};
 use rayon::prelude::*;
 use serde::Serialize;
+
+static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 /// Lanczos steps that estimate the largest eigenvalue of D⁻¹A on each level.
 const LANCZOS_STEPS: usize = 12;
@@ -35,16 +39,20 @@ struct Level {
     /// Inverses of the diagonal blocks.
     dinv: Vec<Block>,
     lambda_max: f64,
+    /// The smoother's coefficients for this λ_max.
+    smoother: Chebyshev,
     /// Interpolation from the next coarser level (None on the coarsest).
     p: Option<Prolongation>,
     pt: Option<Prolongation>,
     rings: usize,
-    // Work vectors: solution, right-hand side, residual, step, scaled residual.
+    // Work vectors: solution, right-hand side, residual, step, scaled residual, and on
+    // the fine level the sum of several cycles.
     x: Vec<f64>,
     b: Vec<f64>,
     r: Vec<f64>,
     d: Vec<f64>,
     z: Vec<f64>,
+    sol: Vec<f64>,
 }
 
 pub struct Multigrid {
@@ -56,6 +64,10 @@ pub struct Multigrid {
     coarse_values: Vec<f64>,
     /// The fine operator's diagonal blocks before the shift.
     fine_diagonal: Vec<Block>,
+    /// Distinguishes hierarchies (`id`, unique in the process) and their values
+    /// (`generation`, one more at every build), so that a device copy knows when it is stale.
+    id: u64,
+    generation: u64,
 }
 
 /// Where a level sits in the hierarchy, for summaries and benchmarks.
@@ -110,6 +122,8 @@ impl Multigrid {
             coarse_lower: (col_ptr_c, row_idx_c),
             coarse_values: Vec::new(),
             fine_diagonal: Vec::new(),
+            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            generation: 0,
         })
     }
 
@@ -145,7 +159,9 @@ impl Multigrid {
             let level = &mut self.levels[l];
             level.dinv = level.a.diagonal_blocks().iter().map(invert).collect();
             level.lambda_max = LAMBDA_MARGIN * level.largest_eigenvalue();
+            level.smoother = Chebyshev::new(level.lambda_max, self.params.smoothing_range, self.params.degree);
         }
+        self.generation += 1;
         let last = self.levels.last().unwrap();
         last.a.lower_values_into(&mut self.coarse_values);
         if self.coarse.is_none() {
@@ -174,59 +190,45 @@ impl Multigrid {
         self.build(mu)
     }
 
-    /// v ← B v, B ≈ A⁻¹ (`cycles` V-cycles from zero).
+    /// v ← B v, B ≈ A⁻¹ (`cycles` V-cycles from zero), on the host.
     pub fn apply(&mut self, v: &mut [f64]) {
-        self.levels[0].b.copy_from_slice(v);
-        if self.params.cycles == 1 {
-            self.cycle(0);
-            v.copy_from_slice(&self.levels[0].x);
-            return;
+        let schedule = self.schedule();
+        if schedule.cycles > 1 && self.levels[0].sol.is_empty() {
+            self.levels[0].sol = vec![0.0; v.len()];
         }
-        let mut rhs = vec![0.0; v.len()];
-        let mut sol = vec![0.0; v.len()];
-        for c in 0..self.params.cycles {
-            if c == 0 {
-                self.cycle(0);
-                sol.copy_from_slice(&self.levels[0].x);
-            } else {
-                // Correction from the residual of the current iterate.
-                let l0 = &mut self.levels[0];
-                l0.a.residual(&sol, v, &mut rhs);
-                l0.b.copy_from_slice(&rhs);
-                l0.x.iter_mut().for_each(|x| *x = 0.0);
-                self.cycle(0);
-                sol.iter_mut().zip(&self.levels[0].x).for_each(|(s, x)| *s += x);
-            }
-        }
-        v.copy_from_slice(&sol);
+        let coarse = self.coarse.as_mut().expect("multigrid set up");
+        let mut ops = HostOps { levels: &mut self.levels, coarse, input: &*v };
+        let out = cycle::apply(&mut ops, &schedule);
+        let result = std::mem::take(ops.slot(0, out));
+        v.copy_from_slice(&result);
+        *self.levels[0].slot_mut(out) = result;
     }
 
-    /// One V-cycle on level l: levels[l].x from zero for levels[l].b.
-    fn cycle(&mut self, l: usize) {
-        if l + 1 == self.levels.len() {
-            let level = &mut self.levels[l];
-            level.x.copy_from_slice(&level.b);
-            self.coarse.as_mut().expect("multigrid set up").solve(&mut level.x);
-            return;
-        }
-        let (degree, range) = (self.params.degree, self.params.smoothing_range);
-        {
-            let level = &mut self.levels[l];
-            level.x.iter_mut().for_each(|x| *x = 0.0);
-            level.smooth(degree, range, true);
-            let Level { a, x, b, r, .. } = level;
-            a.residual(x, b, r);
-        }
-        {
-            let (fine, coarse) = self.levels.split_at_mut(l + 1);
-            let (f, c) = (&fine[l], &mut coarse[0]);
-            restrict(f.pt.as_ref().unwrap(), &f.r, &mut c.b);
-        }
-        self.cycle(l + 1);
-        let (fine, coarse) = self.levels.split_at_mut(l + 1);
-        let f = &mut fine[l];
-        f.p.as_ref().unwrap().interpolate_add(&coarse[0].x, &mut f.x);
-        f.smooth(degree, range, false);
+    /// The coefficients of one application (after a build).
+    pub fn schedule(&self) -> Schedule {
+        let smoothers = self.levels[..self.levels.len() - 1].iter().map(|l| l.smoother.clone()).collect();
+        Schedule { smoothers, cycles: self.params.cycles }
+    }
+
+    /// Solve the coarsest level's system in place (the host part of a device's cycle).
+    pub fn coarse_solve(&mut self, x: &mut [f64]) {
+        self.coarse.as_mut().expect("multigrid set up").solve(x);
+    }
+
+    /// V-cycles per application.
+    pub fn cycles(&self) -> usize {
+        self.params.cycles
+    }
+
+    /// The hierarchy's identity and the build its values come from.
+    pub fn version(&self) -> (u64, u64) {
+        (self.id, self.generation)
+    }
+
+    /// What a device needs of each level: operator, inverse diagonal blocks and
+    /// transfers (finest first).
+    pub fn level_views(&self) -> Vec<LevelView<'_>> {
+        self.levels.iter().map(|l| LevelView { a: &l.a, dinv: &l.dinv, p: l.p.as_ref(), pt: l.pt.as_ref() }).collect()
     }
 
     pub fn levels(&self) -> Vec<LevelInfo> {
@@ -258,6 +260,95 @@ impl Multigrid {
     }
 }
 
+/// One level's matrices, as a device copies them.
+pub struct LevelView<'a> {
+    pub a: &'a BlockMatrix,
+    pub dinv: &'a [Block],
+    /// Interpolation from the next coarser level and its transpose (None on the coarsest).
+    pub p: Option<&'a Prolongation>,
+    pub pt: Option<&'a Prolongation>,
+}
+
+/// The cycle's operations on the host's level vectors.
+struct HostOps<'a> {
+    levels: &'a mut [Level],
+    coarse: &'a mut SparseFactor,
+    input: &'a [f64],
+}
+
+impl HostOps<'_> {
+    fn slot(&mut self, l: usize, s: Slot) -> &mut Vec<f64> {
+        self.levels[l].slot_mut(s)
+    }
+
+    /// f(level, the input, out) with level l's vector `out` taken out of the level, so
+    /// that its other vectors can be read beside it.
+    fn with_out(&mut self, l: usize, out: Slot, f: impl FnOnce(&Level, &[f64], &mut [f64])) {
+        let mut v = std::mem::take(self.levels[l].slot_mut(out));
+        f(&self.levels[l], self.input, &mut v);
+        *self.levels[l].slot_mut(out) = v;
+    }
+}
+
+fn read<'b>(level: &'b Level, input: &'b [f64], s: Slot) -> &'b [f64] {
+    match s {
+        Slot::X => &level.x,
+        Slot::B => &level.b,
+        Slot::R => &level.r,
+        Slot::D => &level.d,
+        Slot::Sol => &level.sol,
+        Slot::In => input,
+    }
+}
+
+impl CycleOps for HostOps<'_> {
+    fn residual(&mut self, l: usize, x: Slot, b: Slot, r: Slot) {
+        self.with_out(l, r, |lv, inp, out| lv.a.residual(read(lv, inp, x), read(lv, inp, b), out));
+    }
+
+    fn chebyshev(&mut self, l: usize, k: usize, from_zero: bool) {
+        let Level { dinv, smoother, x, b, r, d, z, .. } = &mut self.levels[l];
+        block_scale(dinv, if from_zero { b } else { r }, z);
+        if k == 0 {
+            let theta = smoother.theta;
+            d.par_iter_mut().zip(z.par_iter()).for_each(|(d, z)| *d = z / theta);
+        } else {
+            let (s, t) = smoother.steps[k - 1];
+            d.par_iter_mut().zip(z.par_iter()).for_each(|(d, z)| *d = s * *d + t * z);
+        }
+        if from_zero {
+            x.iter_mut().for_each(|x| *x = 0.0);
+        }
+        x.par_iter_mut().zip(d.par_iter()).for_each(|(x, d)| *x += d);
+    }
+
+    fn restrict(&mut self, l: usize) {
+        let (fine, coarse) = self.levels.split_at_mut(l + 1);
+        let f = &fine[l];
+        restrict(f.pt.as_ref().expect("a finer level"), &f.r, &mut coarse[0].b);
+    }
+
+    fn interpolate_add(&mut self, l: usize) {
+        let (fine, coarse) = self.levels.split_at_mut(l + 1);
+        let f = &mut fine[l];
+        f.p.as_ref().expect("a finer level").interpolate_add(&coarse[0].x, &mut f.x);
+    }
+
+    fn coarse_solve(&mut self, l: usize) {
+        let level = &mut self.levels[l];
+        level.x.copy_from_slice(&level.b);
+        self.coarse.solve(&mut level.x);
+    }
+
+    fn copy(&mut self, l: usize, src: Slot, dst: Slot) {
+        self.with_out(l, dst, |lv, inp, out| out.copy_from_slice(read(lv, inp, src)));
+    }
+
+    fn add(&mut self, l: usize, src: Slot, dst: Slot) {
+        self.with_out(l, dst, |lv, inp, out| out.iter_mut().zip(read(lv, inp, src)).for_each(|(o, s)| *o += s));
+    }
+}
+
 impl Level {
     fn new(a: BlockMatrix, rings: usize) -> Level {
         let n3 = 3 * a.n;
@@ -265,6 +356,7 @@ impl Level {
             a,
             dinv: Vec::new(),
             lambda_max: 0.0,
+            smoother: Chebyshev::new(1.0, 2.0, 1),
             p: None,
             pt: None,
             rings,
@@ -273,33 +365,18 @@ impl Level {
             r: vec![0.0; n3],
             d: vec![0.0; n3],
             z: vec![0.0; n3],
+            sol: Vec::new(),
         }
     }
 
-    /// Chebyshev iteration on D⁻¹A over [λ_max/range, λ_max] (Saad, Iterative Methods,
-    /// §12.3), `degree` steps from the current x (known to be zero when `from_zero`).
-    fn smooth(&mut self, degree: usize, range: f64, from_zero: bool) {
-        let (hi, lo) = (self.lambda_max, self.lambda_max / range);
-        let (theta, delta) = (0.5 * (hi + lo), 0.5 * (hi - lo));
-        let sigma = theta / delta;
-        let mut rho = 1.0 / sigma;
-        let Level { a, dinv, x, b, r, d, z, .. } = self;
-        for k in 0..degree {
-            if k == 0 && from_zero {
-                r.copy_from_slice(b);
-            } else {
-                a.residual(x, b, r);
-            }
-            block_scale(dinv, r, z);
-            if k == 0 {
-                d.par_iter_mut().zip(z.par_iter()).for_each(|(d, z)| *d = z / theta);
-            } else {
-                let rho_new = 1.0 / (2.0 * sigma - rho);
-                let (s, t) = (rho_new * rho, 2.0 * rho_new / delta);
-                d.par_iter_mut().zip(z.par_iter()).for_each(|(d, z)| *d = s * *d + t * z);
-                rho = rho_new;
-            }
-            x.par_iter_mut().zip(d.par_iter()).for_each(|(x, d)| *x += d);
+    fn slot_mut(&mut self, s: Slot) -> &mut Vec<f64> {
+        match s {
+            Slot::X => &mut self.x,
+            Slot::B => &mut self.b,
+            Slot::R => &mut self.r,
+            Slot::D => &mut self.d,
+            Slot::Sol => &mut self.sol,
+            Slot::In => unreachable!("the input is not a level's vector"),
         }
     }
 

@@ -34,6 +34,11 @@ impl Prolongation {
         self.cols[span.clone()].iter().map(|&c| c as usize).zip(self.weights[span].iter().copied())
     }
 
+    /// Row pointers, columns and weights (compressed rows), as a device copies them.
+    pub fn parts(&self) -> (&[usize], &[u32], &[f64]) {
+        (&self.row_ptr, &self.cols, &self.weights)
+    }
+
     pub fn bytes(&self) -> u64 {
         (self.cols.len() * 12 + self.row_ptr.len() * 8) as u64
     }

@@ -123,13 +123,23 @@ pub fn distance_modulo_axial_rotation(a: &[f64], b: &[f64]) -> f64 {
 /// Run `cfg` whole, and cut by `--max-iters CUT` then resumed, in `dir`; assert both end with
 /// the same iteration count, energy and positions, bit for bit.
 pub fn assert_cut_and_resumed_run_is_bit_exact(cfg: &std::path::Path, dir: &std::path::Path, cut_at: u64) {
+    assert_cut_and_resumed_run_is_bit_exact_with(cfg, dir, cut_at, &[])
+}
+
+/// The same, with `extra` arguments to every run (e.g. `--backend gpu`).
+pub fn assert_cut_and_resumed_run_is_bit_exact_with(
+    cfg: &std::path::Path,
+    dir: &std::path::Path,
+    cut_at: u64,
+    extra: &[&str],
+) {
     let (whole, cut) = (dir.join("whole"), dir.join("cut"));
-    let o = run_command(cfg, &whole).output().unwrap();
+    let o = run_command(cfg, &whole).args(extra).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = run_command(cfg, &cut).args(["--max-iters", &cut_at.to_string()]).output().unwrap();
+    let o = run_command(cfg, &cut).args(extra).args(["--max-iters", &cut_at.to_string()]).output().unwrap();
     assert_eq!(o.status.code(), Some(3), "stopped by --max-iters: {}", String::from_utf8_lossy(&o.stderr));
     assert!(cut.join("checkpoint.bin").exists());
-    let o = run_command(cfg, &cut).arg("--resume").output().unwrap();
+    let o = run_command(cfg, &cut).args(extra).arg("--resume").output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success() && !err.contains("no checkpoint"), "{err}");
     let read = |d: &std::path::Path| {

@@ -128,6 +128,119 @@ pub fn bench_gpu(
     Ok(rows)
 }
 
+/// One application of the multigrid preconditioner (issue 15), on the host and on the
+/// device, for a d-cone lattice.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct MultigridBenchRow {
+    pub adapter: String,
+    pub precision: String,
+    pub points: usize,
+    pub levels: usize,
+    /// Measured seconds per application: rayon on the host's cores (f64), and on the device.
+    pub host_s: f64,
+    pub device_s: f64,
+    /// Bytes one application must move (lower bound, `multigrid::apply_bytes`) in the
+    /// device's precision.
+    pub bytes_per_apply: u64,
+    pub floor_s: Option<f64>,
+    pub effective_gbs: f64,
+}
+
+/// Time the multigrid V-cycle (default parameters) on the host and through the GPU backend
+/// for every (rings, precision), on the Gauss–Newton Hessian of the jiggled initial cone
+/// at R/h = 100.
+pub fn bench_multigrid(
+    rings: &[usize],
+    precisions: &[Precision],
+    bandwidth_gbs: Option<f64>,
+    budget_s: f64,
+    adapter: Option<String>,
+) -> Result<Vec<MultigridBenchRow>, GpuError> {
+    use crate::model::hessian::{HessianKind, HessianPattern};
+    use crate::multigrid::Multigrid;
+    let mut rows = Vec::new();
+    for &r in rings {
+        let scene = crate::scene::uniform_dcone(r, 0.01);
+        let m = &scene.model;
+        let hp = HessianPattern::new(m, HessianKind::GaussNewton);
+        let x = scene.loaded(scene.initial.clone());
+        let params = crate::config::MultigridConfig::default();
+        let mut mg = Multigrid::new(&m.held, &hp.col_ptr, &hp.row_idx, params).map_err(|e| {
+            GpuError::RequestDevice { adapter: "-".into(), message: format!("multigrid benchmark: {e}") }
+        })?;
+        mg.setup(&hp.col_ptr, &hp.row_idx, &hp.assemble(m, &x), 1e-8);
+        let v: Vec<f64> = (0..hp.dim).map(|i| ((i as f64) * 0.618_033_988_749).fract() - 0.5).collect();
+        let (nh, th) = calibrate(
+            |n| {
+                let t0 = Instant::now();
+                for _ in 0..n {
+                    let mut w = v.clone();
+                    mg.apply(&mut w);
+                }
+                t0.elapsed().as_secs_f64()
+            },
+            budget_s,
+        );
+        for &p in precisions {
+            let opts = GpuOptions { adapter: adapter.clone(), precision: p, ..Default::default() };
+            let mut b = GpuBackend::new(m.clone(), &opts)?;
+            let (q, out) = (b.alloc(), b.alloc());
+            b.upload(q, &v);
+            let (nd, td) = calibrate(
+                |n| {
+                    let t0 = Instant::now();
+                    for _ in 0..n {
+                        b.multigrid_apply(&mut mg, q, out);
+                    }
+                    let _ = b.dot(out, out); // the last application has finished
+                    t0.elapsed().as_secs_f64()
+                },
+                budget_s,
+            );
+            b.health()?;
+            let bytes = super::multigrid::apply_bytes_of(&mg, p.bytes());
+            let device_s = td / nd as f64;
+            rows.push(MultigridBenchRow {
+                adapter: b.adapter_report().name.clone(),
+                precision: p.name().into(),
+                points: m.n_points,
+                levels: mg.levels().len(),
+                host_s: th / nh as f64,
+                device_s,
+                bytes_per_apply: bytes,
+                floor_s: bandwidth_gbs.map(|bw| bytes as f64 / (bw * 1e9)),
+                effective_gbs: bytes as f64 / device_s / 1e9,
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// The multigrid rows as a Markdown table.
+pub fn multigrid_table(rows: &[MultigridBenchRow], bandwidth_gbs: Option<f64>) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "| adapter | precision | points | levels | host ms/apply (f64) | device ms/apply | MB/apply | floor ms/apply{} | effective GB/s |\n",
+        bandwidth_gbs.map(|b| format!(" @ {b} GB/s")).unwrap_or_default()
+    ));
+    s.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    for r in rows {
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {:.3} | {:.3} | {:.1} | {} | {:.1} |\n",
+            r.adapter,
+            r.precision,
+            r.points,
+            r.levels,
+            r.host_s * 1e3,
+            r.device_s * 1e3,
+            r.bytes_per_apply as f64 / 1e6,
+            r.floor_s.map(|f| format!("{:.4}", f * 1e3)).unwrap_or_else(|| "-".into()),
+            r.effective_gbs
+        ));
+    }
+    s
+}
+
 /// The rows as a Markdown table.
 pub fn bench_table(rows: &[BenchRow], bandwidth_gbs: Option<f64>) -> String {
     let mut s = String::new();

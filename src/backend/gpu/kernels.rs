@@ -33,6 +33,10 @@ pub enum Kernel {
     Scale,
     AxpyWeighted,
     StepCapped,
+    MgResidual,
+    MgChebyshev,
+    MgTransfer,
+    MgAdd,
     BuiltinsCheck,
 }
 
@@ -66,6 +70,10 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("scale.wgsl", include_str!("../../../shaders/scale.wgsl")),
     ("axpy_weighted.wgsl", include_str!("../../../shaders/axpy_weighted.wgsl")),
     ("step_capped.wgsl", include_str!("../../../shaders/step_capped.wgsl")),
+    ("mg_residual.wgsl", include_str!("../../../shaders/mg_residual.wgsl")),
+    ("mg_chebyshev.wgsl", include_str!("../../../shaders/mg_chebyshev.wgsl")),
+    ("mg_transfer.wgsl", include_str!("../../../shaders/mg_transfer.wgsl")),
+    ("mg_add.wgsl", include_str!("../../../shaders/mg_add.wgsl")),
     ("builtins_check.wgsl", include_str!("../../../shaders/builtins_check.wgsl")),
 ];
 
@@ -75,7 +83,7 @@ pub const ALLOWED_BUILTINS: &[&str] =
     &["sqrt", "abs", "min", "max", "select", "workgroupBarrier", "workgroupUniformLoad"];
 
 impl Kernel {
-    pub const ALL: [Kernel; 17] = [
+    pub const ALL: [Kernel; 21] = [
         Kernel::Edge,
         Kernel::Triangle,
         Kernel::EdgeGather,
@@ -92,6 +100,10 @@ impl Kernel {
         Kernel::Scale,
         Kernel::AxpyWeighted,
         Kernel::StepCapped,
+        Kernel::MgResidual,
+        Kernel::MgChebyshev,
+        Kernel::MgTransfer,
+        Kernel::MgAdd,
         Kernel::BuiltinsCheck,
     ];
 
@@ -118,6 +130,10 @@ impl Kernel {
             Kernel::Scale => ("scale.wgsl", "main"),
             Kernel::AxpyWeighted => ("axpy_weighted.wgsl", "main"),
             Kernel::StepCapped => ("step_capped.wgsl", "main"),
+            Kernel::MgResidual => ("mg_residual.wgsl", "main"),
+            Kernel::MgChebyshev => ("mg_chebyshev.wgsl", "main"),
+            Kernel::MgTransfer => ("mg_transfer.wgsl", "main"),
+            Kernel::MgAdd => ("mg_add.wgsl", "main"),
             Kernel::BuiltinsCheck => ("builtins_check.wgsl", "main"),
         }
     }

@@ -35,9 +35,10 @@ pub mod error;
 mod fire;
 pub mod kernels;
 pub mod layout;
+pub mod multigrid;
 
 pub use adapter::{list_adapters, AdapterReport};
-pub use bench::{bench_gpu, bench_table, BenchRow};
+pub use bench::{bench_gpu, bench_multigrid, bench_table, multigrid_table, BenchRow, MultigridBenchRow};
 pub use checks::{compile_all_variants, CompileReport};
 pub use error::{GpuError, HOW_TO_GET_AN_ADAPTER};
 pub use kernels::Kernel;
@@ -146,12 +147,15 @@ enum Buf {
     /// Scalars of the generic vector operations.
     Opp,
     V(usize),
+    /// A buffer of the multigrid hierarchy's device copy ([`multigrid`]).
+    Mg(usize),
 }
 
 impl Buf {
     fn id(self) -> u32 {
         match self {
             Buf::V(i) => 100 + i as u32,
+            Buf::Mg(i) => multigrid::MG_ID_BASE + i as u32,
             b => {
                 const ORDER: [Buf; 20] = [
                     Buf::Dims,
@@ -216,6 +220,11 @@ pub struct GpuBackend {
     n_free: usize,
     syncs: u64,
     lost: Arc<Mutex<Option<String>>>,
+    /// The multigrid hierarchy's device copy and its buffers.
+    mg: Option<multigrid::DeviceHierarchy>,
+    mg_bufs: Vec<wgpu::Buffer>,
+    /// The storage-binding limit the size checks use (`GpuOptions::max_binding_size`).
+    max_binding: u64,
 }
 
 const STAGING_BYTES: u64 = 1024;
@@ -366,6 +375,9 @@ impl GpuBackend {
             n_free,
             syncs: 0,
             lost,
+            mg: None,
+            mg_bufs: Vec::new(),
+            max_binding,
         };
         b.health()?;
         Ok(b)
@@ -420,6 +432,7 @@ impl GpuBackend {
     fn buffer(&self, b: Buf) -> &wgpu::Buffer {
         match b {
             Buf::V(i) => &self.vecs[i],
+            Buf::Mg(i) => &self.mg_bufs[i],
             b => &self.bufs[&b],
         }
     }
@@ -767,6 +780,16 @@ impl Backend for GpuBackend {
     }
     fn syncs(&self) -> u64 {
         self.syncs
+    }
+    fn multigrid_apply(&mut self, mg: &mut crate::multigrid::Multigrid, q: Vector, r: Vector) -> bool {
+        if self.device_multigrid_apply(mg, q, r).is_ok() {
+            return true;
+        }
+        // The hierarchy exceeds the adapter's buffer limits: the host applies it.
+        let mut v = self.download(q);
+        mg.apply(&mut v);
+        self.upload(r, &v);
+        false
     }
     fn fire_steps(
         &mut self,
