@@ -41,14 +41,14 @@ pub fn cpu_table(rings: &[usize], seconds: f64) {
     }
 }
 
-/// Iterations, evaluations and wall time to converge the embedded default d-cone with each
+/// Iterations, evaluations and wall time to converge the small d-cone (`configs/dcone.toml`) with each
 /// method, at the given thicknesses (the README's table).
 pub fn convergence_table(thicknesses: &[f64]) {
     use crate::run::{run, RunOptions};
     println!("| R/h | method | converged | iterations | evaluations | seconds | energy |");
     println!("|---:|---|---|---:|---:|---:|---:|");
     for &h in thicknesses {
-        let mut cfg = SceneConfig::default_scene();
+        let mut cfg = SceneConfig::small_dcone();
         cfg.material.thickness = h;
         cfg.solver.max_iters = 400_000;
         let scene = Scene::build(&cfg).expect("the default scene builds at any thickness");

@@ -46,7 +46,7 @@ pub enum PrecisionArg {
 pub enum Command {
     /// Relax a scene to equilibrium and write state.vtu, summary.json, convergence.csv.
     Run {
-        /// Scene file (TOML); without it the embedded default d-cone runs.
+        /// Scene file (TOML); without it the embedded default (the main job, configs/dcone-default.toml) runs.
         config: Option<PathBuf>,
         /// Output directory.
         #[arg(long, default_value = "out")]
@@ -147,9 +147,10 @@ pub enum Command {
         /// Angle between the sector's and the buckled region's centre lines (rad; default 5π/6).
         #[arg(long, default_value_t = 5.0 * std::f64::consts::PI / 6.0)]
         separation: f64,
-        /// Average the rim values over this many evenly spaced sectors.
-        #[arg(long, default_value_t = 1)]
-        sectors: usize,
+        /// Average the rim values over this many evenly spaced sectors (default: the scene's
+        /// `[analysis] sectors`, else 1).
+        #[arg(long)]
+        sectors: Option<usize>,
         /// Other analyzed run directories to chart normalized C_rr profiles with.
         #[arg(long)]
         compare: Vec<PathBuf>,
@@ -224,7 +225,7 @@ pub enum Command {
         lattice_levels: Vec<f64>,
         #[arg(long)]
         no_lattices: bool,
-        /// The stability map's scene (default: the embedded default d-cone) and thicknesses.
+        /// The stability map's scene (default: the small d-cone, configs/dcone.toml) and thicknesses.
         #[arg(long)]
         map_scene: Option<PathBuf>,
         #[arg(long, value_delimiter = ',', default_values_t = vec![33.0, 100.0, 300.0, 866.0, 3464.0])]
@@ -265,7 +266,7 @@ pub enum Command {
     /// List GPU adapters with backend, type, driver, f64 support and buffer limits.
     Adapters,
     /// Evaluations per second on the CPU for lattices of given ring counts; with
-    /// --converge, iterations and time to converge the default d-cone per method.
+    /// --converge, iterations and time to converge the small d-cone per method.
     Bench {
         #[arg(long, value_delimiter = ',', default_values_t = vec![58usize, 150, 300])]
         rings: Vec<usize>,
@@ -718,12 +719,11 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if !(sector_width.is_finite() && sector_width > 0.0 && sector_width < std::f64::consts::PI) {
                 return Err(fail(EXIT_BAD_INPUT, "--sector-width: must lie in (0, π) rad"));
             }
-            if !separation.is_finite() || sectors == 0 {
+            if !separation.is_finite() || sectors == Some(0) {
                 return Err(fail(EXIT_BAD_INPUT, "--separation must be finite and --sectors ≥ 1"));
             }
-            let settings =
-                crate::analysis::rim::RimSettings { sector_width, separation, sectors, ..Default::default() };
-            let opts = crate::analysis::rim::AnalyzeOptions { settings, compare, color, quiet: false };
+            let settings = crate::analysis::rim::RimSettings { sector_width, separation, ..Default::default() };
+            let opts = crate::analysis::rim::AnalyzeOptions { settings, sectors, compare, color, quiet: false };
             // Checked before the lock, which would create DIR/.lock in any directory; a run
             // still going has its .lock and no summary.json yet.
             let summary = dir.join("summary.json");
@@ -794,7 +794,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             } else {
                 let scene = match &map_scene {
                     Some(p) => load(p)?,
-                    None => (crate::config::DEFAULT_SCENE_NAME.to_string(), SceneConfig::default_scene()),
+                    None => (crate::config::SMALL_DCONE_NAME.to_string(), SceneConfig::small_dcone()),
                 };
                 Some(crate::frontier::map::MapOptions { scene, r_over_h: map_r_over_h, max_seconds: map_max_seconds })
             };

@@ -1071,7 +1071,7 @@ mod precision_tests {
 
     #[test]
     fn precision_auto_takes_f32_only_well_above_its_floor() {
-        let mut cfg = SceneConfig::default_scene();
+        let mut cfg = SceneConfig::small_dcone();
         // The default tolerance (1e-6) is below f32's floor at every thickness.
         assert_eq!(resolve_precision(&cfg, true).0, Precision::F64);
         let (p, why) = resolve_precision(&cfg, false);

@@ -65,7 +65,7 @@ fn angle_gap(a: f64, b: f64) -> f64 {
 #[test]
 fn a_one_fold_dcone_gives_one_lifted_region_and_rim_values_that_match_its_profile() {
     let dir = tempfile::tempdir().unwrap();
-    // The default d-cone at R/h = 100 from a one-fold start (2 s with Gauss–Newton).
+    // The small d-cone at R/h = 100 from a one-fold start (2 s with Gauss–Newton).
     let s = scene(
         dir.path(),
         "fold",
@@ -158,7 +158,7 @@ fn a_one_fold_dcone_gives_one_lifted_region_and_rim_values_that_match_its_profil
 #[test]
 fn a_two_fold_dcone_and_a_buckled_ccone_are_flagged() {
     let dir = tempfile::tempdir().unwrap();
-    // Without the fold the R/h = 100 default d-cone settles with two lifted regions.
+    // Without the fold the R/h = 100 small d-cone settles with two lifted regions.
     let two = dir.path().join("two");
     relax(&scene(dir.path(), "two", "configs/dcone.toml", &[("thickness = 0.03", "thickness = 0.01")]), &two);
     let a = thinsheet(&["analyze", two.to_str().unwrap()]);

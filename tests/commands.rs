@@ -129,7 +129,7 @@ fn lattice_writes_a_vtu_with_the_scenes_points() {
     let o = thinsheet().args(["lattice", "configs/dcone.toml", "--out", f.to_str().unwrap()]).output().unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("1261 points"));
-    let s = thinsheet::scene::Scene::build(&thinsheet::config::SceneConfig::default_scene()).unwrap();
+    let s = thinsheet::scene::Scene::build(&thinsheet::config::SceneConfig::small_dcone()).unwrap();
     let vtu = thinsheet::io::vtu::read_vtu(&f).unwrap();
     assert_eq!(vtu.points.len(), 1261);
     assert_eq!(vtu.points.len(), s.model.n_points);
@@ -291,12 +291,12 @@ fn checkpoint_seconds_writes_checkpoints_by_time_alone() {
 
 #[test]
 fn resolution_relaxes_two_lattices_and_reports_how_far_the_observables_move() {
-    // The embedded default d-cone (R/h = 33) on its 20 rings and refined to 28 (on 14 rings
-    // it has no rim values at all: "cannot tell").
+    // The small d-cone (R/h = 33) on its 20 rings and refined to 28 (on 14 rings it has no
+    // rim values at all: "cannot tell").
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("res");
     let o = thinsheet()
-        .args(["resolution", "--out", out.to_str().unwrap(), "--levels", "1,1.41", "--quiet"])
+        .args(["resolution", "configs/dcone.toml", "--out", out.to_str().unwrap(), "--levels", "1,1.41", "--quiet"])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
@@ -317,7 +317,10 @@ fn resolution_relaxes_two_lattices_and_reports_how_far_the_observables_move() {
     let md = std::fs::read_to_string(out.join("resolution.md")).unwrap();
     assert!(md.contains("| 28 |") && md.contains("criterion 2%"), "{md}");
     // Factors must be positive.
-    let bad = thinsheet().args(["resolution", "--out", out.to_str().unwrap(), "--levels", "0,1"]).output().unwrap();
+    let bad = thinsheet()
+        .args(["resolution", "configs/dcone.toml", "--out", out.to_str().unwrap(), "--levels", "0,1"])
+        .output()
+        .unwrap();
     assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
     assert!(stderr(&bad).contains("--levels"), "{}", stderr(&bad));
 }

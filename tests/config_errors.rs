@@ -114,6 +114,16 @@ fn solver_choices_are_checked() {
 }
 
 #[test]
+fn analysis_sectors_are_checked() {
+    let with = |a: &str| format!("{GOOD}[analysis]\n{a}\n");
+    expect_error(&with("sectors = 0"), "analysis.sectors", "1..=60");
+    expect_error(&with("sectors = 61"), "analysis.sectors", "1..=60");
+    expect_error(&with("sector = 6"), "analysis", "unknown field");
+    assert_eq!(SceneConfig::from_toml(&with("sectors = 6"), "good.toml").unwrap().analysis.sectors, 6);
+    assert_eq!(SceneConfig::from_toml(GOOD, "good.toml").unwrap().analysis.sectors, 1);
+}
+
+#[test]
 fn the_cli_refuses_gauss_newton_without_lbfgs() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("good.toml");

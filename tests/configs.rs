@@ -19,11 +19,12 @@ fn every_shipped_config_is_valid_and_builds() {
         }
     }
     assert!(n >= 6, "expected the shipped scenes, found {n}");
-    // The embedded default is configs/dcone.toml.
+    // The embedded default is configs/dcone-default.toml, the small d-cone configs/dcone.toml.
     assert_eq!(
         SceneConfig::default_scene(),
-        SceneConfig::from_file(std::path::Path::new("configs/dcone.toml")).unwrap()
+        SceneConfig::from_file(std::path::Path::new("configs/dcone-default.toml")).unwrap()
     );
+    assert_eq!(SceneConfig::small_dcone(), SceneConfig::from_file(std::path::Path::new("configs/dcone.toml")).unwrap());
 }
 
 fn converge(path: &str) -> thinsheet::run::RunResult {

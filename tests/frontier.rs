@@ -129,7 +129,7 @@ fn frontier_refuses_an_unknown_configuration_naming_the_ones_it_knows() {
     assert!(err.contains("--configs") && err.contains("lbfgs-gn"), "{err}");
 }
 
-/// The first stability map found Newton "converging" on the default d-cone at R/h = 300 to a
+/// The first stability map found Newton "converging" on the small d-cone at R/h = 300 to a
 /// state 0.2% of the reference's energy: its stretched steps had carried rim points through
 /// the wall's core, below the ring (reaction force negative, nothing lifted). Steps are now
 /// bounded by half of each point's distance to the rim circle.
@@ -188,7 +188,7 @@ fn auto_takes_gauss_newton_where_its_factor_fits_then_multigrid_then_the_diagona
     }
 }
 
-/// `--stop-when-stable TOL` ends FIRE on the default d-cone before the force tolerance
+/// `--stop-when-stable TOL` ends FIRE on the small d-cone before the force tolerance
 /// would, with exit 0 and stop kind "stable", and the state it stops at is within TOL of the
 /// converged one in energy and rim ratio (the rule's measured promise in f64).
 #[test]
@@ -196,7 +196,16 @@ fn stop_when_stable_ends_early_within_its_tolerance() {
     let dir = tempfile::tempdir().unwrap();
     let run = |out: &Path, extra: &[&str]| {
         let st = Command::new(env!("CARGO_BIN_EXE_thinsheet"))
-            .args(["run", "--method", "fire", "--no-certify", "--quiet", "--out", out.to_str().unwrap()])
+            .args([
+                "run",
+                "configs/dcone.toml",
+                "--method",
+                "fire",
+                "--no-certify",
+                "--quiet",
+                "--out",
+                out.to_str().unwrap(),
+            ])
             .args(extra)
             .output()
             .unwrap();

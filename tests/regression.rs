@@ -1,4 +1,4 @@
-//! The README's small measured tables as regression tests: iterations of the default d-cone
+//! The README's small measured tables as regression tests: iterations of the small d-cone
 //! per method at R/h = 33 and 100 (and that all of them reach the same minimum there), L-BFGS +
 //! Gauss–Newton and Newton at R/h = 33, 50 and 100, and the paper-thickness c-cone
 //! (R/h = 866). Raw outputs: docs/measurements/ (`docs/measurements/measure.sh`).
@@ -19,7 +19,7 @@ use thinsheet::run::{run, RunOptions, RunResult, Status};
 use thinsheet::scene::Scene;
 
 fn default_scene(h: f64) -> Scene {
-    let mut cfg = SceneConfig::default_scene();
+    let mut cfg = SceneConfig::small_dcone();
     cfg.material.thickness = h;
     cfg.solver.max_iters = 400_000;
     Scene::build(&cfg).unwrap()
@@ -42,7 +42,7 @@ fn label((m, p): (Method, PreconditionerKind)) -> String {
 
 #[test]
 fn every_method_reaches_the_same_minimum_of_the_default_dcone_at_r_over_h_33() {
-    // README "Iterations to converge the default d-cone against thickness", R/h = 33 row
+    // README "Iterations to converge the small d-cone against thickness", R/h = 33 row
     // (Newton: the Newton section's table).
     let want = [5155, 6595, 4168, 60, 20];
     let s = default_scene(0.03);
@@ -65,7 +65,7 @@ fn every_method_reaches_the_same_minimum_of_the_default_dcone_at_r_over_h_33() {
 
 #[test]
 fn every_method_reaches_the_same_minimum_of_the_default_dcone_at_r_over_h_100() {
-    // README "Iterations to converge the default d-cone against thickness", R/h = 100 row,
+    // README "Iterations to converge the small d-cone against thickness", R/h = 100 row,
     // and its sentence "all four (and Newton) reach the same minimum at R/h = 33 and 100"
     // (issue 16: it was untested). The slowest test of the suite (CG: 161,103 iterations).
     let want = [66_756, 161_103, 50_670, 319, 174];

@@ -399,7 +399,7 @@ fn summary_json_records_whether_the_analysis_of_the_final_state_succeeded() {
         let js = summary(out);
         (js["analysis"]["status"].as_str().unwrap().to_string(), js["analysis"]["reason"].as_str().map(String::from))
     };
-    // The default d-cone (1,261 points) analyzes, also when stopped on a limit.
+    // The small d-cone (1,261 points) analyzes, also when stopped on a limit.
     let ok = dir.path().join("ok");
     let st = run_command(&configs.join("dcone.toml"), &ok)
         .args(["--method", "fire", "--max-iters", "100"])

@@ -11,7 +11,7 @@
 # (and scene.toml where the scene is a modified copy):
 #   sectors/{dcone-one-sector,dcone-sectors6,dcone-sectors12,dcone-width0.3,
 #            ccone-one-sector,ccone-sectors8}/  (`analyze --sectors K` / `--sector-width W`
-#       on the relaxed default d-cone and configs/ccone.toml; seconds)
+#       on the relaxed small d-cone and configs/ccone.toml; seconds)
 #   ccone-small/rings{24,36,48,64}/, ccone-small/F3.4e-6-rings24/{gauss-newton,diagonal}/
 #       (configs/ccone-small.toml refined, and the bistable force on 24 rings; seconds)
 #   standoff/{dcone,dcone-thin}/{auto,halved}/   (container.wall = C_p/2^9 and
@@ -73,7 +73,7 @@ if [ "$what" = paper ] || [ "$what" = all ]; then
   cp "$tmp/paper/profile.csv" "$tmp/paper/convergence.csv" "$here/paper-dcone/"
 fi
 if [ "$what" = sectors ] || [ "$what" = all ]; then
-  # The default d-cone relaxed once, then analyzed again over several sectors and a wider
+  # The small d-cone relaxed once, then analyzed again over several sectors and a wider
   # sector (analyze rewrites rim.json and profile.csv in the run directory: kept after each);
   # configs/ccone.toml (R/h = 866) over eight sectors.
   "$bin" run configs/dcone.toml --out "$tmp/sec" --quiet

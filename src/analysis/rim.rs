@@ -472,7 +472,10 @@ pub enum ColorField {
 
 #[derive(Debug, Clone)]
 pub struct AnalyzeOptions {
+    /// The rim reading; its `sectors` is the scene's `[analysis] sectors` unless `sectors`
+    /// below overrides it.
     pub settings: RimSettings,
+    pub sectors: Option<usize>,
     /// Other analyzed run directories whose normalized profiles join this one's on a chart.
     pub compare: Vec<std::path::PathBuf>,
     pub color: ColorField,
@@ -481,7 +484,13 @@ pub struct AnalyzeOptions {
 
 impl AnalyzeOptions {
     pub fn quiet() -> AnalyzeOptions {
-        AnalyzeOptions { settings: RimSettings::default(), compare: Vec::new(), color: ColorField::Height, quiet: true }
+        AnalyzeOptions {
+            settings: RimSettings::default(),
+            sectors: None,
+            compare: Vec::new(),
+            color: ColorField::Height,
+            quiet: true,
+        }
     }
 }
 
@@ -571,7 +580,8 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<RimReport, Analy
     cfg.validate(&sp.display().to_string()).map_err(|e| input(e.to_string()))?;
     let scene = Scene::build(cfg).map_err(|e| input(e.in_file(&sp.display().to_string()).to_string()))?;
     let x = crate::io::state::read_positions(&dir.join("state.vtu"), scene.resolved.n_points).map_err(input)?;
-    let (mut rep, profile) = report(&scene, &x, opts.settings, summary.pushing_force, summary.reaction_force)?;
+    let settings = RimSettings { sectors: opts.sectors.unwrap_or(cfg.analysis.sectors), ..opts.settings };
+    let (mut rep, profile) = report(&scene, &x, settings, summary.pushing_force, summary.reaction_force)?;
     rep.converged = Some(summary.converged);
     if rep.converged == Some(false) && !quiet {
         eprintln!("warning: {} holds a state that is NOT converged; its rim values are provisional", dir.display());
@@ -646,6 +656,16 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<RimReport, Analy
                 .map(|b| format!(", buckled region at {:.3} rad, width {:.3} rad", b.center, b.width))
                 .unwrap_or_default()
         );
+        if rep.sector_ratios.len() > 1 {
+            let (lo, hi) =
+                rep.sector_ratios.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+            println!(
+                "  the rim values are means over {} of {} sectors (those in the buckled region skipped): \
+                 |C_rr/C_θθ| from {lo:.4} to {hi:.4}; each in rim.json",
+                rep.sector_ratios.len(),
+                rep.settings.sectors
+            );
+        }
         if scene.lattice.half_angle.is_none() && rep.lifted_regions > 1 {
             eprintln!(
                 "warning: this d-cone lifts off the ring in {} places; the paper's sector rule (§II: {:.3} rad \

@@ -1,7 +1,7 @@
 //! Scene files: the serde structs of the TOML configs and their validation.
 //!
 //! One table per concept: `[lattice]`, `[material]`, `[container]`, `[loading]`,
-//! `[initial]`, `[solver]`. Unknown keys are rejected. Every rule violation becomes a
+//! `[initial]`, `[solver]`, `[analysis]`. Unknown keys are rejected. Every rule violation becomes a
 //! [`ConfigError`] naming the file, the dotted field path and the rule; the CLI maps it to
 //! exit status 2. Lengths are in units of the container radius R unless a table says
 //! otherwise; energies in units of Y·R³ when `young = 1`.
@@ -12,9 +12,13 @@ use serde::{Deserialize, Deserializer, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// The embedded default scene (`configs/dcone.toml`), used by `thinsheet run` without a CONFIG.
-pub const DEFAULT_SCENE: &str = include_str!("../../configs/dcone.toml");
-pub const DEFAULT_SCENE_NAME: &str = "configs/dcone.toml (embedded default)";
+/// The embedded default scene, the main job: `thinsheet run` without a CONFIG.
+pub const DEFAULT_SCENE: &str = include_str!("../../configs/dcone-default.toml");
+pub const DEFAULT_SCENE_NAME: &str = "configs/dcone-default.toml (embedded default)";
+/// The small uniform d-cone (1,261 points, R/h = 33) that the iteration tables, the
+/// regression tests and the stability map vary in thickness.
+pub const SMALL_DCONE: &str = include_str!("../../configs/dcone.toml");
+pub const SMALL_DCONE_NAME: &str = "configs/dcone.toml (embedded)";
 
 /// Minimizers a scene or `run --method` can name (src/minimize/ has one file each).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -554,7 +558,36 @@ pub struct SceneConfig {
     pub initial: InitialConfig,
     #[serde(default)]
     pub solver: SolverConfig,
+    #[serde(default, skip_serializing_if = "AnalysisConfig::is_default")]
+    pub analysis: AnalysisConfig,
 }
+
+/// `[analysis]`: how the run's closing analysis (and `analyze` without `--sectors`) reads the
+/// rim values.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisConfig {
+    /// Rim values in this many evenly spaced sectors, those in the buckled region skipped;
+    /// 1 is the paper's single sector at 5π/6 from the buckled region (§II).
+    #[serde(default = "default_sectors")]
+    pub sectors: usize,
+}
+fn default_sectors() -> usize {
+    1
+}
+impl Default for AnalysisConfig {
+    fn default() -> Self {
+        AnalysisConfig { sectors: default_sectors() }
+    }
+}
+impl AnalysisConfig {
+    fn is_default(&self) -> bool {
+        *self == AnalysisConfig::default()
+    }
+}
+
+/// Most sectors `[analysis] sectors` may ask for (each is a sector_width-wide band of the rim).
+pub const MAX_SECTORS: usize = 60;
 
 /// Rough resident bytes per lattice point for the CPU path (positions, operators, per-edge
 /// derivative caches, minimizer vectors); used to refuse lattices that cannot fit.
@@ -595,8 +628,14 @@ impl SceneConfig {
         Self::from_toml(&text, &file)
     }
 
+    /// The main job: `thinsheet run` without a scene.
     pub fn default_scene() -> SceneConfig {
         Self::from_toml(DEFAULT_SCENE, DEFAULT_SCENE_NAME).expect("embedded default scene is valid")
+    }
+
+    /// The small d-cone of the tables and regression tests (`configs/dcone.toml`).
+    pub fn small_dcone() -> SceneConfig {
+        Self::from_toml(SMALL_DCONE, SMALL_DCONE_NAME).expect("embedded small d-cone is valid")
     }
 
     /// Number of lattice points: 3n(n+1)+1.
@@ -615,7 +654,12 @@ impl SceneConfig {
         self.validate_container(&r)?;
         self.validate_loading(&r)?;
         self.validate_initial(&r)?;
-        self.validate_solver(&r)
+        self.validate_solver(&r)?;
+        let k = self.analysis.sectors;
+        if !(1..=MAX_SECTORS).contains(&k) {
+            return Err(r.err("analysis.sectors", format!("must lie in 1..={MAX_SECTORS} (got {k})")));
+        }
+        Ok(())
     }
 
     /// `[lattice]`: ring count or resolve, side, cone angle, symmetry, density regions and the radial map.

@@ -127,7 +127,7 @@ impl Model {
     /// distance to the rim circle (∞ without a wall). Energies are evaluated only at a step's
     /// ends, so a longer step can carry a point across the wall's r⁻⁸ core — through the
     /// wire — to a state below the ring that is a minimum of the energy but not of the
-    /// problem (measured: Newton's stretched steps did so on the default d-cone at R/h = 300).
+    /// problem (measured: Newton's stretched steps did so on the small d-cone at R/h = 300).
     pub fn wall_step_limit(&self, x: &[f64], d: &[f64]) -> f64 {
         let Some(w) = &self.wall else { return f64::INFINITY };
         (0..self.n_points)
