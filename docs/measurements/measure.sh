@@ -18,8 +18,11 @@
 #       initial.gap = s/2 against the automatic wall; dcone-thin ~1 min)
 #   symmetry-small/{whole,mirror}/               (configs/dcone.toml, whole sheet and
 #       [lattice] symmetry = "mirror", L-BFGS + Gauss–Newton; seconds)
+#   gpu-small/fire-dcone-summary.json, gpu-small/builtins.txt   (lavapipe: FIRE on the device
+#       for configs/dcone.toml — host_device_syncs — and the built-ins' ulp errors as
+#       tests/gpu_consistency.rs prints them; WGPU_BACKEND=vulkan; half a minute)
 # Usage: docs/measurements/measure.sh [small|iterations|forces|paper|sectors|ccone-small|
-# standoff|symmetry-small|all] (default small), from the repository root, after
+# standoff|symmetry-small|gpu-small|all] (default small), from the repository root, after
 # `cargo build --release`. THINSHEET=path overrides the binary.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -134,4 +137,12 @@ if [ "$what" = symmetry-small ] || [ "$what" = all ]; then
   "$bin" run "$tmp/dcone-mirror.toml" --out "$tmp/sym-mirror" "${gnflags[@]}"
   keepall "$tmp/sym-whole" symmetry-small/whole
   keepall "$tmp/sym-mirror" symmetry-small/mirror "$tmp/dcone-mirror.toml"
+fi
+if [ "$what" = gpu-small ] || [ "$what" = all ]; then
+  export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
+  "$bin" run configs/dcone.toml --backend gpu --method fire --precision f64 --no-certify --out "$tmp/gpu-fire" --quiet
+  mkdir -p "$here/gpu-small"; cp "$tmp/gpu-fire/summary.json" "$here/gpu-small/fire-dcone-summary.json"
+  { echo "# cargo test --release --test gpu_consistency builtins -- --nocapture --test-threads 1"
+    cargo test --release --test gpu_consistency builtins -- --nocapture --test-threads 1 2>&1 | grep -v '^ *Running\|Finished\|Compiling'
+  } > "$here/gpu-small/builtins.txt"
 fi
