@@ -21,8 +21,9 @@
 #   gpu-small/fire-dcone-summary.json, gpu-small/builtins.txt   (lavapipe: FIRE on the device
 #       for configs/dcone.toml — host_device_syncs — and the built-ins' ulp errors as
 #       tests/gpu_consistency.rs prints them; WGPU_BACKEND=vulkan; half a minute)
+#   bench/memcpy.txt   (the memory floor's bandwidth: a 512 MiB memcpy; seconds)
 # Usage: docs/measurements/measure.sh [small|iterations|forces|paper|sectors|ccone-small|
-# standoff|symmetry-small|gpu-small|all] (default small), from the repository root, after
+# standoff|symmetry-small|gpu-small|memcpy|all] (default small), from the repository root, after
 # `cargo build --release`. THINSHEET=path overrides the binary.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -145,4 +146,7 @@ if [ "$what" = gpu-small ] || [ "$what" = all ]; then
   { echo "# cargo test --release --test gpu_consistency builtins -- --nocapture --test-threads 1"
     cargo test --release --test gpu_consistency builtins -- --nocapture --test-threads 1 2>&1 | grep -v '^ *Running\|Finished\|Compiling'
   } > "$here/gpu-small/builtins.txt"
+fi
+if [ "$what" = memcpy ] || [ "$what" = all ]; then
+  { echo "# python3 docs/measurements/memcpy.py"; python3 "$here/memcpy.py"; } > "$here/bench/memcpy.txt"
 fi
