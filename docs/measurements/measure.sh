@@ -22,8 +22,9 @@
 #       for configs/dcone.toml — host_device_syncs — and the built-ins' ulp errors as
 #       tests/gpu_consistency.rs prints them; WGPU_BACKEND=vulkan; half a minute)
 #   bench/memcpy.txt   (the memory floor's bandwidth: a 512 MiB memcpy; seconds)
+#   fits-by-subset.txt (the README's intermediate fits from the committed study tables)
 # Usage: docs/measurements/measure.sh [small|iterations|forces|paper|sectors|ccone-small|
-# standoff|symmetry-small|gpu-small|memcpy|all] (default small), from the repository root, after
+# standoff|symmetry-small|gpu-small|memcpy|fits|all] (default small), from the repository root, after
 # `cargo build --release`. THINSHEET=path overrides the binary.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -149,4 +150,7 @@ if [ "$what" = gpu-small ] || [ "$what" = all ]; then
 fi
 if [ "$what" = memcpy ] || [ "$what" = all ]; then
   { echo "# python3 docs/measurements/memcpy.py"; python3 "$here/memcpy.py"; } > "$here/bench/memcpy.txt"
+fi
+if [ "$what" = fits ] || [ "$what" = all ]; then
+  python3 "$here/fits-by-subset.py" > "$here/fits-by-subset.txt"
 fi

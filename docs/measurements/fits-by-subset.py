@@ -1,0 +1,47 @@
+# The README's intermediate fit values, recomputed from the committed study tables
+# (docs/studies/*/results.csv): least-squares log–log slopes with standard errors from the
+# residuals, as `thinsheet figures` fits them, on subsets of the cases.
+#   python3 docs/measurements/fits-by-subset.py > docs/measurements/fits-by-subset.txt
+import csv, math, os
+here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "studies")
+
+def rows(study):
+    with open(os.path.join(here, study, "results.csv")) as f:
+        return [r for r in csv.DictReader(f) if r["state"] == "converged"]
+
+def fit(xs, ys):
+    lx, ly = [math.log(x) for x in xs], [math.log(y) for y in ys]
+    n = len(lx); mx, my = sum(lx) / n, sum(ly) / n
+    sxx = sum((x - mx) ** 2 for x in lx); sxy = sum((x - mx) * (y - my) for x, y in zip(lx, ly))
+    k = sxy / sxx; ssr = sum((y - my - k * (x - mx)) ** 2 for x, y in zip(lx, ly))
+    se = math.sqrt(ssr / (n - 2) / sxx) if n > 2 else float("nan")
+    return k, se
+
+print("fig. 3 (docs/studies/fig3-dcone): ratio against h/R, the first k thicknesses (thickest first)")
+f3 = rows("fig3-dcone")
+for eps in ("0.1", "0.15"):
+    s = sorted((float(r["r_over_h"]), float(r["ratio"])) for r in f3 if r["loading.deflection"] == eps)
+    for k in range(3, len(s) + 1):
+        slope, se = fit([1 / a for a, _ in s[:k]], [b for _, b in s[:k]])
+        print(f"  eps {eps}: over {k} (R/h {s[0][0]:g}–{s[k-1][0]:g}): slope {slope:.3f} ± {se:.3f}")
+    for (a0, b0), (a1, b1) in zip(s, s[1:]):
+        print(f"  eps {eps}: local slope R/h {a0:g} → {a1:g}: {math.log(b0 / b1) / math.log(a1 / a0):.3f}")
+
+print("fig. 4 (docs/studies/fig4-ccone): c-cone ratio against X = (R/h)^5/2 F/(YR²)")
+f4 = rows("fig4-ccone")
+X = lambda r: float(r["radius_over_thickness"]) ** 2.5 * float(r["force"])
+for col, label in (("ratio", "one sector"), ("sector_ratio_mean", "mean of 8 sectors")):
+    slope, se = fit([X(r) for r in f4], [float(r[col]) for r in f4])
+    sub = [r for r in f4 if r["force_over_kappa"] != "8"]
+    s2, se2 = fit([X(r) for r in sub], [float(r[col]) for r in sub])
+    print(f"  {label}: all {len(f4)}: {slope:.3f} ± {se:.3f}; without F = 8 κ/R ({len(sub)}): {s2:.3f} ± {se2:.3f}")
+for rh in sorted({r["r_over_h"] for r in f4}, key=float):
+    sub = [r for r in f4 if r["r_over_h"] == rh]
+    slope, se = fit([float(r["force"]) for r in sub], [float(r["ratio"]) for r in sub])
+    print(f"  R/h {rh}: ratio ∝ F^{slope:.3f} ± {se:.3f} over {len(sub)} forces")
+for col, xf, label in (("depth_d", lambda r: float(r["radius_over_thickness"]) ** 1.5 * float(r["force"]), "fig. 6: d against (R/h)^3/2 F/(YR)"),
+                       ("width_b", lambda r: math.sqrt(float(r["thickness"])), "fig. 7: b against √(hR)")):
+    slope, se = fit([xf(r) for r in f4], [float(r[col]) for r in f4])
+    sub = [r for r in f4 if r["force_over_kappa"] != "8"]
+    s2, se2 = fit([xf(r) for r in sub], [float(r[col]) for r in sub])
+    print(f"  {label}: all: {slope:.3f} ± {se:.3f}; without F = 8 κ/R: {s2:.3f} ± {se2:.3f}")
