@@ -500,12 +500,17 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             // stability checks and the analysis all write in it).
             let _lock = crate::io::lock::DirLock::acquire(&out).map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
             if !quiet {
+                // Only L-BFGS has a preconditioner; Newton factors the exact Hessian itself.
+                let how = match opts.method {
+                    crate::minimize::Method::Lbfgs => format!(" ({} preconditioner)", opts.preconditioner.name()),
+                    crate::minimize::Method::Newton => " (exact Hessian)".to_string(),
+                    _ => String::new(),
+                };
                 eprintln!(
-                    "thinsheet run: {name}: {} points, {} triangles, method {} ({} preconditioner), backend {:?}",
+                    "thinsheet run: {name}: {} points, {} triangles, method {}{how}, backend {:?}",
                     scene.resolved.n_points,
                     scene.resolved.n_triangles,
                     opts.method.name(),
-                    opts.preconditioner.name(),
                     backend
                 );
             }
