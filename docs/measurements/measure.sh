@@ -23,8 +23,15 @@
 #       tests/gpu_consistency.rs prints them; WGPU_BACKEND=vulkan; half a minute)
 #   bench/memcpy.txt   (the memory floor's bandwidth: a 512 MiB memcpy; seconds)
 #   fits-by-subset.txt (the README's intermediate fits from the committed study tables)
+#   newton/ccone-1.14Fd/, newton/paper-dcone/   (the Newton table's last two rows:
+#       configs/ccone.toml at F = 8.5e-9 from the regular cone, and configs/dcone-paper.toml,
+#       both with --method newton, the paper sheet cut at 200 iterations; 3 + ~30 minutes)
+#   stop-when-stable-f32/{fire-dcone,lbfgs-gn-ccone,ccone-reference}/   (anchored f32 on
+#       lavapipe with --stop-when-stable 1e-2, FIRE on configs/dcone.toml and L-BFGS +
+#       Gauss–Newton on configs/ccone.toml, and the c-cone's f64 CPU reference; the d-cone's
+#       reference is gpu-small's FIRE run; a minute)
 # Usage: docs/measurements/measure.sh [small|iterations|forces|paper|sectors|ccone-small|
-# standoff|symmetry-small|gpu-small|memcpy|fits|all] (default small), from the repository root, after
+# standoff|symmetry-small|gpu-small|memcpy|fits|newton-large|stable-f32|all] (default small), from the repository root, after
 # `cargo build --release`. THINSHEET=path overrides the binary.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -153,4 +160,20 @@ if [ "$what" = memcpy ] || [ "$what" = all ]; then
 fi
 if [ "$what" = fits ] || [ "$what" = all ]; then
   python3 "$here/fits-by-subset.py" > "$here/fits-by-subset.txt"
+fi
+if [ "$what" = newton-large ] || [ "$what" = all ]; then
+  sed 's/^force = 5e-9/force = 8.5e-9/' configs/ccone.toml > "$tmp/ccone-8.5e-9.toml"
+  "$bin" run "$tmp/ccone-8.5e-9.toml" --out "$tmp/nt-cc" --quiet --method newton
+  keepall "$tmp/nt-cc" newton/ccone-1.14Fd "$tmp/ccone-8.5e-9.toml"
+  "$bin" run configs/dcone-paper.toml --out "$tmp/nt-paper" --quiet --method newton --max-iters 200 || true
+  keepall "$tmp/nt-paper" newton/paper-dcone
+fi
+if [ "$what" = stable-f32 ] || [ "$what" = all ]; then
+  export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
+  "$bin" run configs/dcone.toml --backend gpu --precision f32 --method fire --stop-when-stable 1e-2 --no-certify --out "$tmp/sf-fire" --quiet
+  keep "$tmp/sf-fire" stop-when-stable-f32/fire-dcone
+  "$bin" run configs/ccone.toml --backend gpu --precision f32 "${gnflags[@]}" --stop-when-stable 1e-2 --no-certify --out "$tmp/sf-cc"
+  keep "$tmp/sf-cc" stop-when-stable-f32/lbfgs-gn-ccone
+  "$bin" run configs/ccone.toml "${gnflags[@]}" --no-certify --out "$tmp/sf-ref"
+  keep "$tmp/sf-ref" stop-when-stable-f32/ccone-reference
 fi
