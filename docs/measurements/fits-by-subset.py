@@ -48,14 +48,17 @@ for col, xf, label in (("depth_d", lambda r: float(r["radius_over_thickness"]) *
 
 # The fig. 3 series with its thin end resolved: the paper-lattice cases whose rim band spans
 # ≥ 5 rim spacings (docs/studies/fig3-dcone) and the cases of the resolved study
-# (docs/studies/fig3-dcone-resolved, lattices holding b at 5.8 spacings, 4.2–5.8 measured).
+# (docs/studies/fig3-dcone-resolved, lattices holding b at 5.8 spacings, 4.2–5.8 measured)
+# that ended in the one-fold d-cone (one lifted region).
 if os.path.exists(os.path.join(here, "fig3-dcone-resolved", "results.csv")):
     print("fig. 3, thin end resolved: paper-lattice cases with b ≥ 5 rim spacings + docs/studies/fig3-dcone-resolved")
     res = rows("fig3-dcone-resolved")
     for eps in ("0.1", "0.15"):
         thick = [(float(r["r_over_h"]), float(r["ratio"]), "paper") for r in f3
                  if r["loading.deflection"] == eps and float(r["b_over_spacing"]) >= 5.0]
-        thin = [(float(r["r_over_h"]), float(r["ratio"]), "resolved") for r in res if r["loading.deflection"] == eps]
+        # One-fold d-cones only: a case that ended in a many-fold state has no rim band to read.
+        thin = [(float(r["r_over_h"]), float(r["ratio"]), "resolved") for r in res
+                if r["loading.deflection"] == eps and r["lifted_regions"] == "1"]
         pts = sorted(thick + thin)
         slope, se = fit([1 / a for a, _, _ in pts], [b for _, b, _ in pts])
         print(f"  eps {eps}: {len(pts)} cases, R/h {pts[0][0]:g}–{pts[-1][0]:g}: slope {slope:.3f} ± {se:.3f}  "
