@@ -141,7 +141,7 @@ fn newton_reaches_the_gauss_newton_minimum_of_the_default_dcone_and_certifies_it
     // start crosses a buckling instability; the exact counts with escapes (20 and 174, the
     // README's) are tests/regression.rs.
     for (h, energy) in [(0.03, 4.970129792155e-6), (0.01, 3.181973228113e-7)] {
-        let text = thinsheet::config::DEFAULT_SCENE.replace("thickness = 0.03", &format!("thickness = {h}"));
+        let text = thinsheet::config::SMALL_DCONE.replace("thickness = 0.03", &format!("thickness = {h}"));
         let s = scene(&text);
         let dir = tempfile::tempdir().unwrap();
         let mut o = RunOptions::new(dir.path().to_path_buf());
