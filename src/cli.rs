@@ -896,6 +896,9 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                     format!("; not drawn: {}", rep.not_drawn.join("; "))
                 }
             );
+            for why in &rep.left_out {
+                println!("  left out: {why}");
+            }
             Ok(EXIT_OK)
         }
         Command::Theory { which } => theory_command(which).map_err(|e| fail(EXIT_BAD_INPUT, e)).map(|_| EXIT_OK),

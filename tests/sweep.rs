@@ -106,12 +106,25 @@ fn the_small_shipped_study_runs_with_two_jobs_and_its_table_matches_the_cases() 
     let fig3: Vec<&Value> =
         fits["fits"].as_array().unwrap().iter().filter(|f| f["figure"] == "fig3_ratio_vs_thickness").collect();
     assert_eq!(fig3.len(), 2, "one fit per ε: {fits}");
+    // Each ε's cases with a rim band of at least one spacing (the 1,261-point lattice does not
+    // resolve the thinnest sheet's); the others are named as left out.
+    let left_out = fits["left_out"].as_array().unwrap();
     for f in &fig3 {
-        assert_eq!(f["n"], 3);
-        assert!(f["slope_se"].as_f64().is_some_and(|e| e > 0.0), "{f}");
+        let eps = f["series"].as_str().unwrap().trim_start_matches("ε = ").parse::<f64>().unwrap();
+        let with_band = rows
+            .iter()
+            .filter(|r| (r["deflection"].as_f64().unwrap() - eps).abs() < 1e-9)
+            .filter(|r| r["b_over_spacing"].as_f64().unwrap() >= 1.0)
+            .count();
+        assert!(with_band >= 2, "ε {eps}: {with_band} cases with a rim band");
+        assert_eq!(f["n"], with_band as u64, "{f}");
+        // A standard error needs a third point.
+        assert_eq!(f["slope_se"].as_f64().is_some_and(|e| e > 0.0), with_band >= 3, "{f}");
         assert!(f["paper_slope"].as_f64().is_some());
     }
     assert_eq!(fits["force_laws"].as_array().unwrap().len(), 2);
+    let narrow = rows.iter().filter(|r| r["b_over_spacing"].as_f64().unwrap() < 1.0).count();
+    assert_eq!(left_out.len(), narrow, "{left_out:?}");
 
     // Resuming a finished sweep runs nothing; a second sweep into the same OUT without
     // --resume, or with another study, is refused.
@@ -285,4 +298,31 @@ fn continuation_starts_each_case_from_its_finished_neighbour() {
         .unwrap();
     assert_eq!(slurm.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&slurm.stderr).contains("field `continuation`"));
+}
+
+/// A case without a rim band to read (narrower than one rim spacing) is left out of the
+/// figures and fits by rule, and the report names it: the committed resolved fig. 3 table,
+/// whose R/h = 3464, ε = 0.15 case settled in a six-lobed state (a certified minimum too).
+#[test]
+fn figures_leave_out_cases_without_a_rim_band_and_say_so() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy("docs/studies/fig3-dcone-resolved/results.json", dir.path().join("results.json")).unwrap();
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_thinsheet")).args(["figures", dir.path().to_str().unwrap()]).output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("left out: 005-r_over_h=3464.0-deflection=0.15: its rim band spans 0.01"), "{stdout}");
+    assert!(stdout.contains("6 lifted regions"), "{stdout}");
+    let fits: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("fits.json")).unwrap()).unwrap();
+    assert_eq!(fits["left_out"].as_array().unwrap().len(), 1);
+    assert_eq!(fits["cases_used"], 5);
+    let fig3_15 = fits["fits"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["figure"] == "fig3_ratio_vs_thickness" && f["series"] == "ε = 0.15")
+        .expect("the ε = 0.15 series is fitted");
+    assert_eq!(fig3_15["n"], 2, "{fig3_15}");
+    assert!(fig3_15["slope"].as_f64().unwrap() > 0.0, "{fig3_15}");
 }

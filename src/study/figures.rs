@@ -1,7 +1,10 @@
 //! `thinsheet figures STUDY_DIR`: the paper's figures 3–7 from a study's results table, with
 //! least-squares power-law fits (slopes and standard errors on the chart and in fits.json)
-//! and the paper's slopes for comparison. Only converged cases enter a figure or a fit;
-//! a figure whose data the study does not have is not drawn (and the report says so).
+//! and the paper's slopes for comparison. Only converged cases enter a figure or a fit, and
+//! only those with a rim band of at least one rim spacing: a thin d-cone pushed deep can
+//! settle in a metastable many-fold state, a certified minimum too, with no rim band to read
+//! (the report names each case left out and why). A figure whose data the study does not
+//! have is not drawn (and the report says so).
 //!
 //! - fig3: |C_rr/C_θθ| at the rim of d-cones against h/R, one series per ε (paper: slopes
 //!   0.36 at ε = 0.10 and 0.34 at ε = 0.15, lowest ratio 0.76 at h/R = 2.9·10⁻⁴);
@@ -54,6 +57,8 @@ pub struct FiguresReport {
     pub force_laws: Vec<(String, LawComparison)>,
     pub cases_used: usize,
     pub cases_left_out: usize,
+    /// Converged cases left out, with the reason (no rim band to read).
+    pub left_out: Vec<String>,
 }
 
 type Row = Map<String, Value>;
@@ -80,9 +85,30 @@ struct Points {
 /// Draw every figure the table has data for into STUDY_DIR/figures and write fits.json.
 pub fn draw(out: &Path) -> Result<FiguresReport, String> {
     let all = read_rows(out)?;
-    let rows: Vec<&Row> = all.iter().filter(|r| r.get("state").and_then(Value::as_str) == Some("converged")).collect();
-    let mut rep =
-        FiguresReport { cases_used: rows.len(), cases_left_out: all.len() - rows.len(), ..Default::default() };
+    let converged: Vec<&Row> =
+        all.iter().filter(|r| r.get("state").and_then(Value::as_str) == Some("converged")).collect();
+    // A rim band narrower than one rim spacing is not resolved by any lattice: no rim value
+    // of that case is an observable (e.g. a thin d-cone settled in a many-fold state).
+    let no_band = |r: &Row| num(r, "b_over_spacing").is_some_and(|b| b < 1.0);
+    let left_out: Vec<String> = converged
+        .iter()
+        .filter(|r| no_band(r))
+        .map(|r| {
+            let dir = r.get("dir").and_then(Value::as_str).unwrap_or("?");
+            format!(
+                "{dir}: its rim band spans {:.2} rim spacings (< 1: no rim band to read; {} lifted regions)",
+                num(r, "b_over_spacing").unwrap_or(0.0),
+                num(r, "lifted_regions").unwrap_or(0.0)
+            )
+        })
+        .collect();
+    let rows: Vec<&Row> = converged.into_iter().filter(|r| !no_band(r)).collect();
+    let mut rep = FiguresReport {
+        cases_used: rows.len(),
+        cases_left_out: all.len() - rows.len(),
+        left_out,
+        ..Default::default()
+    };
     let dir = out.join(FIGURES_DIR);
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let h_over_r = |r: &Row| Some(num(r, "thickness")? / num(r, "radius")?);

@@ -79,6 +79,9 @@ fn finish(study: &Study, out: &Path, quiet: bool) -> Result<Outcome, SweepError>
             out.join(figures::FIGURES_DIR).display(),
             if rep.drawn.is_empty() { "none".to_string() } else { rep.drawn.join(", ") }
         );
+        for why in &rep.left_out {
+            eprintln!("  left out of the figures: {why}");
+        }
         for f in &rep.fits {
             eprintln!(
                 "  {} {}: slope {:.4}{}{}",
