@@ -30,8 +30,10 @@
 #       lavapipe with --stop-when-stable 1e-2, FIRE on configs/dcone.toml and L-BFGS +
 #       Gauss–Newton on configs/ccone.toml, and the c-cone's f64 CPU reference; the d-cone's
 #       reference is gpu-small's FIRE run; a minute)
+#   paper-dcone-plain/   (configs/dcone-paper.toml from the plain cone, fold = 0: the two-fold
+#       d-cone; L-BFGS + Gauss–Newton, 20–30 minutes)
 # Usage: docs/measurements/measure.sh [small|iterations|forces|paper|sectors|ccone-small|
-# standoff|symmetry-small|gpu-small|memcpy|fits|newton-large|stable-f32|all] (default small), from the repository root, after
+# standoff|symmetry-small|gpu-small|memcpy|fits|newton-large|stable-f32|paper-plain|all] (default small), from the repository root, after
 # `cargo build --release`. THINSHEET=path overrides the binary.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -176,4 +178,9 @@ if [ "$what" = stable-f32 ] || [ "$what" = all ]; then
   keep "$tmp/sf-cc" stop-when-stable-f32/lbfgs-gn-ccone
   "$bin" run configs/ccone.toml "${gnflags[@]}" --no-certify --out "$tmp/sf-ref"
   keep "$tmp/sf-ref" stop-when-stable-f32/ccone-reference
+fi
+if [ "$what" = paper-plain ] || [ "$what" = all ]; then
+  sed 's/^fold = 0.2/fold = 0.0/' configs/dcone-paper.toml > "$tmp/paper-plain.toml"
+  "$bin" run "$tmp/paper-plain.toml" --out "$tmp/paper-plain" --quiet
+  keepall "$tmp/paper-plain" paper-dcone-plain "$tmp/paper-plain.toml"
 fi
