@@ -197,11 +197,8 @@ impl Multigrid {
             self.levels[0].sol = vec![0.0; v.len()];
         }
         let coarse = self.coarse.as_mut().expect("multigrid set up");
-        let mut ops = HostOps { levels: &mut self.levels, coarse, input: &*v };
-        let out = cycle::apply(&mut ops, &schedule);
-        let result = std::mem::take(ops.slot(0, out));
-        v.copy_from_slice(&result);
-        *self.levels[0].slot_mut(out) = result;
+        let out = cycle::apply(&mut HostOps { levels: &mut self.levels, coarse, input: &*v }, &schedule);
+        v.copy_from_slice(self.levels[0].slot_mut(out));
     }
 
     /// The coefficients of one application (after a build).
@@ -213,11 +210,6 @@ impl Multigrid {
     /// Solve the coarsest level's system in place (the host part of a device's cycle).
     pub fn coarse_solve(&mut self, x: &mut [f64]) {
         self.coarse.as_mut().expect("multigrid set up").solve(x);
-    }
-
-    /// V-cycles per application.
-    pub fn cycles(&self) -> usize {
-        self.params.cycles
     }
 
     /// The hierarchy's identity and the build its values come from.
@@ -277,10 +269,6 @@ struct HostOps<'a> {
 }
 
 impl HostOps<'_> {
-    fn slot(&mut self, l: usize, s: Slot) -> &mut Vec<f64> {
-        self.levels[l].slot_mut(s)
-    }
-
     /// f(level, the input, out) with level l's vector `out` taken out of the level, so
     /// that its other vectors can be read beside it.
     fn with_out(&mut self, l: usize, out: Slot, f: impl FnOnce(&Level, &[f64], &mut [f64])) {

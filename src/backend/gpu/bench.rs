@@ -216,12 +216,20 @@ pub fn bench_multigrid(
     Ok(rows)
 }
 
+/// The floor column's header suffix and one cell of it (ms), shared by both tables.
+fn floor_header(bandwidth_gbs: Option<f64>) -> String {
+    bandwidth_gbs.map(|b| format!(" @ {b} GB/s")).unwrap_or_default()
+}
+fn floor_cell(floor_s: Option<f64>) -> String {
+    floor_s.map(|f| format!("{:.4}", f * 1e3)).unwrap_or_else(|| "-".into())
+}
+
 /// The multigrid rows as a Markdown table.
 pub fn multigrid_table(rows: &[MultigridBenchRow], bandwidth_gbs: Option<f64>) -> String {
     let mut s = String::new();
     s.push_str(&format!(
         "| adapter | precision | points | levels | host ms/apply (f64) | device ms/apply | MB/apply | floor ms/apply{} | effective GB/s |\n",
-        bandwidth_gbs.map(|b| format!(" @ {b} GB/s")).unwrap_or_default()
+        floor_header(bandwidth_gbs)
     ));
     s.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for r in rows {
@@ -234,7 +242,7 @@ pub fn multigrid_table(rows: &[MultigridBenchRow], bandwidth_gbs: Option<f64>) -
             r.host_s * 1e3,
             r.device_s * 1e3,
             r.bytes_per_apply as f64 / 1e6,
-            r.floor_s.map(|f| format!("{:.4}", f * 1e3)).unwrap_or_else(|| "-".into()),
+            floor_cell(r.floor_s),
             r.effective_gbs
         ));
     }
@@ -246,7 +254,7 @@ pub fn bench_table(rows: &[BenchRow], bandwidth_gbs: Option<f64>) -> String {
     let mut s = String::new();
     s.push_str(&format!(
         "| adapter | precision | points | evals/s | FIRE iters/s | ms/eval | MB/eval | floor ms/eval{} | effective GB/s |\n",
-        bandwidth_gbs.map(|b| format!(" @ {b} GB/s")).unwrap_or_default()
+        floor_header(bandwidth_gbs)
     ));
     s.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for r in rows {
@@ -259,7 +267,7 @@ pub fn bench_table(rows: &[BenchRow], bandwidth_gbs: Option<f64>) -> String {
             r.fire_iters_per_s,
             r.eval_s * 1e3,
             r.bytes_per_eval as f64 / 1e6,
-            r.floor_s.map(|f| format!("{:.4}", f * 1e3)).unwrap_or_else(|| "-".into()),
+            floor_cell(r.floor_s),
             r.effective_gbs
         ));
     }

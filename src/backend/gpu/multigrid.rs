@@ -359,7 +359,8 @@ impl CycleOps for DeviceOps<'_> {
 /// The level views' sizes, for the bytes an application moves (see
 /// [`apply_bytes`]).
 pub fn apply_bytes_of(mg: &Multigrid, real: u64) -> u64 {
-    apply_bytes(&mg.level_views(), mg.schedule().smoothers.iter().map(|c| c.degree()).collect(), real, mg.cycles())
+    let s = mg.schedule();
+    apply_bytes(&mg.level_views(), s.smoothers.iter().map(|c| c.degree()).collect(), real, s.cycles)
 }
 
 /// Bytes one application must move at least: every operator, inverse block, transfer and
