@@ -138,7 +138,7 @@ fn newton_reaches_the_gauss_newton_minimum_of_the_default_dcone_and_certifies_it
     // sum of ~10⁴ terms converged to 10⁻⁶ κ/R; certified minima with the rotation about the
     // axis a zero mode. Iterations: ≤ 30 at R/h = 33 (issue 10's target; without `run`'s
     // escapes, as here, measured 25 on 2026-12-15). At R/h = 100 the path from the cone
-    // start crosses a buckling instability; the exact counts with escapes (20 and 174, the
+    // start crosses a buckling instability; the exact counts with escapes (23 and 102, the
     // README's) are tests/regression.rs.
     for (h, energy) in [(0.03, 4.970129792155e-6), (0.01, 3.181973228113e-7)] {
         let text = thinsheet::config::SMALL_DCONE.replace("thickness = 0.03", &format!("thickness = {h}"));

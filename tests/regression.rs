@@ -44,7 +44,7 @@ fn label((m, p): (Method, PreconditionerKind)) -> String {
 fn every_method_reaches_the_same_minimum_of_the_default_dcone_at_r_over_h_33() {
     // README "Iterations to converge the small d-cone against thickness", R/h = 33 row
     // (Newton: the Newton section's table).
-    let want = [5155, 6595, 4168, 60, 20];
+    let want = [5155, 6595, 4168, 60, 23];
     let s = default_scene(0.03);
     let runs: Vec<RunResult> = ALL_SOLVERS.iter().map(|&m| relax(&s, m)).collect();
     let got: Vec<u64> = runs.iter().map(|r| r.summary.iterations).collect();
@@ -68,7 +68,7 @@ fn every_method_reaches_the_same_minimum_of_the_default_dcone_at_r_over_h_100() 
     // README "Iterations to converge the small d-cone against thickness", R/h = 100 row,
     // and its sentence "all four (and Newton) reach the same minimum at R/h = 33 and 100"
     // (issue 16: it was untested). The slowest test of the suite (CG: 161,103 iterations).
-    let want = [66_756, 161_103, 50_670, 319, 174];
+    let want = [66_756, 161_103, 50_670, 319, 102];
     let s = default_scene(0.01);
     let runs: Vec<RunResult> = ALL_SOLVERS.iter().map(|&m| relax(&s, m)).collect();
     for (m, r) in ALL_SOLVERS.iter().zip(&runs) {
@@ -94,7 +94,7 @@ fn gauss_newton_and_newton_iterations_at_r_over_h_33_50_100() {
     // README, Newton section: (h, L-BFGS + Gauss–Newton, Newton, Newton's Gauss–Newton
     // steps, its steps along a negative mode).
     let want: [(f64, u64, u64, u64, u64); 3] =
-        [(0.03, 60, 20, 9, 1), (0.02, 223, 125, 63, 10), (0.01, 319, 174, 24, 0)];
+        [(0.03, 60, 23, 14, 0), (0.02, 223, 107, 63, 10), (0.01, 319, 102, 31, 0)];
     for (h, gn_it, nt_it, nt_gn, nt_neg) in want {
         let s = default_scene(h);
         let gn = relax(&s, (Method::Lbfgs, PreconditionerKind::GaussNewton));

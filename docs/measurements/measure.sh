@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Reproduces the README's small measured tables and writes their raw output here:
 #   newton/rh33|rh50|rh100/{gauss-newton,newton}/summary.json   (the Newton-section table)
+#   newton/default-dcone/summary.json   (Newton on the main job's scene)
 #   ccone/{gauss-newton,newton}/summary.json, rim.json          (configs/ccone.toml, R/h = 866)
 #   iterations.md, iterations.csv                                (bench --converge: the
 #       iterations-against-thickness table; minutes, CG at R/h = 100 alone ~5 min)
@@ -25,7 +26,7 @@
 #   fits-by-subset.txt (the README's intermediate fits from the committed study tables)
 #   newton/ccone-1.14Fd/, newton/paper-dcone/   (the Newton table's last two rows:
 #       configs/ccone.toml at F = 8.5e-9 from the regular cone, and configs/dcone-paper.toml,
-#       both with --method newton, the paper sheet cut at 200 iterations; 3 + ~30 minutes)
+#       both with --method newton, the paper sheet to convergence; 3 + ~15 minutes)
 #   stop-when-stable-f32/{fire-dcone,lbfgs-gn-ccone,ccone-reference}/   (anchored f32 on
 #       lavapipe with --stop-when-stable 1e-2, FIRE on configs/dcone.toml and L-BFGS +
 #       Gauss–Newton on configs/ccone.toml, and the c-cone's f64 CPU reference; the d-cone's
@@ -62,6 +63,8 @@ if [ "$what" = small ] || [ "$what" = all ]; then
     "$bin" run "$tmp/dcone-$r.toml" --out "$tmp/nt-$r" --quiet --method newton
     keep "$tmp/gn-$r" "newton/rh$r/gauss-newton"; keep "$tmp/nt-$r" "newton/rh$r/newton"
   done
+  "$bin" run configs/dcone-default.toml --out "$tmp/def-nt" --quiet --method newton
+  keep "$tmp/def-nt" newton/default-dcone
   "$bin" run configs/ccone.toml --out "$tmp/cc-gn" --quiet
   "$bin" run configs/ccone.toml --out "$tmp/cc-nt" --quiet --method newton
   keep "$tmp/cc-gn" ccone/gauss-newton; keep "$tmp/cc-nt" ccone/newton
@@ -167,7 +170,7 @@ if [ "$what" = newton-large ] || [ "$what" = all ]; then
   sed 's/^force = 5e-9/force = 8.5e-9/' configs/ccone.toml > "$tmp/ccone-8.5e-9.toml"
   "$bin" run "$tmp/ccone-8.5e-9.toml" --out "$tmp/nt-cc" --quiet --method newton
   keepall "$tmp/nt-cc" newton/ccone-1.14Fd "$tmp/ccone-8.5e-9.toml"
-  "$bin" run configs/dcone-paper.toml --out "$tmp/nt-paper" --quiet --method newton --max-iters 200 || true
+  "$bin" run configs/dcone-paper.toml --out "$tmp/nt-paper" --quiet --method newton --max-iters 1000 || true
   keepall "$tmp/nt-paper" newton/paper-dcone
 fi
 if [ "$what" = stable-f32 ] || [ "$what" = all ]; then

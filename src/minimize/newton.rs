@@ -36,6 +36,17 @@ const MU_GN: f64 = 1e-8;
 const MU_MAX: f64 = 1e3;
 /// How much further than the per-trial move cap a Gauss–Newton step may be stretched.
 const GN_REACH: f64 = 16.0;
+/// The line search's curvature constants. For a step with the exact Hessian, nearly an
+/// exact line search: an evaluation costs a small fraction of a factorization, and along the
+/// soft mode of a settling fold the energy is strongly non-quadratic beyond displacements of
+/// about h (the sheet's own nonlinearity scale), so the best step is rarely the Newton
+/// step's length; L-BFGS's 0.9 accepted steps several times shorter than the line minimum
+/// (default d-cone: 217 iterations with 0.9, 76 with 0.1). Gauss–Newton steps, taken where
+/// H is indefinite, keep 0.9: there the tighter search made the crossing of the buckling
+/// instability longer (small d-cone at R/h = 100: 198 iterations against 102). README,
+/// "Newton's method".
+const EXACT_CURVATURE: f64 = 0.1;
+const GN_CURVATURE: f64 = 0.9;
 /// Below this many force tolerances an indefinite H means a saddle is near: look for its
 /// negative mode and move along it instead of creeping past with Gauss–Newton steps.
 const SADDLE_FORCE: f64 = 1e4;
@@ -173,7 +184,6 @@ impl<B: Backend> super::Solver<B> for NewtonState {
     }
 
     fn steps(&mut self, b: &mut B, n: usize, tol: (f64, f64)) -> Progress {
-        let ls = LineSearch { c: 0.9, max_evals: 30 };
         let mut p = super::progress_at(b, (self.x, self.g), &mut self.fresh, &mut self.last, &mut self.s.evaluations);
         for _ in 0..n {
             if p.meets(tol) {
@@ -233,6 +243,7 @@ impl<B: Backend> super::Solver<B> for NewtonState {
                     let wall = b.model().wall_step_limit(&self.hessian.whole(&xh), &self.hessian.whole(&dh));
                     let alpha_max = (reach * self.max_move / dmax).max(1.0).min(wall);
                     let alpha0 = 1.0f64.min(self.max_move / dmax).min(alpha_max);
+                    let ls = LineSearch { c: if gauss_newton { GN_CURVATURE } else { EXACT_CURVATURE }, max_evals: 30 };
                     if let Some(acc) = ls.search(b, self.x, self.d, self.xt, self.gt, slope0, alpha0, alpha_max) {
                         break Some((acc, m));
                     }
