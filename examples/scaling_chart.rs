@@ -18,35 +18,39 @@ struct Row {
     seconds: Option<f64>,
 }
 
-fn number(field: &str, what: &str, line: usize) -> Result<Option<f64>, String> {
+/// A positive number from a CSV field, None for an empty one; errors name the file, the
+/// line and the column.
+fn number(path: &Path, line: usize, field: &str, what: &str) -> Result<Option<f64>, String> {
     if field.is_empty() {
         return Ok(None);
     }
-    let v: f64 = field.parse().map_err(|_| format!("line {line}: {what} `{field}` is not a number"))?;
-    if !(v.is_finite() && v > 0.0) {
-        return Err(format!("line {line}: {what} must be a positive number, got {v}"));
+    match field.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(Some(v)),
+        _ => Err(format!("{}: line {line}: {what} must be a positive number, got `{field}`", path.display())),
     }
-    Ok(Some(v))
+}
+
+/// The same for a column that must not be empty.
+fn required(path: &Path, line: usize, field: &str, what: &str) -> Result<f64, String> {
+    number(path, line, field, what)?.ok_or_else(|| format!("{}: line {line}: {what} is empty", path.display()))
 }
 
 fn read(path: &Path) -> Result<Vec<Row>, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut rows = Vec::new();
     for (i, line) in text.lines().enumerate().skip(1) {
+        let n = i + 1;
         let f: Vec<&str> = line.splitn(8, ',').collect();
-        if f.len() < 7 {
-            return Err(format!("{}: line {}: expected 8 fields", path.display(), i + 1));
+        if f.len() < 8 {
+            return Err(format!("{}: line {n}: expected 8 comma-separated fields", path.display()));
         }
-        let at = |e: String| format!("{}: {e}", path.display());
         rows.push(Row {
-            points: number(f[0], "points", i + 1).map_err(at)?.ok_or(format!("line {}: no points", i + 1))?,
+            points: required(path, n, f[0], "points")?,
             method: f[1].to_string(),
             estimated: f[2] == "estimated",
-            bytes: number(f[3], "preconditioner_bytes", i + 1)
-                .map_err(at)?
-                .ok_or(format!("line {}: no bytes", i + 1))?,
-            peak: number(f[4], "peak_rss_bytes", i + 1).map_err(at)?,
-            seconds: number(f[6], "seconds", i + 1).map_err(at)?,
+            bytes: required(path, n, f[3], "preconditioner_bytes")?,
+            peak: number(path, n, f[4], "peak_rss_bytes")?,
+            seconds: number(path, n, f[6], "seconds")?,
         });
     }
     Ok(rows)
