@@ -39,8 +39,8 @@ const GN_REACH: f64 = 16.0;
 /// The line search's curvature constants. For a step with the exact Hessian, nearly an
 /// exact line search: an evaluation costs a small fraction of a factorization, and along the
 /// soft mode of a settling fold the energy is strongly non-quadratic beyond displacements of
-/// about h (the sheet's own nonlinearity scale), so the best step is rarely the Newton
-/// step's length; L-BFGS's 0.9 accepted steps several times shorter than the line minimum
+/// about b/70 (b the rim band's width, measured at R/h = 100 and 866), so the best step is
+/// rarely the Newton step's length; L-BFGS's 0.9 accepted steps several times shorter than the line minimum
 /// (default d-cone: 217 iterations with 0.9, 76 with 0.1). Gauss–Newton steps, taken where
 /// H is indefinite, keep 0.9: there the tighter search made the crossing of the buckling
 /// instability longer (small d-cone at R/h = 100: 198 iterations against 102). README,
