@@ -65,3 +65,35 @@ if os.path.exists(os.path.join(here, "fig3-dcone-resolved", "results.csv")):
               + ", ".join(f"{a:g}: {b:.4f} ({w})" for a, b, w in pts))
         for (a0, b0, _), (a1, b1, _) in zip(pts, pts[1:]):
             print(f"    local slope R/h {a0:g} → {a1:g}: {math.log(b0 / b1) / math.log(a1 / a0):.3f}")
+
+# The same series with two changes (2026-12-18): case 005's one-fold state from the
+# continuation study (docs/studies/fig3-dcone-3464-continued, case 002) in place of the
+# study's many-fold one, and the rim ratio read two ways — the paper's one sector at 5π/6
+# from the fold, and the mean of the three sectors at 120°–165° from it (sectors.json's first
+# three: 150°, −165°, −120°). At ε = 0.15 on the auto lattices the 5π/6 sector lands on a
+# lattice-phase spike (the six sectors 60° apart sample the same rows): its neighbours 15°
+# and 30° away read 9–30% lower.
+import json
+def sectors(study, case_dir):
+    with open(os.path.join(here, study, "cases", case_dir, "sectors.json")) as f:
+        return json.load(f)["ratios"]
+cont = os.path.join(here, "fig3-dcone-3464-continued", "results.csv")
+if os.path.exists(cont):
+    print("fig. 3, thin end resolved, with the continued one-fold case 005; one sector (5π/6) and the back mean (three sectors 120°–165°)")
+    extra = [r for r in rows("fig3-dcone-3464-continued") if r["loading.deflection"] == "0.15"]
+    for eps in ("0.1", "0.15"):
+        pts = [(float(r["r_over_h"]), "fig3-dcone", r["dir"]) for r in f3
+               if r["loading.deflection"] == eps and float(r["b_over_spacing"]) >= 5.0]
+        pts += [(float(r["r_over_h"]), "fig3-dcone-resolved", r["dir"]) for r in res
+                if r["loading.deflection"] == eps and r["lifted_regions"] == "1"]
+        if eps == "0.15":
+            pts += [(float(r["r_over_h"]), "fig3-dcone-3464-continued", r["dir"]) for r in extra]
+        pts.sort()
+        one = [sectors(s, d)[0] for _, s, d in pts]
+        back = [sum(sectors(s, d)[:3]) / 3 for _, s, d in pts]
+        for label, ys in (("5π/6", one), ("back mean", back)):
+            slope, se = fit([1 / a for a, _, _ in pts], ys)
+            print(f"  eps {eps} {label}: {len(pts)} cases, R/h {pts[0][0]:g}–{pts[-1][0]:g}: slope {slope:.3f} ± {se:.3f}  "
+                  + ", ".join(f"{a:g}: {y:.4f}" for (a, _, _), y in zip(pts, ys)))
+            print("    local slopes: " + ", ".join(f"{math.log(y0 / y1) / math.log(a1 / a0):.3f}"
+                  for (a0, _, _), (a1, _, _), y0, y1 in zip(pts, pts[1:], ys, ys[1:])))
