@@ -539,6 +539,12 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 s.reaction_force.map(|f| format!(", reaction force {f:.6e}")).unwrap_or_default()
             );
             println!("  ({}); outputs in {}", s.stop_reason, out.display());
+            if let Some(p) = s.preconditioner.as_ref().filter(|p| p.pattern_turns > 0) {
+                println!(
+                    "  Newton left {} saddle(s) along the negative mode and turned the pattern {} time(s), last by {:.2}° (minimize::turn)",
+                    p.negative_curvature_steps, p.pattern_turns, p.turn_degrees
+                );
+            }
             if let Some(c) = &s.certificate {
                 println!(
                     "  stability: {} — lowest eigenvalues of D^-1/2 H D^-1/2 {} (marginal below {:.0e}){}",

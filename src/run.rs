@@ -644,6 +644,13 @@ pub fn run_with<B: Backend>(
             cap: capv,
             max_move,
             dt0: opts.dt0,
+            // A flat sheet in a ring, solved whole: its pattern may turn about the axis.
+            turn: (opts.method == Method::Newton
+                && sol.turn_pattern
+                && sym.is_none()
+                && scene.config.container.is_some())
+            .then(|| crate::minimize::turn::PatternTurn::new(&scene.lattice))
+            .flatten(),
         };
         let mut m = crate::minimize::build(b, setup).map_err(RunError)?;
         if std::mem::take(&mut resume) {

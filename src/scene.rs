@@ -256,7 +256,12 @@ fn initial_positions(cfg: &SceneConfig, lat: &Lattice, gap: f64, held: &[bool], 
                 // `strain`, "cylinder" and "sphere" have `radius`.
                 let d = ini.depth.unwrap();
                 let fold = ini.fold.map_or(0.0, |f| {
-                    let phi = p[1].atan2(p[0]);
+                    let mut phi = p[1].atan2(p[0]);
+                    if ini.fold_azimuth != 0.0 {
+                        // (only then: the default start stays bit-identical)
+                        use std::f64::consts::{PI, TAU};
+                        phi = (phi - ini.fold_azimuth + PI).rem_euclid(TAU) - PI;
+                    }
                     f * (r / rim) * (-(phi / ini.fold_width).powi(2)).exp()
                 });
                 [p[0], p[1], d * (1.0 - r / rim) - gap - fold]

@@ -92,7 +92,19 @@ fn fold_needs_a_disk_cone_start_and_a_sane_size() {
         "initial.fold_width",
         "(0, π]",
     );
+    expect_error(
+        &cone.replace("depth = 0.1", "depth = 0.1\nfold_azimuth = 0.3"),
+        "initial.fold_azimuth",
+        "needs initial.fold",
+    );
+    expect_error(
+        &cone.replace("depth = 0.1", "depth = 0.1\nfold = 0.2\nfold_azimuth = 4.0"),
+        "initial.fold_azimuth",
+        "[−π, π]",
+    );
     SceneConfig::from_toml(&cone.replace("depth = 0.1", "depth = 0.1\nfold = 0.2"), "good.toml").unwrap();
+    SceneConfig::from_toml(&cone.replace("depth = 0.1", "depth = 0.1\nfold = 0.2\nfold_azimuth = -0.16"), "good.toml")
+        .unwrap();
 }
 
 #[test]

@@ -159,3 +159,43 @@ fn newton_reaches_the_gauss_newton_minimum_of_the_default_dcone_and_certifies_it
         assert!(c.rotation_mode.abs() < 1e-9, "the rotation about the axis is a zero mode: {}", c.rotation_mode);
     }
 }
+
+#[test]
+fn newton_turns_the_main_jobs_fold_to_the_same_minimum_in_fewer_iterations() {
+    // configs/dcone-default.toml (the main job): from its one-fold start Newton reaches the
+    // symmetric saddle (the fold on the lattice's mirror line) and leaves it along its
+    // negative mode; the pattern turn (`minimize::turn`) then carries the fold to the bottom
+    // of its valley, about 11° off the line. Without the turn Newton creeps there in short
+    // straight steps (measured 2026-12-18: 45 iterations with the turn, 17 of them relaxing
+    // its trials, against the README's 76 without). Both end in the same certified minimum
+    // (the README's 1.719570697·10⁻⁷ Y R³).
+    let relax = |turn: bool| {
+        let text = format!("{}\n[solver]\nturn_pattern = {turn}\n", thinsheet::config::DEFAULT_SCENE);
+        let s = scene(&text);
+        let dir = tempfile::tempdir().unwrap();
+        let mut o = RunOptions::new(dir.path().to_path_buf());
+        o.write = false;
+        o.escapes = 3;
+        (o.method, o.preconditioner) = (Method::Newton, PreconditionerKind::Diagonal);
+        run(&s, "newton", &o).unwrap()
+    };
+    let (with, without) = (relax(true), relax(false));
+    for (r, what) in [(&with, "with the turn"), (&without, "without")] {
+        assert_eq!(r.summary.status, Status::Converged, "{what}: {}", r.summary.stop_reason);
+        let rel = (r.summary.energy_total - 1.719570697e-7).abs() / 1.719570697e-7;
+        assert!(rel < 1e-9, "{what}: energy {:e}", r.summary.energy_total);
+        assert_eq!(r.summary.certificate.as_ref().unwrap().stability, Stability::Minimum, "{what}");
+    }
+    let p = with.summary.preconditioner.as_ref().unwrap();
+    assert_eq!(p.pattern_turns, 1, "one saddle left, one turn");
+    assert!((9.0..13.0).contains(&p.turn_degrees.abs()), "turned by {}°", p.turn_degrees);
+    assert_eq!(without.summary.preconditioner.as_ref().unwrap().pattern_turns, 0);
+    assert!(
+        with.summary.iterations < without.summary.iterations,
+        "{} iterations with the turn against {} without",
+        with.summary.iterations,
+        without.summary.iterations
+    );
+    let d = common::distance_as_point_sets(&with.positions, &without.positions);
+    assert!(d < 1e-4, "the two minima differ by {d:e} R as point sets");
+}

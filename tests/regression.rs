@@ -68,7 +68,7 @@ fn every_method_reaches_the_same_minimum_of_the_default_dcone_at_r_over_h_100() 
     // README "Iterations to converge the small d-cone against thickness", R/h = 100 row,
     // and its sentence "all four (and Newton) reach the same minimum at R/h = 33 and 100"
     // (issue 16: it was untested). The slowest test of the suite (CG: 161,103 iterations).
-    let want = [66_756, 161_103, 50_670, 319, 102];
+    let want = [66_756, 161_103, 50_670, 319, 101];
     let s = default_scene(0.01);
     let runs: Vec<RunResult> = ALL_SOLVERS.iter().map(|&m| relax(&s, m)).collect();
     for (m, r) in ALL_SOLVERS.iter().zip(&runs) {
@@ -92,15 +92,18 @@ fn every_method_reaches_the_same_minimum_of_the_default_dcone_at_r_over_h_100() 
 #[test]
 fn gauss_newton_and_newton_iterations_at_r_over_h_33_50_100() {
     // README, Newton section: (h, L-BFGS + Gauss–Newton, Newton, Newton's Gauss–Newton
-    // steps, its steps along a negative mode).
-    let want: [(f64, u64, u64, u64, u64); 3] =
-        [(0.03, 60, 23, 14, 0), (0.02, 223, 107, 63, 10), (0.01, 319, 102, 31, 0)];
-    for (h, gn_it, nt_it, nt_gn, nt_neg) in want {
+    // steps, its steps along a negative mode, its pattern turns). At R/h = 50 Newton leaves
+    // the symmetric saddle, turns the fold by 13.4° and ends 0.88% below L-BFGS + Gauss–
+    // Newton's minimum (1.935713·10⁻⁶ against 1.952859·10⁻⁶): another minimum, which the
+    // straight steps before the turn did not reach (they ended in L-BFGS's).
+    let want: [(f64, u64, u64, u64, u64, u64); 3] =
+        [(0.03, 60, 23, 14, 0, 0), (0.02, 223, 129, 65, 1, 1), (0.01, 319, 101, 29, 0, 0)];
+    for (h, gn_it, nt_it, nt_gn, nt_neg, nt_turns) in want {
         let s = default_scene(h);
         let gn = relax(&s, (Method::Lbfgs, PreconditionerKind::GaussNewton));
         let nt = relax(&s, (Method::Newton, PreconditionerKind::Diagonal));
         let p = nt.summary.preconditioner.as_ref().unwrap();
-        let (steps, neg) = (p.gauss_newton_steps, p.negative_curvature_steps);
+        let (steps, neg, turns) = (p.gauss_newton_steps, p.negative_curvature_steps, p.pattern_turns);
         println!(
             "R/h = {:.0}: Gauss–Newton {} it (E {:.9e}), Newton {} it ({steps}, {neg}; E {:.9e})",
             1.0 / h,
@@ -110,13 +113,17 @@ fn gauss_newton_and_newton_iterations_at_r_over_h_33_50_100() {
             nt.summary.energy_total
         );
         assert_eq!(
-            (gn.summary.iterations, nt.summary.iterations, steps, neg),
-            (gn_it, nt_it, nt_gn, nt_neg),
-            "R/h = {:.0}: (Gauss–Newton, Newton, Newton's Gauss–Newton steps, negative-mode steps)",
+            (gn.summary.iterations, nt.summary.iterations, steps, neg, turns),
+            (gn_it, nt_it, nt_gn, nt_neg, nt_turns),
+            "R/h = {:.0}: (Gauss–Newton, Newton, Newton's Gauss–Newton steps, negative-mode steps, turns)",
             1.0 / h
         );
-        let rel = (gn.summary.energy_total - nt.summary.energy_total).abs() / nt.summary.energy_total;
-        assert!(rel < 1e-9, "R/h = {:.0}: the two minima differ in energy by {rel:e}", 1.0 / h);
+        let rel = (gn.summary.energy_total - nt.summary.energy_total) / nt.summary.energy_total;
+        if turns == 0 {
+            assert!(rel.abs() < 1e-9, "R/h = {:.0}: the two minima differ in energy by {rel:e}", 1.0 / h);
+        } else {
+            assert!((rel - 0.008858).abs() < 1e-4, "R/h = {:.0}: Newton's turned minimum lies {rel:e} below", 1.0 / h);
+        }
         assert_eq!(nt.summary.certificate.as_ref().unwrap().stability, Stability::Minimum);
     }
 }

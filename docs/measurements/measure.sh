@@ -26,7 +26,9 @@
 #   fits-by-subset.txt (the README's intermediate fits from the committed study tables)
 #   newton/ccone-1.14Fd/, newton/paper-dcone/   (the Newton table's last two rows:
 #       configs/ccone.toml at F = 8.5e-9 from the regular cone, and configs/dcone-paper.toml,
-#       both with --method newton, the paper sheet to convergence; 3 + ~15 minutes)
+#       both with --method newton, the paper sheet to convergence; 3 + ~6 minutes)
+#   newton/paper-{433,1732,3464}/   (configs/dcone-paper.toml at those thicknesses, Newton;
+#       the Newton section's thickness table; 5-10 minutes each)
 #   stop-when-stable-f32/{fire-dcone,lbfgs-gn-ccone,ccone-reference}/   (anchored f32 on
 #       lavapipe with --stop-when-stable 1e-2, FIRE on configs/dcone.toml and L-BFGS +
 #       Gauss–Newton on configs/ccone.toml, and the c-cone's f64 CPU reference; the d-cone's
@@ -34,7 +36,7 @@
 #   paper-dcone-plain/   (configs/dcone-paper.toml from the plain cone, fold = 0: the two-fold
 #       d-cone; L-BFGS + Gauss–Newton, 20–30 minutes)
 # Usage: docs/measurements/measure.sh [small|iterations|forces|paper|sectors|ccone-small|
-# standoff|symmetry-small|gpu-small|memcpy|fits|newton-large|stable-f32|paper-plain|all] (default small), from the repository root, after
+# standoff|symmetry-small|gpu-small|memcpy|fits|newton-large|newton-thickness|stable-f32|paper-plain|all] (default small), from the repository root, after
 # `cargo build --release`. THINSHEET=path overrides the binary.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -172,6 +174,16 @@ if [ "$what" = newton-large ] || [ "$what" = all ]; then
   keepall "$tmp/nt-cc" newton/ccone-1.14Fd "$tmp/ccone-8.5e-9.toml"
   "$bin" run configs/dcone-paper.toml --out "$tmp/nt-paper" --quiet --method newton --max-iters 1000 || true
   keepall "$tmp/nt-paper" newton/paper-dcone
+fi
+if [ "$what" = newton-thickness ] || [ "$what" = all ]; then
+  # The paper lattice at R/h = 433, 1732, 3464 with Newton (the Newton section's thickness
+  # table; 866 is newton-large's paper-dcone). 4-10 minutes each on 2 cores.
+  for r in 433 1732 3464; do
+    h=$(awk "BEGIN{printf \"%.10f\", 1/$r}")
+    sed "s/^thickness = 0.0011547   # R\/866/thickness = $h   # R\/$r/" configs/dcone-paper.toml > "$tmp/paper-$r.toml"
+    "$bin" run "$tmp/paper-$r.toml" --out "$tmp/nt-paper-$r" --quiet --method newton --max-iters 1000 || true
+    keepall "$tmp/nt-paper-$r" "newton/paper-$r" "$tmp/paper-$r.toml"
+  done
 fi
 if [ "$what" = stable-f32 ] || [ "$what" = all ]; then
   export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"

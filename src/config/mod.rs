@@ -441,6 +441,10 @@ pub struct InitialConfig {
     pub fold: Option<f64>,
     #[serde(default = "default_fold_width")]
     pub fold_width: f64,
+    /// Azimuth of that fold (rad from +x, counter-clockwise); 0 puts it on the lattice's
+    /// mirror line, where the one-fold minimum of the paper lattice is not (it sits ±9° off).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub fold_azimuth: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -460,6 +464,9 @@ fn default_seed() -> u64 {
 }
 fn default_fold_width() -> f64 {
     0.6
+}
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -500,6 +507,17 @@ pub struct SolverConfig {
     /// … or every this many seconds, whichever comes first.
     #[serde(default = "default_ckpt_secs")]
     pub checkpoint_seconds: f64,
+    /// Newton only: after leaving a saddle, turn the sheet's pattern about the axis to the
+    /// bottom of the fold's valley (`minimize::turn`). It applies to a whole disk sheet in a
+    /// ring (not a c-cone, not a symmetric reduction); elsewhere it has nothing to act on.
+    #[serde(default = "default_true", skip_serializing_if = "is_true")]
+    pub turn_pattern: bool,
+}
+fn default_true() -> bool {
+    true
+}
+fn is_true(b: &bool) -> bool {
+    *b
 }
 fn default_preconditioner() -> PreconditionerKind {
     PreconditionerKind::Diagonal
@@ -540,6 +558,7 @@ impl Default for SolverConfig {
             max_seconds: 0.0,
             checkpoint_iters: default_ckpt_iters(),
             checkpoint_seconds: default_ckpt_secs(),
+            turn_pattern: true,
         }
     }
 }
@@ -929,6 +948,16 @@ impl SceneConfig {
         }
         if !(ini.fold_width.is_finite() && ini.fold_width > 0.0 && ini.fold_width <= std::f64::consts::PI) {
             return Err(r.err("initial.fold_width", format!("must lie in (0, π] rad (got {})", num(ini.fold_width))));
+        }
+        if ini.fold_azimuth != 0.0 {
+            if ini.fold.is_none() {
+                return Err(r.err("initial.fold_azimuth", "places the fold: it needs initial.fold".into()));
+            }
+            if !(ini.fold_azimuth.is_finite() && ini.fold_azimuth.abs() <= std::f64::consts::PI) {
+                return Err(
+                    r.err("initial.fold_azimuth", format!("must lie in [−π, π] rad (got {})", num(ini.fold_azimuth)))
+                );
+            }
         }
         match ini.shape {
             InitialShape::Cone if l.kind == LatticeKind::Disk => match ini.depth {

@@ -12,6 +12,7 @@ pub mod lbfgs;
 pub mod line_search;
 pub mod newton;
 pub mod precond;
+pub mod turn;
 
 use crate::backend::{Backend, Vector};
 pub use crate::config::{Method, PreconditionerKind};
@@ -52,6 +53,12 @@ pub struct FactorStats {
     /// Newton steps along the negative mode of a nearby saddle.
     #[serde(default)]
     pub negative_curvature_steps: u64,
+    /// Newton's pattern turns (`turn.rs`) and the angle of the last one kept (degrees;
+    /// 0 where every trial angle was worse than not turning).
+    #[serde(default)]
+    pub pattern_turns: u64,
+    #[serde(default)]
+    pub turn_degrees: f64,
     /// Bytes the preconditioner holds: the factor (with the matrix's shifted copy and its
     /// workspace), or the multigrid hierarchy (operators, transfers, smoother blocks, work
     /// vectors and the coarsest factor).
@@ -149,6 +156,8 @@ pub struct Setup {
     pub max_move: f64,
     /// FIRE's Δt₀ override.
     pub dt0: Option<f64>,
+    /// Newton's collective move along the pattern's azimuth, where the scene allows it.
+    pub turn: Option<turn::PatternTurn>,
 }
 
 /// Every solver `run` offers, as (method, preconditioner).
@@ -188,7 +197,7 @@ pub fn build<'a, B: Backend + 'a>(b: &mut B, s: Setup) -> Result<Box<dyn Solver<
             };
             Box::new(lbfgs::LbfgsState::new(b, s.x, pre, LBFGS_MEMORY, s.max_move))
         }
-        Method::Newton => Box::new(newton::NewtonState::new(b, s.x, s.max_move)?),
+        Method::Newton => Box::new(newton::NewtonState::new(b, s.x, s.max_move, s.turn)?),
         Method::Auto => return Err("method auto is resolved by the run before a solver is built".into()),
     })
 }

@@ -15,6 +15,13 @@
 //! convergence quadratic. Leaving a saddle the method converged to is the stability
 //! certificate's job (`certificate.rs`, `run --escape`).
 //!
+//! Leaving a symmetric saddle, a d-cone's fold must still turn about the axis to its place,
+//! 9–13° off the lattice's mirror line; straight Newton steps follow that curved valley in
+//! displacements of about b/70 (250 iterations on the paper sheet). After an escape the
+//! iteration therefore turns the whole pattern (`turn.rs`) to the zero of the energy's slope
+//! along the turn, found from a few relaxed trials, and goes on from the best trial
+//! (`[solver] turn_pattern`, on by default where it applies).
+//!
 //! The factor lives on the host: a GPU backend pays one download of x and g and one upload
 //! of d per iteration. The symbolic analysis and all factor storage are reused.
 
@@ -34,6 +41,8 @@ const MU_MIN: f64 = 1e-15;
 const MU_EXACT: f64 = 1e-13;
 const MU_GN: f64 = 1e-8;
 const MU_MAX: f64 = 1e3;
+/// First-try successes of a shift before the next iteration tries a ten times smaller one.
+const LOWER_AFTER: u32 = 3;
 /// How much further than the per-trial move cap a Gauss–Newton step may be stretched.
 const GN_REACH: f64 = 16.0;
 /// The line search's curvature constants. For a step with the exact Hessian, nearly an
@@ -50,13 +59,45 @@ const GN_CURVATURE: f64 = 0.9;
 /// Below this many force tolerances an indefinite H means a saddle is near: look for its
 /// negative mode and move along it instead of creeping past with Gauss–Newton steps.
 const SADDLE_FORCE: f64 = 1e4;
+/// The pattern turn (`turn.rs`) after an escape from a saddle: the first trial angle, the
+/// most Newton steps that relax a trial and when it counts as relaxed, and how many turns a
+/// run may make.
+const TURN_PROBE_DEG: f64 = 8.0;
+const TURN_RELAX: usize = 12;
+const TURN_SETTLED: f64 = 1e-4;
+const TURN_TRIALS: usize = 5;
+const TURN_PRECISION_DEG: f64 = 0.05;
+const MAX_TURNS: u64 = 2;
+
+/// What one Newton iteration did.
+enum Step {
+    Newton,
+    /// A step along the negative mode of a saddle (the positions it left).
+    Escape(Vec<f64>),
+    Failed,
+}
+
+/// A relaxed trial of the pattern turn.
+struct Trial {
+    phi: f64,
+    energy: f64,
+    /// dE/dφ along the turn at the relaxed trial.
+    slope: f64,
+    x: Vec<f64>,
+    g: Vec<f64>,
+    last: Eval,
+    progress: Progress,
+}
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct NewtonScalars {
     pub iteration: u64,
     pub evaluations: u64,
-    /// The shift the next iteration tries first.
+    /// The shift the next iteration tries first, and how many iterations in a row it
+    /// sufficed at the first try (the shift is lowered after LOWER_AFTER of them).
     pub mu: f64,
+    #[serde(default)]
+    pub streak: u32,
     pub stats: FactorStats,
 }
 
@@ -74,15 +115,22 @@ pub struct NewtonState {
     fresh: bool,
     last: Eval,
     failure: Option<String>,
+    /// The collective move along the fold's azimuth, where the scene has that symmetry.
+    turn: Option<super::turn::PatternTurn>,
 }
 
 impl NewtonState {
-    pub fn new<B: Backend>(b: &mut B, x: Vector, max_move: f64) -> Result<NewtonState, String> {
+    pub fn new<B: Backend>(
+        b: &mut B,
+        x: Vector,
+        max_move: f64,
+        turn: Option<super::turn::PatternTurn>,
+    ) -> Result<NewtonState, String> {
         let hessian = SystemHessian::new(b.model(), HessianKind::Exact, b.symmetry());
         let factor = hessian.factor()?;
         let stats = FactorStats { nnz: hessian.nnz(), factor_nnz: factor.factor_nnz(), ..Default::default() };
         Ok(NewtonState {
-            s: NewtonScalars { iteration: 0, evaluations: 0, mu: MU_MIN, stats },
+            s: NewtonScalars { iteration: 0, evaluations: 0, mu: MU_MIN, streak: 0, stats },
             x,
             g: b.alloc(),
             d: b.alloc(),
@@ -94,6 +142,7 @@ impl NewtonState {
             fresh: false,
             last: Eval::default(),
             failure: None,
+            turn,
         })
     }
 
@@ -178,6 +227,217 @@ impl NewtonState {
     }
 }
 
+impl NewtonState {
+    /// After an escape from a saddle: turn the pattern by a few angles φ (`turn.rs`), relax
+    /// each trial by Newton steps, and keep the lowest energy if it is below the present
+    /// one. The side is the escape's (its step projected on the turn's tangent); the
+    /// angles come from the energy's slope along the turn at each relaxed trial, g·∂x/∂φ:
+    /// TURN_PROBE_DEG, then twice that or half (by the slope's sign), then the secant's
+    /// zero. Every relaxation step counts as an iteration.
+    fn turn_search<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, saddle: &[f64]) {
+        let Some(turn) = self.turn.take() else { return };
+        self.s.stats.pattern_turns += 1;
+        let x0 = b.download(self.x);
+        let g0 = b.download(self.g);
+        let (e0, last0, p0) = (self.last.energy.total(), self.last, *p);
+        let held = b.model().held.clone();
+        let t0 = turn.tangent(saddle, &held);
+        let side =
+            if x0.iter().zip(saddle).zip(&t0).map(|((a, s), t)| (a - s) * t).sum::<f64>() < 0.0 { -1.0 } else { 1.0 };
+        let d = side * TURN_PROBE_DEG.to_radians();
+        // The zero of the slope along the turn (the valley's bottom), by bracketing and the
+        // secant: the trials' energies differ by less than what their relaxation leaves.
+        let mut trials: Vec<Trial> = Vec::new();
+        let mut phi = d;
+        for _ in 0..TURN_TRIALS {
+            let Some(t) = self.turn_trial(b, &turn, &x0, &held, phi, tol) else { break };
+            trials.push(t);
+            let below =
+                trials.iter().filter(|t| t.slope * side < 0.0).max_by(|a, c| (a.phi * side).total_cmp(&(c.phi * side)));
+            let above = trials
+                .iter()
+                .filter(|t| t.slope * side >= 0.0)
+                .min_by(|a, c| (a.phi * side).total_cmp(&(c.phi * side)));
+            let next = match (below, above) {
+                (Some(l), Some(h)) => l.phi - l.slope * (h.phi - l.phi) / (h.slope - l.slope),
+                (Some(l), None) => 2.0 * l.phi,
+                (None, Some(h)) => 0.5 * h.phi,
+                (None, None) => break,
+            };
+            if (next - phi).abs() < TURN_PRECISION_DEG.to_radians() || (next * side) > 4.0 * d * side {
+                break;
+            }
+            phi = next;
+        }
+        let best = trials.into_iter().filter(|t| t.energy < e0).min_by(|a, c| a.slope.abs().total_cmp(&c.slope.abs()));
+        match best {
+            Some(t) => {
+                b.upload_positions(self.x, &t.x);
+                b.upload(self.g, &t.g);
+                self.last = t.last;
+                let steps = p.steps;
+                *p = t.progress;
+                p.steps += steps;
+                self.s.stats.turn_degrees = t.phi.to_degrees();
+            }
+            None => {
+                b.upload_positions(self.x, &x0);
+                b.upload(self.g, &g0);
+                self.last = last0;
+                let steps = p.steps;
+                *p = p0;
+                p.steps = steps;
+            }
+        }
+        self.turn = Some(turn);
+    }
+
+    /// The pattern of x0 turned by φ and relaxed; None where the energy is not finite or a
+    /// Newton step fails (the trial is dropped, not the run).
+    fn turn_trial<B: Backend>(
+        &mut self,
+        b: &mut B,
+        turn: &super::turn::PatternTurn,
+        x0: &[f64],
+        held: &[bool],
+        phi: f64,
+        tol: (f64, f64),
+    ) -> Option<Trial> {
+        b.upload_positions(self.x, &turn.turned(x0, phi, held));
+        self.last = b.evaluate(self.x, self.g);
+        self.s.evaluations += 1;
+        if !self.last.energy.total().is_finite() {
+            return None;
+        }
+        let mut q = Progress::measured(b, self.last, self.g);
+        // Relax until a step gains less than TURN_SETTLED of what the relaxation has gained.
+        let start = self.last.energy.total();
+        for _ in 0..TURN_RELAX {
+            if q.meets(tol) {
+                break;
+            }
+            let before = self.last.energy.total();
+            if let Step::Failed = self.iterate(b, tol, &mut q, false) {
+                self.failure = None;
+                return None;
+            }
+            let now = self.last.energy.total();
+            if before - now < TURN_SETTLED * (start - now) {
+                break;
+            }
+        }
+        let energy = self.last.energy.total();
+        let (x, g) = (b.download(self.x), b.download(self.g));
+        let slope = turn.tangent(&x, held).iter().zip(&g).map(|(t, g)| t * g).sum();
+        energy.is_finite().then_some(Trial { phi, energy, slope, x, g, last: self.last, progress: q })
+    }
+}
+
+impl NewtonState {
+    /// One Newton iteration from (x, g), `p` its progress; `escape`: step along the negative
+    /// mode where a saddle is near (off inside a turn's relaxations).
+    fn iterate<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, escape: bool) -> Step {
+        let t = Instant::now();
+        let xh = b.download(self.x);
+        let mut h = self.hessian.assemble(b.model(), &xh);
+        self.s.stats.assembly_seconds += t.elapsed().as_secs_f64();
+        if h.iter().any(|v| !v.is_finite()) {
+            self.failure =
+                Some(format!("Newton: the Hessian has non-finite entries at iteration {}", self.s.iteration));
+            p.failed = true;
+            return Step::Failed;
+        }
+        let rotation = self.hessian.rotation(b.model(), &xh);
+        let mut diag: Vec<f64> = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
+        let near_saddle = |f: f64| f <= SADDLE_FORCE * tol.0;
+        let first = self.s.mu.clamp(MU_MIN, MU_EXACT);
+        let mut mu = self.factor_shifted(&h, &diag, first, MU_EXACT);
+        let gauss_newton = mu.is_none();
+        if gauss_newton && escape && near_saddle(p.max_force) {
+            if let Some(acc) = self.negative_curvature_step(b, &xh, &h) {
+                self.s.evaluations += acc.evals as u64;
+                std::mem::swap(&mut self.x, &mut self.xt);
+                std::mem::swap(&mut self.g, &mut self.gt);
+                self.s.iteration += 1;
+                self.last = acc.eval;
+                let steps = p.steps + 1;
+                *p = Progress::measured(b, acc.eval, self.g);
+                p.steps = steps;
+                return Step::Escape(xh);
+            }
+        }
+        if gauss_newton {
+            // Indefinite: step with the Gauss–Newton Hessian this iteration.
+            let t = Instant::now();
+            h = self.hessian.assemble_as(b.model(), &xh, HessianKind::GaussNewton);
+            self.s.stats.assembly_seconds += t.elapsed().as_secs_f64();
+            diag = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
+            self.s.stats.gauss_newton_steps += 1;
+            mu = self.factor_shifted(&h, &diag, MU_GN, MU_MAX);
+        }
+        let mut tried = mu.unwrap_or(MU_MAX);
+        let accepted = loop {
+            let Some(m) = mu else {
+                break None;
+            };
+            tried = m;
+            self.direction(b, rotation.as_deref());
+            let slope0 = b.dot(self.g, self.d);
+            let (dmax, _) = b.point_norms(self.d);
+            #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must count as "not descent"
+            if dmax > 0.0 && slope0 < 0.0 {
+                // A Gauss–Newton step overestimates the curvature along the directions
+                // that are softening, so let the line search stretch it further.
+                let reach = if gauss_newton { GN_REACH } else { 1.0 };
+                let dh = b.download(self.d);
+                let wall = b.model().wall_step_limit(&self.hessian.whole(&xh), &self.hessian.whole(&dh));
+                let alpha_max = (reach * self.max_move / dmax).max(1.0).min(wall);
+                let alpha0 = 1.0f64.min(self.max_move / dmax).min(alpha_max);
+                let ls = LineSearch { c: if gauss_newton { GN_CURVATURE } else { EXACT_CURVATURE }, max_evals: 30 };
+                if let Some(acc) = ls.search(b, self.x, self.d, self.xt, self.gt, slope0, alpha0, alpha_max) {
+                    break Some((acc, m));
+                }
+            }
+            // No acceptable step along this direction: lean towards the gradient.
+            if m >= MU_MAX {
+                break None;
+            }
+            mu = self.factor_shifted(&h, &diag, (m * 100.0).min(MU_MAX), MU_MAX);
+        };
+        let Some((acc, mu)) = accepted else {
+            self.failure = Some(format!(
+                "Newton: no descent step at iteration {} (shift raised to {tried:.1e} × diag|H|)",
+                self.s.iteration
+            ));
+            p.failed = true;
+            return Step::Failed;
+        };
+        self.s.evaluations += acc.evals as u64;
+        std::mem::swap(&mut self.x, &mut self.xt);
+        std::mem::swap(&mut self.g, &mut self.gt);
+        // Keep the shift that worked; lower it only after LOWER_AFTER first-try successes: a
+        // failed factorization costs nearly a whole one, and near a minimum the smallest
+        // shift that works stays the same from one iteration to the next.
+        if gauss_newton || mu != first {
+            self.s.streak = 0;
+            self.s.mu = if gauss_newton { MU_EXACT } else { mu };
+        } else {
+            self.s.streak += 1;
+            self.s.mu = mu;
+            if self.s.streak >= LOWER_AFTER {
+                self.s.streak = 0;
+                self.s.mu = (mu * 0.1).max(MU_MIN);
+            }
+        }
+        self.s.iteration += 1;
+        self.last = acc.eval;
+        let steps = p.steps + 1;
+        *p = Progress::measured(b, acc.eval, self.g);
+        p.steps = steps;
+        Step::Newton
+    }
+}
+
 impl<B: Backend> super::Solver<B> for NewtonState {
     fn label(&self) -> String {
         "newton".into()
@@ -189,87 +449,13 @@ impl<B: Backend> super::Solver<B> for NewtonState {
             if p.meets(tol) {
                 break;
             }
-            let t = Instant::now();
-            let xh = b.download(self.x);
-            let mut h = self.hessian.assemble(b.model(), &xh);
-            self.s.stats.assembly_seconds += t.elapsed().as_secs_f64();
-            if h.iter().any(|v| !v.is_finite()) {
-                self.failure =
-                    Some(format!("Newton: the Hessian has non-finite entries at iteration {}", self.s.iteration));
-                p.failed = true;
-                break;
-            }
-            let rotation = self.hessian.rotation(b.model(), &xh);
-            let mut diag: Vec<f64> = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
-            let near_saddle = |f: f64| f <= SADDLE_FORCE * tol.0;
-            let mut mu = self.factor_shifted(&h, &diag, self.s.mu.clamp(MU_MIN, MU_EXACT), MU_EXACT);
-            let gauss_newton = mu.is_none();
-            if gauss_newton && near_saddle(p.max_force) {
-                if let Some(acc) = self.negative_curvature_step(b, &xh, &h) {
-                    self.s.evaluations += acc.evals as u64;
-                    std::mem::swap(&mut self.x, &mut self.xt);
-                    std::mem::swap(&mut self.g, &mut self.gt);
-                    self.s.iteration += 1;
-                    self.last = acc.eval;
-                    p = Progress::measured(b, acc.eval, self.g);
-                    p.steps += 1;
-                    continue;
+            match self.iterate(b, tol, &mut p, true) {
+                Step::Failed => break,
+                Step::Escape(saddle) if self.turn.is_some() && self.s.stats.pattern_turns < MAX_TURNS => {
+                    self.turn_search(b, tol, &mut p, &saddle)
                 }
+                _ => {}
             }
-            if gauss_newton {
-                // Indefinite: step with the Gauss–Newton Hessian this iteration.
-                let t = Instant::now();
-                h = self.hessian.assemble_as(b.model(), &xh, HessianKind::GaussNewton);
-                self.s.stats.assembly_seconds += t.elapsed().as_secs_f64();
-                diag = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
-                self.s.stats.gauss_newton_steps += 1;
-                mu = self.factor_shifted(&h, &diag, MU_GN, MU_MAX);
-            }
-            let mut tried = mu.unwrap_or(MU_MAX);
-            let accepted = loop {
-                let Some(m) = mu else {
-                    break None;
-                };
-                tried = m;
-                self.direction(b, rotation.as_deref());
-                let slope0 = b.dot(self.g, self.d);
-                let (dmax, _) = b.point_norms(self.d);
-                #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must count as "not descent"
-                if dmax > 0.0 && slope0 < 0.0 {
-                    // A Gauss–Newton step overestimates the curvature along the directions
-                    // that are softening, so let the line search stretch it further.
-                    let reach = if gauss_newton { GN_REACH } else { 1.0 };
-                    let dh = b.download(self.d);
-                    let wall = b.model().wall_step_limit(&self.hessian.whole(&xh), &self.hessian.whole(&dh));
-                    let alpha_max = (reach * self.max_move / dmax).max(1.0).min(wall);
-                    let alpha0 = 1.0f64.min(self.max_move / dmax).min(alpha_max);
-                    let ls = LineSearch { c: if gauss_newton { GN_CURVATURE } else { EXACT_CURVATURE }, max_evals: 30 };
-                    if let Some(acc) = ls.search(b, self.x, self.d, self.xt, self.gt, slope0, alpha0, alpha_max) {
-                        break Some((acc, m));
-                    }
-                }
-                // No acceptable step along this direction: lean towards the gradient.
-                if m >= MU_MAX {
-                    break None;
-                }
-                mu = self.factor_shifted(&h, &diag, (m * 100.0).min(MU_MAX), MU_MAX);
-            };
-            let Some((acc, mu)) = accepted else {
-                self.failure = Some(format!(
-                    "Newton: no descent step at iteration {} (shift raised to {tried:.1e} × diag|H|)",
-                    self.s.iteration
-                ));
-                p.failed = true;
-                break;
-            };
-            self.s.evaluations += acc.evals as u64;
-            std::mem::swap(&mut self.x, &mut self.xt);
-            std::mem::swap(&mut self.g, &mut self.gt);
-            self.s.mu = (mu * 0.1).max(MU_MIN);
-            self.s.iteration += 1;
-            self.last = acc.eval;
-            p = Progress::measured(b, acc.eval, self.g);
-            p.steps += 1;
         }
         p.meets(tol);
         p

@@ -1,0 +1,250 @@
+//! Turning a relaxed pattern against the lattice: a collective move for Newton's method.
+//!
+//! Inside an axisymmetric ring the continuum sheet's energy does not change when its whole
+//! pattern (fold, lifted region) turns about the axis; only the lattice — its rows, its
+//! hexagonal outline — tells one azimuth from another, so the fold's azimuth is a very soft
+//! coordinate. Leaving the symmetric saddle of a one-fold d-cone the fold must travel about
+//! 9° to the minimum of the paper lattice, and Newton's straight steps follow that curved
+//! valley only in displacements of about b/70 each (≈250 iterations, README "Newton's
+//! method"). This module moves along the valley itself: the displacement field u = x − X,
+//! interpolated linearly on the rest triangulation, is turned by φ,
+//!
+//!   x_i(φ) = X_i + R_φ u(R_{−φ} X_i),
+//!
+//! and a few Newton steps then remove the lattice-scale error the interpolation leaves.
+//! Rest points that turn outside the lattice (the hexagon's corners) extrapolate from the
+//! nearest triangle; held points stay where they are.
+
+use crate::lattice::Lattice;
+
+/// The rest triangulation with a bucket grid for point location.
+pub struct PatternTurn {
+    rest: Vec<[f64; 2]>,
+    triangles: Vec<[u32; 3]>,
+    origin: [f64; 2],
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    /// CSR buckets: triangles whose bounding box meets each cell.
+    starts: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl PatternTurn {
+    /// For a flat (disk) lattice centred on the axis; None for a c-cone's sector, whose
+    /// material plane is not the space plane.
+    pub fn new(lat: &Lattice) -> Option<PatternTurn> {
+        if lat.half_angle.is_some() || lat.triangles.is_empty() {
+            return None;
+        }
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in &lat.rest {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        // About two triangles per cell on average.
+        let area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
+        let cell = (2.0 * area / lat.triangles.len() as f64).sqrt().max(f64::MIN_POSITIVE);
+        let nx = ((hi[0] - lo[0]) / cell).ceil() as usize + 1;
+        let ny = ((hi[1] - lo[1]) / cell).ceil() as usize + 1;
+        let cell_of = |v: f64, o: f64, n: usize| (((v - o) / cell).floor().max(0.0) as usize).min(n - 1);
+        let mut counts = vec![0u32; nx * ny + 1];
+        let boxes: Vec<[usize; 4]> = lat
+            .triangles
+            .iter()
+            .map(|t| {
+                let ps = t.map(|v| lat.rest[v as usize]);
+                let (x0, x1) = (
+                    ps.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min),
+                    ps.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max),
+                );
+                let (y0, y1) = (
+                    ps.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min),
+                    ps.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max),
+                );
+                [cell_of(x0, lo[0], nx), cell_of(x1, lo[0], nx), cell_of(y0, lo[1], ny), cell_of(y1, lo[1], ny)]
+            })
+            .collect();
+        for b in &boxes {
+            for j in b[2]..=b[3] {
+                for i in b[0]..=b[1] {
+                    counts[j * nx + i + 1] += 1;
+                }
+            }
+        }
+        for c in 1..counts.len() {
+            counts[c] += counts[c - 1];
+        }
+        let mut fill = counts.clone();
+        let mut items = vec![0u32; *counts.last().unwrap() as usize];
+        for (t, b) in boxes.iter().enumerate() {
+            for j in b[2]..=b[3] {
+                for i in b[0]..=b[1] {
+                    let c = j * nx + i;
+                    items[fill[c] as usize] = t as u32;
+                    fill[c] += 1;
+                }
+            }
+        }
+        Some(PatternTurn {
+            rest: lat.rest.clone(),
+            triangles: lat.triangles.clone(),
+            origin: lo,
+            cell,
+            nx,
+            ny,
+            starts: counts,
+            items,
+        })
+    }
+
+    /// Barycentric coordinates of q in triangle t.
+    fn barycentric(&self, t: usize, q: [f64; 2]) -> [f64; 3] {
+        let [a, b, c] = self.triangles[t].map(|v| self.rest[v as usize]);
+        let det = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+        let l1 = ((q[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (q[1] - a[1])) / det;
+        let l2 = ((b[0] - a[0]) * (q[1] - a[1]) - (q[0] - a[0]) * (b[1] - a[1])) / det;
+        [1.0 - l1 - l2, l1, l2]
+    }
+
+    /// The triangle holding q and q's barycentric coordinates in it; outside the lattice,
+    /// the triangle whose coordinates are least negative (extrapolation from the nearest).
+    fn locate(&self, q: [f64; 2]) -> (usize, [f64; 3]) {
+        let i = ((q[0] - self.origin[0]) / self.cell).floor();
+        let j = ((q[1] - self.origin[1]) / self.cell).floor();
+        if i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny {
+            let c = j as usize * self.nx + i as usize;
+            for &t in &self.items[self.starts[c] as usize..self.starts[c + 1] as usize] {
+                let l = self.barycentric(t as usize, q);
+                if l.iter().all(|&v| v >= -1e-12) {
+                    return (t as usize, l);
+                }
+            }
+        }
+        // Outside (rare: the outline's corners): the whole list, least negative coordinate.
+        let mut best = (0, [0.0; 3], f64::NEG_INFINITY);
+        for t in 0..self.triangles.len() {
+            let l = self.barycentric(t, q);
+            let worst = l.iter().cloned().fold(f64::INFINITY, f64::min);
+            if worst > best.2 {
+                best = (t, l, worst);
+            }
+        }
+        (best.0, best.1)
+    }
+
+    /// x_i(φ) = X_i + R_φ u(R_{−φ} X_i) for every free point (x: 3 reals per point); held
+    /// points keep their positions.
+    pub fn turned(&self, x: &[f64], phi: f64, held: &[bool]) -> Vec<f64> {
+        let (s, c) = phi.sin_cos();
+        let u = |v: usize| {
+            let p = self.rest[v];
+            [x[3 * v] - p[0], x[3 * v + 1] - p[1], x[3 * v + 2]]
+        };
+        let mut out = x.to_vec();
+        for (v, p) in self.rest.iter().enumerate() {
+            if held.get(v).copied().unwrap_or(false) {
+                continue;
+            }
+            let q = [c * p[0] + s * p[1], -s * p[0] + c * p[1]];
+            let (t, l) = self.locate(q);
+            let mut w = [0.0; 3];
+            for (k, &vk) in self.triangles[t].iter().enumerate() {
+                let uk = u(vk as usize);
+                for d in 0..3 {
+                    w[d] += l[k] * uk[d];
+                }
+            }
+            out[3 * v] = p[0] + c * w[0] - s * w[1];
+            out[3 * v + 1] = p[1] + s * w[0] + c * w[1];
+            out[3 * v + 2] = w[2];
+        }
+        out
+    }
+}
+
+impl PatternTurn {
+    /// ∂x/∂φ at φ = 0 by the central difference of two small turns, which cancels the
+    /// interpolation's even error.
+    pub fn tangent(&self, x: &[f64], held: &[bool]) -> Vec<f64> {
+        let eta = 1e-4;
+        let (a, b) = (self.turned(x, eta, held), self.turned(x, -eta, held));
+        a.iter().zip(&b).map(|(a, b)| (a - b) / (2.0 * eta)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    use crate::config::{BoundaryBending, DensityRegion, LatticeConfig, LatticeKind, SymmetryKind};
+
+    /// A 12-ring disk with a denser rim band, as the d-cone scenes have.
+    fn lattice() -> Lattice {
+        Lattice::build(&LatticeConfig {
+            kind: LatticeKind::Disk,
+            rings: 12,
+            side: 1.5,
+            half_angle_deg: None,
+            boundary_bending: BoundaryBending::None,
+            density: vec![DensityRegion { r: 0.9, w: 0.1, s: -0.003 }],
+            symmetry: SymmetryKind::None,
+            resolve: None,
+        })
+        .unwrap()
+    }
+
+    /// A displacement field that is itself axisymmetric turns into itself (up to the
+    /// interpolation of a linear field, which is exact), and a field turned by φ and back
+    /// by −φ returns where linear interpolation is exact.
+    #[test]
+    fn turning_an_axisymmetric_field_changes_nothing() {
+        let lat = lattice();
+        let turn = PatternTurn::new(&lat).unwrap();
+        // u = (a·X, a·Y, 0) + z = b·(X + 2Y) is linear: interpolation is exact; the in-plane
+        // part is isotropic, so it turns into itself; the height turns as a tilted plane.
+        let (a, bz) = (0.03, 0.1);
+        let x: Vec<f64> =
+            lat.rest.iter().flat_map(|p| [p[0] * (1.0 + a), p[1] * (1.0 + a), bz * (p[0] + 2.0 * p[1])]).collect();
+        let held = vec![false; lat.rest.len()];
+        let phi = 0.3f64;
+        let y = turn.turned(&x, phi, &held);
+        let (s, c) = phi.sin_cos();
+        for (v, p) in lat.rest.iter().enumerate() {
+            // Height at X: the plane evaluated at R_{−φ}X.
+            let q = [c * p[0] + s * p[1], -s * p[0] + c * p[1]];
+            let z = bz * (q[0] + 2.0 * q[1]);
+            assert!((y[3 * v] - x[3 * v]).abs() < 1e-12, "point {v}: x moved");
+            assert!((y[3 * v + 1] - x[3 * v + 1]).abs() < 1e-12, "point {v}: y moved");
+            assert!((y[3 * v + 2] - z).abs() < 1e-12, "point {v}: z {} against {z}", y[3 * v + 2]);
+        }
+    }
+
+    #[test]
+    fn a_turn_by_a_lattice_symmetry_permutes_the_points() {
+        // The hexagonal lattice is six-fold symmetric: a turn by 60° carries every rest point
+        // onto another, so any field turns exactly (the values are permuted and rotated).
+        let lat = lattice();
+        let turn = PatternTurn::new(&lat).unwrap();
+        let x: Vec<f64> = lat
+            .rest
+            .iter()
+            .flat_map(|p| [p[0] + 0.01 * p[1] * p[1], p[1] - 0.02 * p[0], (3.0 * p[0]).sin() * p[1]])
+            .collect();
+        let held = vec![false; lat.rest.len()];
+        let phi = std::f64::consts::FRAC_PI_3;
+        let y = turn.turned(&x, phi, &held);
+        let (s, c) = phi.sin_cos();
+        for (v, p) in lat.rest.iter().enumerate() {
+            let q = [c * p[0] + s * p[1], -s * p[0] + c * p[1]];
+            let w = lat.rest.iter().position(|r| (r[0] - q[0]).hypot(r[1] - q[1]) < 1e-9).expect("a lattice point");
+            let u = [x[3 * w] - q[0], x[3 * w + 1] - q[1], x[3 * w + 2]];
+            let want = [p[0] + c * u[0] - s * u[1], p[1] + s * u[0] + c * u[1], u[2]];
+            for d in 0..3 {
+                assert!((y[3 * v + d] - want[d]).abs() < 1e-9, "point {v}, component {d}");
+            }
+        }
+    }
+}
