@@ -176,3 +176,25 @@ fn the_cli_exits_2_with_the_message() {
     let o = Command::new(env!("CARGO_BIN_EXE_thinsheet")).args(["eval", "/nonexistent.toml"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn fold_azimuth_turns_the_one_fold_start() {
+    // configs/dcone.toml's hexagonal lattice is six-fold symmetric, so a fold put at 60° is
+    // the fold at 0° carried point for point onto the lattice turned by 60°.
+    let text = |az: f64| {
+        thinsheet::config::SMALL_DCONE
+            .replace("perturb = 0.01", &format!("perturb = 0.0\nfold = 0.2\nfold_azimuth = {az}"))
+    };
+    let build = |t: &str| thinsheet::scene::Scene::build(&SceneConfig::from_toml(t, "fold.toml").unwrap()).unwrap();
+    let (a, b) = (build(&text(0.0)), build(&text(std::f64::consts::FRAC_PI_3)));
+    let (s, c) = std::f64::consts::FRAC_PI_3.sin_cos();
+    let rest = &a.lattice.rest;
+    let mut lifted_differs = false;
+    for (v, p) in rest.iter().enumerate() {
+        let q = [c * p[0] - s * p[1], s * p[0] + c * p[1]];
+        let w = rest.iter().position(|r| (r[0] - q[0]).hypot(r[1] - q[1]) < 1e-9).expect("a lattice point");
+        assert!((b.initial[3 * w + 2] - a.initial[3 * v + 2]).abs() < 1e-12, "point {v}: heights differ");
+        lifted_differs |= (a.initial[3 * v + 2] - a.initial[3 * w + 2]).abs() > 1e-3;
+    }
+    assert!(lifted_differs, "the fold must make the start non-axisymmetric");
+}
