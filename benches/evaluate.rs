@@ -1,5 +1,6 @@
 //! Criterion benchmarks of one CPU energy-and-gradient evaluation and of the Gauss–Newton
-//! preconditioner's assembly + numeric factorization and solve (`cargo bench`).
+//! preconditioner's assembly + numeric factorization and solve, and of the exact Hessian's
+//! assembly (`cargo bench`).
 //! The README's table comes from `thinsheet bench`, which also reports iterations to
 //! convergence per method.
 
@@ -39,5 +40,25 @@ fn gauss_newton(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, evaluate, gauss_newton);
+/// Assembly of Newton's exact Hessian and of the Gauss–Newton one on the same pattern (each
+/// Newton iteration assembles one, a Gauss–Newton step both).
+fn hessian(c: &mut Criterion) {
+    use thinsheet::model::hessian::{HessianKind, HessianPattern};
+    let mut group = c.benchmark_group("hessian_assembly");
+    group.sample_size(10);
+    for rings in [58usize, 150] {
+        let scene = dcone_scene(rings, 0.01);
+        let x = scene.loaded(scene.initial.clone());
+        let pattern = HessianPattern::new(&scene.model, HessianKind::Exact);
+        let n = scene.resolved.n_points;
+        for kind in [HessianKind::Exact, HessianKind::GaussNewton] {
+            group.bench_function(format!("{kind:?}_{n}_points").to_lowercase(), |bench| {
+                bench.iter(|| pattern.assemble_as(&scene.model, &x, kind))
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, evaluate, gauss_newton, hessian);
 criterion_main!(benches);

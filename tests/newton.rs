@@ -188,6 +188,9 @@ fn newton_turns_the_main_jobs_fold_to_the_same_minimum_in_fewer_iterations() {
     }
     let p = with.summary.preconditioner.as_ref().unwrap();
     assert_eq!(p.pattern_turns, 1, "one saddle left, one turn");
+    // The probe skipped an exact factorization that would have failed (the path is the
+    // same with or without it: tests/regression.rs holds the counts).
+    assert!((1..=p.gauss_newton_steps).contains(&p.indefinite_by_probe), "{} skipped", p.indefinite_by_probe);
     assert!((9.0..13.0).contains(&p.turn_degrees.abs()), "turned by {}°", p.turn_degrees);
     assert_eq!(without.summary.preconditioner.as_ref().unwrap().pattern_turns, 0);
     assert!(

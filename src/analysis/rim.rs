@@ -303,6 +303,26 @@ fn angle_diff(a: f64, b: f64) -> f64 {
     angle_diff_in(a, b, TAU)
 }
 
+/// Material angles of the profile sectors' centre lines: `settings.sectors` of them evenly
+/// spaced from the buckle's azimuth + the separation (d-cones map material to space angles
+/// one to one), skipping those that reach into the buckled region; c-cones start opposite
+/// the seam. A results table rebuilds them from rim.json's buckled region (`study::results`).
+pub fn sector_centers(buckle: Option<&Buckle>, period: f64, settings: &RimSettings) -> Vec<f64> {
+    let base = match buckle {
+        Some(b) => (b.center + settings.separation).rem_euclid(TAU),
+        None => 0.5 * period,
+    };
+    let n = settings.sectors.max(1);
+    let mut centers: Vec<f64> = (0..n)
+        .map(|k| (base + period * k as f64 / n as f64).rem_euclid(period))
+        .filter(|&c| buckle.is_none_or(|b| angle_diff(c, b.center).abs() >= 0.5 * b.width + settings.sector_width))
+        .collect();
+    if centers.is_empty() {
+        centers.push(base);
+    }
+    centers
+}
+
 /// a − b in (−period/2, period/2]: material angles of a c-cone have the period Θ = 2π sin θ₀,
 /// so a sector across the seam gathers from both of its sides.
 fn angle_diff_in(a: f64, b: f64, period: f64) -> f64 {
@@ -335,25 +355,7 @@ pub fn report(
     let contact = ring.as_ref().and_then(|r| r.contact_line());
     // A c-cone's profile is taken anywhere (it is axisymmetric) — unless it has buckled.
     let buckle = if scene.lattice.half_angle.is_some() { None } else { lifted.first().cloned() };
-    // Material angle of the sector centre lines: the buckle's azimuth + separation (d-cones
-    // map material to space angles one to one); c-cones use the angle opposite the seam.
-    let base = match &buckle {
-        Some(b) => (b.center + settings.separation).rem_euclid(TAU),
-        None => 0.5 * period,
-    };
-    let mut centers = Vec::new();
-    for k in 0..settings.sectors.max(1) {
-        let c = (base + period * k as f64 / settings.sectors.max(1) as f64).rem_euclid(period);
-        if let Some(b) = &buckle {
-            if angle_diff(c, b.center).abs() < 0.5 * b.width + settings.sector_width {
-                continue;
-            }
-        }
-        centers.push(c);
-    }
-    if centers.is_empty() {
-        centers.push(base);
-    }
+    let centers = sector_centers(buckle.as_ref(), period, &settings);
     // Profile: (r, C_rr, C_θθ) of the triangles of each sector, by radius.
     let sector_profile = |c: f64| -> Vec<[f64; 3]> {
         let mut p: Vec<[f64; 3]> = tri

@@ -36,6 +36,10 @@ pub struct FactorStats {
     pub failed_factorizations: u64,
     pub assembly_seconds: f64,
     pub factor_seconds: f64,
+    /// The part of `factor_seconds` spent in factorizations that failed: the sparse
+    /// Cholesky stops at the first pivot that is not positive.
+    #[serde(default)]
+    pub failed_factor_seconds: f64,
     pub solves: u64,
     pub solve_seconds: f64,
     /// Nonzeros of the lower triangle of H and of the factor L.
@@ -50,6 +54,11 @@ pub struct FactorStats {
     /// was indefinite.
     #[serde(default)]
     pub gauss_newton_steps: u64,
+    /// Newton iterations whose exact factorization was not tried: the probe vector v of the
+    /// last indefinite H had vᵀ(H + μD)v < 0 at the largest exact shift, so it would have
+    /// failed.
+    #[serde(default)]
+    pub indefinite_by_probe: u64,
     /// Newton steps along the negative mode of a nearby saddle.
     #[serde(default)]
     pub negative_curvature_steps: u64,

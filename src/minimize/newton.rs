@@ -59,6 +59,12 @@ const GN_CURVATURE: f64 = 0.9;
 /// Below this many force tolerances an indefinite H means a saddle is near: look for its
 /// negative mode and move along it instead of creeping past with Gauss–Newton steps.
 const SADDLE_FORCE: f64 = 1e4;
+/// The Krylov space that looks for the exact H's negative curvature after it failed to
+/// factor (`update_probe`): this many vectors, one solve with the Gauss–Newton factor each
+/// but the first (a solve costs about a tenth of a factorization); fewer where the last
+/// probe still showed negative curvature.
+const PROBE_KRYLOV: usize = 4;
+const PROBE_KRYLOV_KEPT: usize = 2;
 /// The pattern turn (`turn.rs`) after an escape from a saddle: the first trial angle, the
 /// most Newton steps that relax a trial and when it counts as relaxed, and how many turns a
 /// run may make.
@@ -117,6 +123,10 @@ pub struct NewtonState {
     failure: Option<String>,
     /// The collective move along the fold's azimuth, where the scene has that symmetry.
     turn: Option<super::turn::PatternTurn>,
+    /// A direction of negative curvature of the last indefinite exact H (`update_probe`);
+    /// it only lets an iteration skip a factorization that would fail, so the path, and a
+    /// resumed run's, does not depend on it.
+    probe: Option<Vec<f64>>,
 }
 
 impl NewtonState {
@@ -143,6 +153,7 @@ impl NewtonState {
             last: Eval::default(),
             failure: None,
             turn,
+            probe: None,
         })
     }
 
@@ -154,10 +165,12 @@ impl NewtonState {
             for (s, d) in shift.iter_mut().zip(diag) {
                 *s = mu * d;
             }
+            let attempt = Instant::now();
             if self.factor.factor(h, &shift) {
                 break;
             }
             self.s.stats.failed_factorizations += 1;
+            self.s.stats.failed_factor_seconds += attempt.elapsed().as_secs_f64();
             if mu >= limit {
                 self.s.stats.factor_seconds += t.elapsed().as_secs_f64();
                 return None;
@@ -169,6 +182,102 @@ impl NewtonState {
         self.s.stats.max_shift = self.s.stats.max_shift.max(mu);
         self.s.stats.last_shift = mu;
         Some(mu)
+    }
+
+    /// Whether H + μD is certainly not definite for every exact shift μ ≤ MU_EXACT, shown by
+    /// the probe (`update_probe`): vᵀ(H + MU_EXACT·D)v < 0 clearly (twice the shift's share).
+    /// Then the exact factorization would fail, and it costs nearly a whole one.
+    fn indefinite_by_probe(&self, h: &[f64], diag: &[f64]) -> bool {
+        let Some(v) = &self.probe else { return false };
+        let vdv: f64 = v.iter().zip(diag).map(|(a, w)| w * a * a).sum();
+        let q: f64 = self.hessian.multiply(h, v).iter().zip(v).map(|(a, b)| a * b).sum();
+        vdv > 0.0 && q.is_finite() && q < -2.0 * MU_EXACT * vdv
+    }
+
+    /// After the exact H failed to factor and the Gauss–Newton G did (`self.factor` holds
+    /// G + its shift, `g_shift` that shift per row): the direction of lowest curvature of H
+    /// relative to G in a small Krylov space of G⁻¹H, started from the last probe (or
+    /// G⁻¹g), kept as the next iteration's probe. G differs from H only by the terms it
+    /// drops (compressed edges, the hinge angles' second derivatives, the wall's tangential
+    /// part), so G⁻¹H is near the identity but for a few outliers — the softening modes
+    /// of a buckling sheet — which a Krylov space of PROBE_KRYLOV vectors finds.
+    fn update_probe(&mut self, g: &[f64], exact: &[f64], gn: &[f64], g_shift: &[f64], krylov: usize) {
+        let t = Instant::now();
+        let start = match self.probe.take() {
+            Some(v) => v,
+            None => {
+                let mut v = g.to_vec();
+                self.hessian.weight_rhs(&mut v);
+                self.factor.solve(&mut v);
+                self.s.stats.solves += 1;
+                v
+            }
+        };
+        let mut basis: Vec<Vec<f64>> = Vec::with_capacity(krylov);
+        let mut hv: Vec<Vec<f64>> = Vec::with_capacity(krylov);
+        let mut next = start;
+        for k in 0..krylov {
+            // Orthonormalize (twice, in the plain inner product) against the basis so far.
+            for _ in 0..2 {
+                for b in &basis {
+                    let c: f64 = next.iter().zip(b).map(|(a, b)| a * b).sum();
+                    next.iter_mut().zip(b).for_each(|(a, b)| *a -= c * b);
+                }
+            }
+            let norm = next.iter().map(|a| a * a).sum::<f64>().sqrt();
+            if !(norm > 0.0 && norm.is_finite()) {
+                break;
+            }
+            next.iter_mut().for_each(|a| *a /= norm);
+            let h_next = self.hessian.multiply(exact, &next);
+            basis.push(std::mem::take(&mut next));
+            if k + 1 < krylov {
+                next = h_next.clone();
+                self.factor.solve(&mut next);
+                self.s.stats.solves += 1;
+            }
+            hv.push(h_next);
+        }
+        let m = basis.len();
+        if m == 0 {
+            return;
+        }
+        // Rayleigh–Ritz on the pencil: A y = θ B y with A = VᵀHV, B = Vᵀ(G + shift)V.
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let a = nalgebra::DMatrix::from_fn(m, m, |i, j| 0.5 * (dot(&basis[i], &hv[j]) + dot(&basis[j], &hv[i])));
+        let gv: Vec<Vec<f64>> = basis
+            .iter()
+            .map(|v| {
+                let mut y = self.hessian.multiply(gn, v);
+                y.iter_mut().zip(v).zip(g_shift).for_each(|((y, v), s)| *y += s * v);
+                y
+            })
+            .collect();
+        let bm = nalgebra::DMatrix::from_fn(m, m, |i, j| 0.5 * (dot(&basis[i], &gv[j]) + dot(&basis[j], &gv[i])));
+        self.s.stats.solve_seconds += t.elapsed().as_secs_f64();
+        let Some(chol) = bm.cholesky() else { return };
+        let l_inv = chol.l().try_inverse().expect("a Cholesky factor is invertible");
+        let c = &l_inv * &a * l_inv.transpose();
+        let eig = nalgebra::SymmetricEigen::new(0.5 * (&c + c.transpose()));
+        let (lowest, _) =
+            eig.eigenvalues.iter().enumerate().fold(
+                (0, f64::INFINITY),
+                |best, (i, &l)| {
+                    if l < best.1 {
+                        (i, l)
+                    } else {
+                        best
+                    }
+                },
+            );
+        let y = l_inv.transpose() * eig.eigenvectors.column(lowest);
+        let mut v = vec![0.0; basis[0].len()];
+        for (b, c) in basis.iter().zip(y.iter()) {
+            v.iter_mut().zip(b).for_each(|(v, b)| *v += c * b);
+        }
+        if v.iter().all(|a| a.is_finite()) {
+            self.probe = Some(v);
+        }
     }
 
     /// d ← −(H + μD)⁻¹ g with the current factorization, without its component along the
@@ -351,7 +460,13 @@ impl NewtonState {
         let mut diag: Vec<f64> = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
         let near_saddle = |f: f64| f <= SADDLE_FORCE * tol.0;
         let first = self.s.mu.clamp(MU_MIN, MU_EXACT);
-        let mut mu = self.factor_shifted(&h, &diag, first, MU_EXACT);
+        let probed = self.indefinite_by_probe(&h, &diag);
+        let mut mu = if probed {
+            self.s.stats.indefinite_by_probe += 1;
+            None
+        } else {
+            self.factor_shifted(&h, &diag, first, MU_EXACT)
+        };
         let gauss_newton = mu.is_none();
         if gauss_newton && escape && near_saddle(p.max_force) {
             if let Some(acc) = self.negative_curvature_step(b, &xh, &h) {
@@ -369,11 +484,18 @@ impl NewtonState {
         if gauss_newton {
             // Indefinite: step with the Gauss–Newton Hessian this iteration.
             let t = Instant::now();
-            h = self.hessian.assemble_as(b.model(), &xh, HessianKind::GaussNewton);
+            let exact_h = std::mem::replace(&mut h, self.hessian.assemble_as(b.model(), &xh, HessianKind::GaussNewton));
             self.s.stats.assembly_seconds += t.elapsed().as_secs_f64();
             diag = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
             self.s.stats.gauss_newton_steps += 1;
             mu = self.factor_shifted(&h, &diag, MU_GN, MU_MAX);
+            if let Some(m) = mu {
+                let g_shift: Vec<f64> = diag.iter().map(|d| m * d).collect();
+                let g = b.download(self.g);
+                // A probe that still shows negative curvature needs only a nudge.
+                let krylov = if probed { PROBE_KRYLOV_KEPT } else { PROBE_KRYLOV };
+                self.update_probe(&g, &exact_h, &h, &g_shift, krylov);
+            }
         }
         let mut tried = mu.unwrap_or(MU_MAX);
         let accepted = loop {
@@ -483,5 +605,47 @@ impl<B: Backend> super::Solver<B> for NewtonState {
     }
     fn failure(&self) -> Option<String> {
         self.failure.clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::cpu::CpuBackend;
+    use crate::config::SceneConfig;
+    use crate::scene::Scene;
+
+    /// The probe lets Newton skip only factorizations that fail. At the main job's one-fold
+    /// start the exact H is indefinite (it does not factor at MU_EXACT). Its lowest mode, by
+    /// the certificate, shows that as a probe; a Krylov update started from it keeps showing
+    /// it (the Ritz vector's curvature is at most the start's); and along the Gauss–Newton
+    /// Hessian, definite, the same test says nothing.
+    #[test]
+    fn the_probe_shows_only_an_indefinite_hessian() {
+        let scene = Scene::build(&SceneConfig::from_toml(crate::config::DEFAULT_SCENE, "default").unwrap()).unwrap();
+        let mut b = CpuBackend::new(scene.model.clone());
+        let x = b.alloc();
+        b.upload_positions(x, &scene.loaded(scene.initial.clone()));
+        let mut s = NewtonState::new(&mut b, x, 0.1, None).unwrap();
+        s.last = b.evaluate(s.x, s.g);
+        let xh = b.download(s.x);
+        let diag_of = |s: &NewtonState, h: &[f64]| -> Vec<f64> {
+            s.factor.diagonal_slots().map(|k| h[k].abs().max(f64::MIN_POSITIVE)).collect()
+        };
+        let h = s.hessian.assemble(b.model(), &xh);
+        let diag = diag_of(&s, &h);
+        assert!(!s.indefinite_by_probe(&h, &diag), "no probe yet");
+        assert!(s.factor_shifted(&h, &diag, MU_EXACT, MU_EXACT).is_none(), "the start's exact H is indefinite");
+        let cert = crate::certificate::certify_with(b.model(), &xh, &h, &s.hessian.pattern, &mut s.factor).unwrap();
+        s.probe = Some(cert.negative_mode.expect("the certificate finds the negative mode"));
+        assert!(s.indefinite_by_probe(&h, &diag), "the lowest mode shows the negative curvature");
+        let gn = s.hessian.assemble_as(b.model(), &xh, HessianKind::GaussNewton);
+        let gdiag = diag_of(&s, &gn);
+        let mu = s.factor_shifted(&gn, &gdiag, MU_GN, MU_MAX).expect("the Gauss–Newton Hessian factors");
+        let shift: Vec<f64> = gdiag.iter().map(|d| mu * d).collect();
+        let g = b.download(s.g);
+        s.update_probe(&g, &h, &gn, &shift, PROBE_KRYLOV);
+        assert!(s.indefinite_by_probe(&h, &diag), "the updated probe still shows it");
+        assert!(!s.indefinite_by_probe(&gn, &gdiag), "a definite matrix shows none");
     }
 }

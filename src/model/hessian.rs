@@ -337,20 +337,42 @@ impl HessianPattern {
     }
 
     /// The Hessian of either kind (the pattern is the same for both).
+    ///
+    /// The triangles' elements are summed in parallel by column ranges: the value array is
+    /// stored by columns, so each task owns a contiguous slice of it — the columns of a run
+    /// of points — and adds, in triangle order, the entries of every element whose patch
+    /// reaches those columns. A triangle on the boundary of two ranges is evaluated by both
+    /// (each keeps its own columns' entries). The sum in every slot runs in the same order
+    /// as a serial loop over the triangles, so the values do not depend on the threads.
     pub fn assemble_as(&self, m: &Model, x: &[f64], kind: HessianKind) -> Vec<f64> {
-        const CHUNK: usize = 2048;
         let mut val = vec![0.0; self.nnz()];
-        let mut elems: Vec<Element> = vec![[[0.0; 3 * MAX_PATCH]; 3 * MAX_PATCH]; CHUNK];
-        for start in (0..m.n_triangles()).step_by(CHUNK) {
-            let end = (start + CHUNK).min(m.n_triangles());
-            elems[..end - start].par_iter_mut().enumerate().for_each(|(i, el)| self.element(m, x, start + i, kind, el));
-            for (i, el) in elems[..end - start].iter().enumerate() {
-                let (pv, k) = &self.patches[start + i];
-                for li in 0..*k {
-                    for lj in 0..*k {
-                        let (vi, vj) = (pv[li] as usize, pv[lj] as usize);
+        let n = m.n_points;
+        // A few ranges per thread balance the load; each should hold many rings' points.
+        let parts = (4 * rayon::current_num_threads()).min(n.div_ceil(512)).max(1);
+        let bounds: Vec<usize> = (0..=parts).map(|p| p * n / parts).collect();
+        let mut slices: Vec<(usize, usize, &mut [f64])> = Vec::with_capacity(parts);
+        let mut rest: &mut [f64] = &mut val;
+        for p in 0..parts {
+            let (lo, hi) = (bounds[p], bounds[p + 1]);
+            let len = self.col_ptr[3 * hi] - self.col_ptr[3 * lo];
+            let (mine, tail) = std::mem::take(&mut rest).split_at_mut(len);
+            slices.push((lo, hi, mine));
+            rest = tail;
+        }
+        slices.into_par_iter().for_each(|(lo, hi, out)| {
+            let offset = self.col_ptr[3 * lo];
+            let mut el: Element = [[0.0; 3 * MAX_PATCH]; 3 * MAX_PATCH];
+            for (t, (pv, k)) in self.patches.iter().enumerate() {
+                let pv = &pv[..*k];
+                if !pv.iter().any(|&v| (lo..hi).contains(&(v as usize))) {
+                    continue;
+                }
+                self.element(m, x, t, kind, &mut el);
+                for (li, &vi) in pv.iter().enumerate() {
+                    for (lj, &vj) in pv.iter().enumerate() {
+                        let (vi, vj) = (vi as usize, vj as usize);
                         // Column point v ≤ row point w; within one point, row ≥ column.
-                        if vj > vi || m.held[vi] || m.held[vj] {
+                        if vj > vi || !(lo..hi).contains(&vj) || m.held[vi] || m.held[vj] {
                             continue;
                         }
                         for a in 0..3 {
@@ -358,13 +380,13 @@ impl HessianPattern {
                                 if vi == vj && b < a {
                                     continue;
                                 }
-                                val[self.slot(vj, a, vi, b)] += el[3 * li + b][3 * lj + a];
+                                out[self.slot(vj, a, vi, b) - offset] += el[3 * li + b][3 * lj + a];
                             }
                         }
                     }
                 }
             }
-        }
+        });
         let exact = kind == HessianKind::Exact;
         if let Some(wall) = m.wall {
             for v in (0..m.n_points).filter(|&v| !m.held[v]) {
@@ -395,7 +417,7 @@ impl HessianPattern {
         val
     }
 
-    /// y = H x for values `val` on this pattern (tests and diagnostics).
+    /// y = H x for values `val` on this pattern.
     pub fn multiply(&self, val: &[f64], x: &[f64]) -> Vec<f64> {
         crate::sparse::symmetric_multiply(&self.col_ptr, &self.row_idx, val, x)
     }

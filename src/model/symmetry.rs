@@ -382,7 +382,7 @@ impl ReducedHessian {
         super::hessian::symbolic_factor(kind, self.dim, &self.col_ptr, &self.row_idx)
     }
 
-    /// y = K x (tests and diagnostics).
+    /// y = K x.
     pub fn multiply(&self, val: &[f64], x: &[f64]) -> Vec<f64> {
         crate::sparse::symmetric_multiply(&self.col_ptr, &self.row_idx, val, x)
     }
@@ -439,6 +439,14 @@ impl SystemHessian {
         match &self.reduction {
             Some((s, k)) => k.reduce(s, &self.pattern.assemble_as(m, &s.expand(x), kind)),
             None => self.pattern.assemble_as(m, x, kind),
+        }
+    }
+
+    /// A v for values `val` of this system's matrix (the whole sheet's H or K).
+    pub fn multiply(&self, val: &[f64], v: &[f64]) -> Vec<f64> {
+        match &self.reduction {
+            Some((_, k)) => k.multiply(val, v),
+            None => self.pattern.multiply(val, v),
         }
     }
 

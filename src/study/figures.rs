@@ -8,6 +8,8 @@
 //!
 //! - fig3: |C_rr/C_θθ| at the rim of d-cones against h/R, one series per ε (paper: slopes
 //!   0.36 at ε = 0.10 and 0.34 at ε = 0.15, lowest ratio 0.76 at h/R = 2.9·10⁻⁴);
+//! - fig3_back_sectors: the same with the mean of the back sectors (`results::BACK_HALF_WIDTH`),
+//!   error bars their spread: one sector alone reads the lattice's phase;
 //! - fig4: the ratio against (R/h)^{5/2} F/(YR²), c-cones and d-cones;
 //! - fig5: C_rr profiles near the rim, each divided by its peak (no scaling of r);
 //! - fig6: the depth d against (R/h)^{3/2} F/(YR) (paper: linear, slope 1);
@@ -18,7 +20,8 @@
 //!   the classical inextensible d-cone's 139° (Cerda & Mahadevan).
 //!
 //! Error bars are the sector spread (standard deviation over `[analysis] sectors`) of the
-//! c-cones; a d-cone's spread is physics (it is not axisymmetric), so its points have none.
+//! c-cones; a d-cone's spread over all sectors is physics (it is not axisymmetric), so its
+//! points have none, except the back sectors' spread in fig3_back_sectors.
 
 use super::fit::{compare_laws, power_law, Fit, LawComparison};
 use super::results::read_rows;
@@ -133,6 +136,25 @@ pub fn draw(out: &Path) -> Result<FiguresReport, String> {
         "Rim |C_rr/C_θθ| of d-cones against thickness (paper fig. 3)",
         ("h/R", "|C_rr/C_θθ| at the rim"),
         fig3,
+        &|label| label.strip_prefix("ε = ").and_then(|e| e.parse().ok()).and_then(paper),
+        Some(PAPER_THINNEST),
+    )?;
+
+    // Fig. 3 with the back sectors' mean, their spread as error bars.
+    let back: Vec<Points> = deflections(&rows)
+        .into_iter()
+        .map(|eps| {
+            let sel = dcones_at(&rows, eps);
+            points(&format!("ε = {eps:.2}"), &sel, h_over_r, |r| num(r, "back_ratio_mean"), "back_ratio_std")
+        })
+        .collect();
+    figure(
+        &mut rep,
+        &dir,
+        "fig3_back_sectors_vs_thickness",
+        "Rim |C_rr/C_θθ| of d-cones, mean of the back sectors, against thickness",
+        ("h/R", "|C_rr/C_θθ| at the rim, back sectors"),
+        back,
         &|label| label.strip_prefix("ε = ").and_then(|e| e.parse().ok()).and_then(paper),
         Some(PAPER_THINNEST),
     )?;

@@ -3,11 +3,12 @@
 //! the run's summary (convergence, energies, cost, stability) and its rim observables —
 //! the paper's single sector at 5π/6 from the buckled region (rim.json) and the mean and
 //! spread over `[analysis] sectors` sectors (§II's "better approach"; the spread is the
-//! sector uncertainty drawn as error bars by `thinsheet figures`).
+//! sector uncertainty drawn as error bars by `thinsheet figures`), and of d-cones the mean
+//! over the back sectors alone, those facing away from the buckled region.
 
 use super::spec::Study;
 use super::sweep::{case_path, case_state, CaseState};
-use crate::analysis::rim::{report, RimSettings};
+use crate::analysis::rim::{report, sector_centers, Buckle, RimSettings};
 use crate::io::atomic::write_atomic;
 use crate::run::{read_summary, Summary};
 use crate::scene::Scene;
@@ -83,7 +84,7 @@ pub fn collect(study: &Study, out: &Path) -> Result<(Vec<Row>, Tally), String> {
         row.push(("started_from".into(), json!(started)));
         summary_columns(&mut row, summary.as_ref());
         rim_columns(&mut row, rim.as_ref());
-        sector_columns(&mut row, sectors.ok().as_ref(), study.analysis.sectors);
+        sector_columns(&mut row, sectors.ok().as_ref(), study.analysis.sectors, rim.as_ref());
         rows.push(row);
     }
     write_csv(&out.join(RESULTS_CSV), &rows)?;
@@ -240,8 +241,43 @@ pub struct SectorValues {
     pub width_b: f64,
 }
 
-fn sector_columns(row: &mut Row, s: Option<&SectorValues>, asked: usize) {
+/// The back sectors of a d-cone: those whose centre lies within this angle (67.5°) of the
+/// azimuth opposite the buckled region (midway between two of 8 sectors' offsets from it,
+/// 60° and 75°, so that rounding never decides). One sector reads the lattice's phase there: at 5π/6
+/// from the fold, the paper's sector, the rim |C_θθ| of the paper lattice at ε = 0.15 comes
+/// out 12–34% low at R/h = 1379–3464 against its neighbours (README, fig. 3). With 8
+/// sectors asked the back ones are those 150°, 195° and 240° from the fold (120°–165° on
+/// either side of it), which average over that phase on the side the fold does not reach.
+pub const BACK_HALF_WIDTH: f64 = 3.0 * std::f64::consts::FRAC_PI_8;
+
+/// The ratios of the back sectors, from the sector values and rim.json's buckled region
+/// (the sectors' centres rebuilt by the rim analysis's own rule); None for a scene without
+/// a buckled region (a c-cone, a thick d-cone) or a cache that does not match the rule.
+fn back_ratios(s: &SectorValues, rim: Option<&Value>) -> Option<Vec<f64>> {
+    use std::f64::consts::{PI, TAU};
+    let b = &rim?["buckled_region"];
+    let buckle = Buckle { center: b["center"].as_f64()?, width: b["width"].as_f64()? };
+    if s.asked == 0 {
+        return None;
+    }
+    let centers = sector_centers(Some(&buckle), TAU, &RimSettings { sectors: s.asked, ..Default::default() });
+    if centers.len() != s.ratios.len() {
+        return None;
+    }
+    let back = buckle.center + PI;
+    let v: Vec<f64> = centers
+        .iter()
+        .zip(&s.ratios)
+        .filter(|(c, _)| ((*c - back + PI).rem_euclid(TAU) - PI).abs() <= BACK_HALF_WIDTH)
+        .map(|(_, r)| *r)
+        .collect();
+    (!v.is_empty()).then_some(v)
+}
+
+fn sector_columns(row: &mut Row, s: Option<&SectorValues>, asked: usize, rim: Option<&Value>) {
     let stats = s.map(|s| mean_spread(&s.ratios));
+    let back = s.and_then(|s| back_ratios(s, rim));
+    let back_stats = back.as_ref().map(|v| mean_spread(v));
     let cols: Vec<(&str, Value)> = vec![
         ("sectors", json!(s.map(|s| s.sectors).unwrap_or(asked))),
         ("sector_ratio_mean", json!(stats.map(|m| m.0))),
@@ -251,6 +287,9 @@ fn sector_columns(row: &mut Row, s: Option<&SectorValues>, asked: usize) {
         ("sector_c_rr_rim", json!(s.map(|s| s.c_rr_rim))),
         ("sector_c_tt_rim", json!(s.map(|s| s.c_tt_rim))),
         ("sector_width_b", json!(s.map(|s| s.width_b))),
+        ("back_sectors", json!(back.as_ref().map(|v| v.len()))),
+        ("back_ratio_mean", json!(back_stats.map(|m| m.0))),
+        ("back_ratio_std", json!(back_stats.map(|m| m.1))),
     ];
     row.extend(cols.into_iter().map(|(k, v)| (k.to_string(), v)));
 }
@@ -333,4 +372,32 @@ pub fn read_rows(out: &Path) -> Result<Vec<Map<String, Value>>, String> {
     let v: Vec<Map<String, Value>> =
         serde_json::from_str(&text).map_err(|e| format!("{}: not a results table: {e}", p.display()))?;
     Ok(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn values(asked: usize, ratios: Vec<f64>) -> SectorValues {
+        SectorValues { asked, sectors: ratios.len(), ratios, c_rr_rim: 0.2, c_tt_rim: -0.1, width_b: 0.05 }
+    }
+
+    #[test]
+    fn the_back_sectors_are_those_facing_away_from_the_fold() {
+        // The fig. 3 study's 346-thickness case: buckled region at 15°, 84° wide; of 8
+        // sectors from 150° past it, the two within the region are skipped (6 kept: 150°,
+        // 195°, 240°, 285°, 60°, 105° from the fold), and the back ones are the first three.
+        let rim = json!({ "buckled_region": { "center": 0.26179938779914913, "width": 1.4660765716752366 } });
+        let s = values(8, vec![1.86, 1.89, 1.76, 2.20, 7.26, 1.55]);
+        assert_eq!(back_ratios(&s, Some(&rim)), Some(vec![1.86, 1.89, 1.76]));
+        let mut row = Row::new();
+        sector_columns(&mut row, Some(&s), 8, Some(&rim));
+        let get = |k: &str| row.iter().find(|(n, _)| n == k).and_then(|(_, v)| v.as_f64()).unwrap();
+        assert_eq!(get("back_sectors"), 3.0);
+        assert!((get("back_ratio_mean") - (1.86 + 1.89 + 1.76) / 3.0).abs() < 1e-12);
+        // A cache that does not match the rule, a scene without a buckled region, an old cache.
+        assert_eq!(back_ratios(&values(8, vec![1.0; 5]), Some(&rim)), None);
+        assert_eq!(back_ratios(&s, Some(&json!({ "buckled_region": null }))), None);
+        assert_eq!(back_ratios(&values(0, vec![1.86, 1.89, 1.76, 2.20, 7.26, 1.55]), Some(&rim)), None);
+    }
 }
