@@ -325,4 +325,20 @@ fn figures_leave_out_cases_without_a_rim_band_and_say_so() {
         .expect("the ε = 0.15 series is fitted");
     assert_eq!(fig3_15["n"], 2, "{fig3_15}");
     assert!(fig3_15["slope"].as_f64().unwrap() > 0.0, "{fig3_15}");
+    // The same cases read with the back sectors' mean (those facing away from the fold),
+    // fitted and drawn beside the one sector; at R/h = 3464, ε = 0.10 it is the mean of the
+    // sectors 150°, 195° and 240° from the fold.
+    let back = fits["fits"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["figure"] == "fig3_back_sectors_vs_thickness" && f["series"] == "ε = 0.10")
+        .expect("the back sectors' series is fitted");
+    assert_eq!(back["n"], 3, "{back}");
+    assert!((0.2..0.5).contains(&back["slope"].as_f64().unwrap()), "{back}");
+    assert!(dir.path().join("figures/fig3_back_sectors_vs_thickness.png").exists());
+    let rows: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap()).unwrap();
+    assert_eq!(rows[4]["back_sectors"], 3, "{}", rows[4]);
+    assert!((rows[4]["back_ratio_mean"].as_f64().unwrap() - 0.87355).abs() < 1e-4, "{}", rows[4]);
 }
