@@ -202,3 +202,26 @@ fn newton_turns_the_main_jobs_fold_to_the_same_minimum_in_fewer_iterations() {
     let d = common::distance_as_point_sets(&with.positions, &without.positions);
     assert!(d < 1e-4, "the two minima differ by {d:e} R as point sets");
 }
+
+#[test]
+fn newton_leaves_a_long_gauss_newton_crawl_along_the_negative_mode() {
+    // configs/dcone-force.toml (force control): from its cone start the exact H stays
+    // indefinite for thousands of iterations with forces far above the saddle test's, so
+    // Newton crawled in Gauss–Newton steps (measured 2026-12-19: 4,903 iterations, 4,870 of
+    // them Gauss–Newton steps). After GN_CRAWL such steps in a row it looks for the negative
+    // mode and steps along it: 133 iterations, to L-BFGS + Gauss–Newton's minimum.
+    let s = scene(&std::fs::read_to_string("configs/dcone-force.toml").unwrap());
+    let dir = tempfile::tempdir().unwrap();
+    let mut o = RunOptions::new(dir.path().to_path_buf());
+    o.write = false;
+    o.escapes = 3;
+    (o.method, o.preconditioner) = (Method::Newton, PreconditionerKind::Diagonal);
+    let r = run(&s, "newton", &o).unwrap();
+    assert_eq!(r.summary.status, Status::Converged, "{}", r.summary.stop_reason);
+    assert!(r.summary.iterations < 300, "{} iterations", r.summary.iterations);
+    let p = r.summary.preconditioner.as_ref().unwrap();
+    assert!(p.negative_curvature_steps >= 1, "{p:?}");
+    let rel = (r.summary.energy_total + 9.8737720934e-6).abs() / 9.8737720934e-6;
+    assert!(rel < 1e-9, "energy {:e}", r.summary.energy_total);
+    assert_eq!(r.summary.certificate.as_ref().unwrap().stability, Stability::Minimum);
+}

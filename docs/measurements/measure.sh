@@ -36,7 +36,7 @@
 #   paper-dcone-plain/   (configs/dcone-paper.toml from the plain cone, fold = 0: the two-fold
 #       d-cone; L-BFGS + Gauss–Newton, 20–30 minutes)
 # Usage: docs/measurements/measure.sh [small|iterations|forces|paper|sectors|ccone-small|
-# standoff|symmetry-small|gpu-small|memcpy|fits|newton-large|newton-thickness|stable-f32|paper-plain|all] (default small), from the repository root, after
+# standoff|symmetry-small|gpu-small|memcpy|fits|newton-large|newton-thickness|newton-configs|stable-f32|paper-plain|all] (default small), from the repository root, after
 # `cargo build --release`. THINSHEET=path overrides the binary.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -183,6 +183,16 @@ if [ "$what" = newton-thickness ] || [ "$what" = all ]; then
     sed "s/^thickness = 0.0011547   # R\/866/thickness = $h   # R\/$r/" configs/dcone-paper.toml > "$tmp/paper-$r.toml"
     "$bin" run "$tmp/paper-$r.toml" --out "$tmp/nt-paper-$r" --quiet --method newton --max-iters 1000 || true
     keepall "$tmp/nt-paper-$r" "newton/paper-$r" "$tmp/paper-$r.toml"
+  done
+fi
+if [ "$what" = newton-configs ] || [ "$what" = all ]; then
+  # Every shipped config not measured elsewhere, with Newton and with L-BFGS + Gauss–Newton
+  # (the README's "every shipped config" table). Under a minute each on 2 cores.
+  for c in ccone-small cylinder dcone-force dcone-thin plate; do
+    "$bin" run "configs/$c.toml" --out "$tmp/nt-$c" --quiet --method newton || true
+    keep "$tmp/nt-$c" "newton/configs/$c-newton"
+    "$bin" run "configs/$c.toml" --out "$tmp/gn-$c" "${gnflags[@]}" || true
+    keep "$tmp/gn-$c" "newton/configs/$c-lbfgs-gn"
   done
 fi
 if [ "$what" = stable-f32 ] || [ "$what" = all ]; then

@@ -59,6 +59,13 @@ const GN_CURVATURE: f64 = 0.9;
 /// Below this many force tolerances an indefinite H means a saddle is near: look for its
 /// negative mode and move along it instead of creeping past with Gauss–Newton steps.
 const SADDLE_FORCE: f64 = 1e4;
+/// So does an exact H that stayed indefinite for this many Gauss–Newton steps in a row,
+/// whatever the forces: the state creeps along a direction of negative curvature that the
+/// Gauss–Newton model does not see. Measured: the force-controlled d-cone
+/// (`configs/dcone-force.toml`) took 4,903 iterations, 4,870 of them Gauss–Newton steps,
+/// and takes 133 with this; 10 or 25 made the small d-cone at R/h = 50 longer (162, 167
+/// against 129), 50 changed no other scene measured (README, "Newton's method").
+const GN_CRAWL: u32 = 50;
 /// The Krylov space that looks for the exact H's negative curvature after it failed to
 /// factor (`update_probe`): this many vectors, one solve with the Gauss–Newton factor each
 /// but the first (a solve costs about a tenth of a factorization); fewer where the last
@@ -104,6 +111,9 @@ pub struct NewtonScalars {
     pub mu: f64,
     #[serde(default)]
     pub streak: u32,
+    /// Gauss–Newton steps in a row (the exact H indefinite at each).
+    #[serde(default)]
+    pub gn_streak: u32,
     pub stats: FactorStats,
 }
 
@@ -140,7 +150,7 @@ impl NewtonState {
         let factor = hessian.factor()?;
         let stats = FactorStats { nnz: hessian.nnz(), factor_nnz: factor.factor_nnz(), ..Default::default() };
         Ok(NewtonState {
-            s: NewtonScalars { iteration: 0, evaluations: 0, mu: MU_MIN, streak: 0, stats },
+            s: NewtonScalars { iteration: 0, evaluations: 0, mu: MU_MIN, streak: 0, gn_streak: 0, stats },
             x,
             g: b.alloc(),
             d: b.alloc(),
@@ -458,7 +468,8 @@ impl NewtonState {
         }
         let rotation = self.hessian.rotation(b.model(), &xh);
         let mut diag: Vec<f64> = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
-        let near_saddle = |f: f64| f <= SADDLE_FORCE * tol.0;
+        let crawling = self.s.gn_streak >= GN_CRAWL;
+        let near_saddle = |f: f64| f <= SADDLE_FORCE * tol.0 || crawling;
         let first = self.s.mu.clamp(MU_MIN, MU_EXACT);
         let probed = self.indefinite_by_probe(&h, &diag);
         let mut mu = if probed {
@@ -540,6 +551,7 @@ impl NewtonState {
         // Keep the shift that worked; lower it only after LOWER_AFTER first-try successes: a
         // failed factorization costs nearly a whole one, and near a minimum the smallest
         // shift that works stays the same from one iteration to the next.
+        self.s.gn_streak = if gauss_newton { self.s.gn_streak + 1 } else { 0 };
         if gauss_newton || mu != first {
             self.s.streak = 0;
             self.s.mu = if gauss_newton { MU_EXACT } else { mu };
