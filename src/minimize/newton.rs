@@ -196,7 +196,8 @@ impl NewtonState {
 
     /// Whether H + μD is certainly not definite for every exact shift μ ≤ MU_EXACT, shown by
     /// the probe (`update_probe`): vᵀ(H + MU_EXACT·D)v < 0 clearly (twice the shift's share).
-    /// Then the exact factorization would fail, and it costs nearly a whole one.
+    /// Then the exact factorization would fail, and a failure costs about two thirds of a
+    /// factorization (`failed_factor_seconds`, measured on the paper sheet and the main job).
     fn indefinite_by_probe(&self, h: &[f64], diag: &[f64]) -> bool {
         let Some(v) = &self.probe else { return false };
         let vdv: f64 = v.iter().zip(diag).map(|(a, w)| w * a * a).sum();
@@ -269,17 +270,7 @@ impl NewtonState {
         let l_inv = chol.l().try_inverse().expect("a Cholesky factor is invertible");
         let c = &l_inv * &a * l_inv.transpose();
         let eig = nalgebra::SymmetricEigen::new(0.5 * (&c + c.transpose()));
-        let (lowest, _) =
-            eig.eigenvalues.iter().enumerate().fold(
-                (0, f64::INFINITY),
-                |best, (i, &l)| {
-                    if l < best.1 {
-                        (i, l)
-                    } else {
-                        best
-                    }
-                },
-            );
+        let lowest = eig.eigenvalues.argmin().0;
         let y = l_inv.transpose() * eig.eigenvectors.column(lowest);
         let mut v = vec![0.0; basis[0].len()];
         for (b, c) in basis.iter().zip(y.iter()) {
@@ -549,7 +540,7 @@ impl NewtonState {
         std::mem::swap(&mut self.x, &mut self.xt);
         std::mem::swap(&mut self.g, &mut self.gt);
         // Keep the shift that worked; lower it only after LOWER_AFTER first-try successes: a
-        // failed factorization costs nearly a whole one, and near a minimum the smallest
+        // failed factorization costs two thirds of one, and near a minimum the smallest
         // shift that works stays the same from one iteration to the next.
         self.s.gn_streak = if gauss_newton { self.s.gn_streak + 1 } else { 0 };
         if gauss_newton || mu != first {
