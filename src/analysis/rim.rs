@@ -299,7 +299,8 @@ fn sector_peak(profile: &[[f64; 3]], r_rim: f64, window: f64) -> Result<SectorPe
     Ok(SectorPeak { c_rr, c_tt, radius: profile[ipk][0], fwhm: crossing(1) - crossing(-1) })
 }
 
-fn angle_diff(a: f64, b: f64) -> f64 {
+/// a − b in (−π, π] (d-cone azimuths).
+pub fn angle_diff(a: f64, b: f64) -> f64 {
     angle_diff_in(a, b, TAU)
 }
 
