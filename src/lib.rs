@@ -10,6 +10,7 @@ pub mod bench;
 pub mod certificate;
 pub mod cli;
 pub mod config;
+pub mod deflection_hold;
 pub mod frontier;
 pub mod io;
 pub mod lattice;

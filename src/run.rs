@@ -3,7 +3,7 @@
 use crate::backend::cpu::CpuBackend;
 use crate::backend::symmetric::SymmetricBackend;
 use crate::backend::{Backend, BackendInfo, Eval};
-use crate::config::{LoadingMode, SceneConfig};
+use crate::config::{DeflectionHold, LoadingMode, SceneConfig};
 use crate::config::{Method, PreconditionerKind, DEFAULT_REFRESH_ITERS};
 use crate::io::atomic::write_atomic;
 use crate::io::checkpoint::{fnv1a, Checkpoint, Header};
@@ -164,6 +164,10 @@ pub struct Summary {
     /// Pushing force F (force control) or the holder's reaction ∂E/∂z_centre (deflection).
     pub pushing_force: Option<f64>,
     pub reaction_force: Option<f64>,
+    /// `loading.hold = "effective"`: the passes that moved the centre until it stood
+    /// `loading.deflection`·R above the contact line.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deflection_hold: Option<crate::deflection_hold::DeflectionHoldReport>,
     pub resolved: Resolved,
     /// Whether the rim observables (rim.json, profile.csv) of this state were produced.
     pub analysis: AnalysisRecord,
@@ -539,6 +543,9 @@ struct RunBook {
     iteration_offset: u64,
     #[serde(default)]
     evaluation_offset: u64,
+    /// The relaxations of a held-effective run (`loading.hold`) finished so far.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    deflection_passes: Vec<crate::deflection_hold::DeflectionPass>,
     /// `elapsed` as the checkpoint this session resumed from recorded it.
     #[serde(skip)]
     elapsed_at_resume: f64,
@@ -609,6 +616,13 @@ pub fn run_with<B: Backend>(
         )));
     }
 
+    if cfg.loading.hold == DeflectionHold::Effective {
+        // The first pass's guess: the sheet rides about the start's gap below the ring (the
+        // automatic wall is built for that stand-off), so the centre goes that much lower.
+        let rim = cfg.container.as_ref().map(|c| c.radius).unwrap_or(1.0);
+        let drop = scene.resolved.gap.min(0.5 * cfg.loading.deflection.unwrap_or(0.0) * rim);
+        crate::deflection_hold::shift_centre(&mut start, -drop, rim);
+    }
     let tol = (sol.force_tol * scene.resolved.force_scale, sol.rms_tol * scene.resolved.force_scale);
     // Newton's steps are exact, so it may move points further per trial (the line search
     // still shortens a step that runs into the wall).
@@ -620,6 +634,7 @@ pub fn run_with<B: Backend>(
         escapes: 0,
         iteration_offset: 0,
         evaluation_offset: 0,
+        deflection_passes: Vec::new(),
         elapsed_at_resume: 0.0,
         observing: 0.0,
     };
@@ -662,6 +677,16 @@ pub fn run_with<B: Backend>(
             }
         }
         let (p, stop) = relax(b, m.as_mut(), scene, opts, tol, &mut book, &t0, &bar, &hash, &ck_path)?;
+        if matches!(stop, StopReason::Converged { .. }) && cfg.loading.hold == DeflectionHold::Effective {
+            if let Some(next) =
+                hold_effective(scene, &expanded(&sym, b.download(m.x())), &mut book, m.iterations(), opts)
+            {
+                book.iteration_offset += m.iterations();
+                book.evaluation_offset += m.evaluations();
+                start = next;
+                continue;
+            }
+        }
         let certificate = match (&stop, opts.certify) {
             (StopReason::Converged { .. }, true) => {
                 // Of the whole sheet: on a reduction it says whether the symmetric state
@@ -754,6 +779,7 @@ pub fn run_with<B: Backend>(
         deflection: finite(positions[3 * c + 2] / rim),
         pushing_force: cfg.loading.force,
         reaction_force: (cfg.loading.mode == LoadingMode::Deflection).then_some(reaction),
+        deflection_hold: (cfg.loading.hold == DeflectionHold::Effective).then(|| hold_report(cfg, &book)),
         resolved: scene.resolved.clone(),
         analysis: AnalysisRecord::skipped(analysis_skip_reason(status, cfg).unwrap_or(ANALYSIS_NOT_RUN)),
         config: cfg.clone(),
@@ -927,6 +953,70 @@ fn relax<B: Backend>(
             last_ck_iter = m.iterations();
             last_ck_time = Instant::now();
         }
+    }
+}
+
+/// After a converged pass of a held-effective run: records the pass and returns the start
+/// of the next one (the state with its centre moved), or None when the pass holds the target
+/// or the target cannot be held (then the run ends here, and summary.json says which).
+fn hold_effective(
+    scene: &Scene,
+    x: &[f64],
+    book: &mut RunBook,
+    iterations: u64,
+    opts: &RunOptions,
+) -> Option<Vec<f64>> {
+    use crate::deflection_hold::{next_pass, shift_centre, DeflectionPass, NextPass};
+    let rim = scene.config.container.as_ref().map(|c| c.radius)?;
+    let target = scene.config.loading.deflection?;
+    let nominal = x[3 * scene.model.center + 2] / rim;
+    let effective = crate::analysis::rim::reaction_deflection(scene, x);
+    let this = DeflectionPass { nominal, effective, iterations };
+    // A finished run resumed converges at once in its last pass: the same pass, not a new one.
+    if book.deflection_passes.last() != Some(&this) {
+        book.deflection_passes.push(this);
+    }
+    let pass = book.deflection_passes.len();
+    let next = next_pass(&book.deflection_passes, target);
+    let said = |what: String| {
+        if !opts.quiet {
+            eprintln!(
+                "hold pass {pass}: centre at {nominal:.6} R, {} above the ring's reaction; {what}",
+                effective.map(|e| format!("{e:.6} R")).unwrap_or_else(|| "nothing touches the ring".into())
+            );
+        }
+    };
+    match next {
+        NextPass::MoveTo(z) => {
+            said(format!("moving it to {z:.6} R"));
+            let mut start = x.to_vec();
+            shift_centre(&mut start, (z - nominal) * rim, rim);
+            Some(start)
+        }
+        NextPass::Held => {
+            said(format!("holds the effective ε = {target}"));
+            None
+        }
+        NextPass::GiveUp => {
+            // Also under --quiet: the run's answer is not at the deflection asked for.
+            eprintln!(
+                "warning: loading.hold = \"effective\" not met after {pass} pass(es): the centre stands {} above the ring's reaction, not {target} R (see summary.json deflection_hold)",
+                effective.map(|e| format!("{e:.6} R")).unwrap_or_else(|| "(no contact)".into())
+            );
+            None
+        }
+    }
+}
+
+/// summary.json's `deflection_hold` from the passes run.
+fn hold_report(cfg: &SceneConfig, book: &RunBook) -> crate::deflection_hold::DeflectionHoldReport {
+    use crate::deflection_hold::{next_pass, DeflectionHoldReport, NextPass, HOLD_TOLERANCE};
+    let target = cfg.loading.deflection.unwrap_or(f64::NAN);
+    DeflectionHoldReport {
+        target,
+        met: next_pass(&book.deflection_passes, target) == NextPass::Held,
+        tolerance: HOLD_TOLERANCE,
+        passes: book.deflection_passes.clone(),
     }
 }
 

@@ -83,6 +83,16 @@ fn mode_requires_its_parameter() {
 }
 
 #[test]
+fn the_effective_hold_needs_deflection_control() {
+    let force =
+        GOOD.replace("mode = \"deflection\"\ndeflection = 0.1", "mode = \"force\"\nforce = 1e-4\nhold = \"effective\"");
+    expect_error(&force, "loading.hold", "only allowed when mode = \"deflection\"");
+    expect_error(&GOOD.replace("deflection = 0.1", "deflection = 0.1\nhold = \"contact\""), "loading.hold", "");
+    SceneConfig::from_toml(&GOOD.replace("deflection = 0.1", "deflection = 0.1\nhold = \"effective\""), "good.toml")
+        .unwrap();
+}
+
+#[test]
 fn fold_needs_a_disk_cone_start_and_a_sane_size() {
     let cone = GOOD.replace("shape = \"flat\"", "shape = \"cone\"\ndepth = 0.1");
     expect_error(&GOOD.replace("shape = \"flat\"", "shape = \"flat\"\nfold = 0.2"), "initial.fold", "only to shape");

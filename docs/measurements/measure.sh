@@ -15,8 +15,9 @@
 #       on the relaxed small d-cone and configs/ccone.toml; seconds)
 #   ccone-small/rings{24,36,48,64}/, ccone-small/F3.4e-6-rings24/{gauss-newton,diagonal}/
 #       (configs/ccone-small.toml refined, and the bistable force on 24 rings; seconds)
-#   standoff/{dcone,dcone-thin}/{auto,halved}/   (container.wall = C_p/2^9 and
-#       initial.gap = s/2 against the automatic wall; dcone-thin ~1 min)
+#   standoff/{dcone,dcone-default,dcone-thin}/{auto,halved}{,-held}/   (container.wall =
+#       C_p/2^9 and initial.gap = s/2 against the automatic wall, each at the nominal and
+#       at the held effective deflection, loading.hold = "effective"; dcone-thin ~1 min a run)
 #   symmetry-small/{whole,mirror}/               (configs/dcone.toml, whole sheet and
 #       [lattice] symmetry = "mirror", L-BFGS + Gauss–Newton; seconds)
 #   gpu-small/fire-dcone-summary.json, gpu-small/builtins.txt   (lavapipe: FIRE on the device
@@ -135,7 +136,7 @@ if [ "$what" = standoff ] || [ "$what" = all ]; then
   # Each scene with the automatic wall, then a copy with the stand-off halved: container.wall =
   # C_p/2^9 and initial.gap = s/2, C_p and s (= the automatic gap) read from the first run's
   # summary.json. L-BFGS + Gauss–Newton for all four.
-  for sc in dcone dcone-thin; do
+  for sc in dcone dcone-default dcone-thin; do
     "$bin" run configs/$sc.toml --out "$tmp/so-$sc-auto" "${gnflags[@]}"
     keepall "$tmp/so-$sc-auto" standoff/$sc/auto
     cp=$(awk -v c="$(resolved wall_cp "$tmp/so-$sc-auto")" 'BEGIN{printf "%.17g", c/512}')
@@ -144,6 +145,14 @@ if [ "$what" = standoff ] || [ "$what" = all ]; then
 /^\[initial\]/a gap = $gap" > "$tmp/so-$sc-half.toml"
     "$bin" run "$tmp/so-$sc-half.toml" --out "$tmp/so-$sc-half" "${gnflags[@]}"
     keepall "$tmp/so-$sc-half" standoff/$sc/halved "$tmp/so-$sc-half.toml"
+    # Both again holding the effective deflection (loading.hold = "effective"): the centre
+    # stands εR above the ring's reaction, whatever the cushion.
+    for w in auto half; do
+      src=configs/$sc.toml; [ $w = half ] && src="$tmp/so-$sc-half.toml"
+      sed 's/^deflection = 0.1$/deflection = 0.1\nhold = "effective"/' "$src" > "$tmp/so-$sc-$w-held.toml"
+      "$bin" run "$tmp/so-$sc-$w-held.toml" --out "$tmp/so-$sc-$w-held" "${gnflags[@]}"
+      keepall "$tmp/so-$sc-$w-held" standoff/$sc/$([ $w = auto ] && echo auto || echo halved)-held "$tmp/so-$sc-$w-held.toml"
+    done
   done
 fi
 if [ "$what" = symmetry-small ] || [ "$what" = all ]; then

@@ -394,9 +394,31 @@ pub struct LoadingConfig {
     /// Deflection ε = η/R (mode = "deflection").
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub deflection: Option<f64>,
+    /// Which height `deflection` fixes (mode = "deflection"): above the ring line
+    /// ("nominal") or above the ring's reaction on the sheet ("effective").
+    #[serde(default, skip_serializing_if = "DeflectionHold::is_nominal")]
+    pub hold: DeflectionHold,
     /// ξ of G(x,y); "auto" is 0.1·a (a = local spacing at the centre).
     #[serde(default)]
     pub xi: AutoOr,
+}
+
+/// The wall's cushion (issue 13): the r⁻⁸ wall keeps the sheet about a radial spacing below
+/// the ring line, so a centre held at εR above the ring stands higher than εR above where
+/// the ring supports it (rim.json's `reaction_deflection`). "effective" holds the latter: the run relaxes in passes, moving the centre by
+/// the measured difference between passes (`run::DeflectionPass`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DeflectionHold {
+    #[default]
+    Nominal,
+    Effective,
+}
+
+impl DeflectionHold {
+    pub fn is_nominal(&self) -> bool {
+        *self == DeflectionHold::Nominal
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -905,6 +927,13 @@ impl SceneConfig {
         }
         if ld.mode != LoadingMode::Deflection && ld.deflection.is_some() {
             return Err(r.err("loading.deflection", "is only allowed when mode = \"deflection\"".into()));
+        }
+        if ld.mode != LoadingMode::Deflection && !ld.hold.is_nominal() {
+            return Err(r.err(
+                "loading.hold",
+                "= \"effective\" is only allowed when mode = \"deflection\" (a force-controlled sheet finds its own depth)"
+                    .into(),
+            ));
         }
         if matches!(ld.mode, LoadingMode::Force | LoadingMode::Deflection) && self.container.is_none() {
             return Err(r.err("container", "is required when loading.mode is \"force\" or \"deflection\"".into()));

@@ -206,6 +206,7 @@ fn rim_columns(row: &mut Row, r: Option<&Value>) {
         ("buckled_center", r["buckled_region"]["center"].clone()),
         ("buckled_width", r["buckled_region"]["width"].clone()),
         ("effective_deflection", r["effective_deflection"].clone()),
+        ("reaction_deflection", r["reaction_deflection"].clone()),
         ("lift_peak", r["lift"]["peak"].clone()),
         ("lift_peak_inextensible", r["lift"]["peak_inextensible"].clone()),
         ("lifted_width_inextensible", r["lift"]["width_inextensible"].clone()),
