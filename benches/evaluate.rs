@@ -1,6 +1,7 @@
 //! Criterion benchmarks of one CPU energy-and-gradient evaluation and of the Gauss–Newton
 //! preconditioner's assembly + numeric factorization and solve, and of the exact Hessian's
-//! assembly (`cargo bench`).
+//! assembly, and of the pattern turn that follows Newton's escape from a saddle
+//! (`cargo bench`).
 //! The README's table comes from `thinsheet bench`, which also reports iterations to
 //! convergence per method.
 
@@ -60,5 +61,23 @@ fn hessian(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, evaluate, gauss_newton, hessian);
+/// One pattern turn (`minimize::turn`) by 11°, the main job's: the interpolation of every
+/// point's displacement, including the hexagon's corners that turn off the lattice.
+fn pattern_turn(c: &mut Criterion) {
+    use thinsheet::minimize::turn::PatternTurn;
+    let mut group = c.benchmark_group("pattern_turn");
+    group.sample_size(10);
+    for rings in [58usize, 150] {
+        let scene = dcone_scene(rings, 0.01);
+        let x = scene.loaded(scene.initial.clone());
+        let turn = PatternTurn::new(&scene.lattice).expect("a hexagonal lattice");
+        let held = vec![false; scene.resolved.n_points];
+        group.bench_function(format!("{}_points", scene.resolved.n_points), |bench| {
+            bench.iter(|| turn.turned(&x, 11f64.to_radians(), &held))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, evaluate, gauss_newton, hessian, pattern_turn);
 criterion_main!(benches);
