@@ -696,6 +696,9 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 if rep.levels.iter().all(|l| l.converged) { "" } else { " — some levels did not converge" },
                 files.join(", ")
             );
+            if let Some(note) = &rep.cushion_note {
+                println!("  note: {note}");
+            }
             Ok(EXIT_OK)
         }
         Command::Lattice { config, out } => {

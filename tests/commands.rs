@@ -316,6 +316,43 @@ fn resolution_relaxes_two_lattices_and_reports_how_far_the_observables_move() {
     assert!(levels[1]["b_over_spacing"].as_f64().unwrap() > 1.0);
     let md = std::fs::read_to_string(out.join("resolution.md")).unwrap();
     assert!(md.contains("| 28 |") && md.contains("criterion 2%"), "{md}");
+    // Under the nominal deflection the wall's stand-off shrinks with the spacing: each level
+    // stands deeper than ε = 0.1 above the ring's reaction, the coarser one deeper, and the
+    // report says that part of the change is the cushion's.
+    let eff: Vec<f64> = levels.iter().map(|l| l["effective_deflection"].as_f64().unwrap()).collect();
+    assert!(eff[0] > eff[1] && eff[1] > 0.1, "effective deflections {eff:?}");
+    let note = rep["cushion_note"].as_str().expect("a cushion note under a nominal deflection");
+    assert!(note.contains("hold = \"effective\""), "{note}");
+    assert!(md.contains("Note: the effective deflection moved"), "{md}");
+    // Held at the effective deflection, both levels stand 0.1 above the reaction and no note.
+    let held = write_scene(
+        dir.path(),
+        "held.toml",
+        &std::fs::read_to_string("configs/dcone.toml")
+            .unwrap()
+            .replace("deflection = 0.1\n", "deflection = 0.1\nhold = \"effective\"\n"),
+    );
+    let out_held = dir.path().join("res-held");
+    let o = thinsheet()
+        .args([
+            "resolution",
+            held.to_str().unwrap(),
+            "--out",
+            out_held.to_str().unwrap(),
+            "--levels",
+            "1,1.41",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_held.join("resolution.json")).unwrap()).unwrap();
+    for l in rep["levels"].as_array().unwrap() {
+        let e = l["effective_deflection"].as_f64().unwrap();
+        assert!((e - 0.1).abs() <= 1e-4 * 0.1 * 1.01, "held effective deflection {e}");
+    }
+    assert!(rep.get("cushion_note").is_none(), "{rep}");
     // Factors must be positive.
     let bad = thinsheet()
         .args(["resolution", "configs/dcone.toml", "--out", out.to_str().unwrap(), "--levels", "0,1"])

@@ -342,3 +342,23 @@ fn figures_leave_out_cases_without_a_rim_band_and_say_so() {
     assert_eq!(rows[4]["back_sectors"], 3, "{}", rows[4]);
     assert!((rows[4]["back_ratio_mean"].as_f64().unwrap() - 0.87355).abs() < 1e-4, "{}", rows[4]);
 }
+
+/// Every shipped study checks (`--dry-run`: every case's scene is built and validated) and
+/// lists its cases, so a study that a later change of the scene format breaks fails here,
+/// not after an hour of other cases.
+#[test]
+fn every_shipped_study_checks() {
+    let mut n = 0;
+    for e in std::fs::read_dir(root().join("studies")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_none_or(|x| x != "toml") {
+            continue;
+        }
+        let o = thinsheet().args(["sweep", p.to_str().unwrap(), "--dry-run"]).output().unwrap();
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert_eq!(o.status.code(), Some(0), "{}: {}{}", p.display(), out, String::from_utf8_lossy(&o.stderr));
+        assert!(out.contains("cases, into"), "{}: {out}", p.display());
+        n += 1;
+    }
+    assert!(n >= 5, "only {n} shipped studies found");
+}

@@ -3,10 +3,16 @@
 //! coarser, ×0.71 ≈ 1/√2, half the points), and report how far the observables a user
 //! publishes move between them, with the rim band's width b in lattice spacings. A rim
 //! ratio that moves by more than [`RESOLVED`] between the two finest levels is not resolved.
+//!
+//! The wall's stand-off scales with the rim spacing (§II's r⁻⁸ wall, `container.wall =
+//! "auto"`), so under a nominal deflection each level holds a different effective one, and
+//! the observables move with it as well as with the lattice. Each level records the
+//! effective deflection; where it moves, the report says so and names `hold = "effective"`,
+//! which compares the levels at equal effective deflection.
 
 use super::observe::{Observables, NAMES};
 use super::{build, save, with_solver};
-use crate::config::SceneConfig;
+use crate::config::{DeflectionHold, LoadingMode, SceneConfig};
 use crate::run::{run, RunOptions};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -29,6 +35,8 @@ pub struct Level {
     pub seconds: f64,
     /// The reaction (deflection control) or pushing force, in units of κ/R.
     pub force_over_kappa: Option<f64>,
+    /// The centre's height above the ring's reaction ÷R (rim.json's `reaction_deflection`).
+    pub effective_deflection: Option<f64>,
     pub observables: Observables,
     /// Relative change of each observable (NAMES order) against the finest level.
     pub change: [f64; 4],
@@ -43,7 +51,16 @@ pub struct ResolutionReport {
     /// Rim ratio change between the two finest levels, and whether it is within [`RESOLVED`].
     pub ratio_change: f64,
     pub resolved: bool,
+    /// Set where a nominal deflection let the effective one move between the two finest
+    /// levels by more than [`CUSHION_MOVES`]: by how much, and what to do about it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cushion_note: Option<String>,
 }
+
+/// The relative move of the effective deflection between the two finest levels above which
+/// the report warns that the cushion, not only the lattice, moves the observables (at the
+/// paper's sheet a 1% deeper effective cone moves the energy by about 2–3%).
+pub const CUSHION_MOVES: f64 = 1e-3;
 
 impl ResolutionReport {
     /// "0.42% — resolved", or why not.
@@ -115,6 +132,7 @@ pub fn check(
             iterations: s.iterations,
             seconds: s.wall_seconds,
             force_over_kappa: force,
+            effective_deflection: crate::analysis::rim::reaction_deflection(&scene, &r.positions),
             observables: obs,
             change: [f64::NAN; 4],
         });
@@ -124,12 +142,24 @@ pub fn check(
         l.change = l.observables.errors(&finest);
     }
     let ratio_change = if levels.len() >= 2 { levels[levels.len() - 2].change[1] } else { f64::NAN };
+    let nominal = cfg.loading.mode == LoadingMode::Deflection && cfg.loading.hold == DeflectionHold::Nominal;
+    let cushion_note = match (nominal, &levels[..]) {
+        (true, [.., a, b]) => match (a.effective_deflection, b.effective_deflection) {
+            (Some(ea), Some(eb)) if ((ea - eb) / eb).abs() > CUSHION_MOVES => Some(format!(
+                "the effective deflection moved from {ea:.5} to {eb:.5} ({:+.2}%) between the two finest levels: the wall's stand-off shrinks with the spacing, so part of each change is the deeper cone's, not the lattice's; [loading] hold = \"effective\" compares the levels at equal effective deflection",
+                100.0 * (eb - ea) / ea
+            )),
+            _ => None,
+        },
+        _ => None,
+    };
     Ok(ResolutionReport {
         scene: name.to_string(),
         r_over_h: super::r_over_h(cfg),
         levels,
         ratio_change,
         resolved: ratio_change <= RESOLVED,
+        cushion_note,
     })
 }
 
@@ -137,7 +167,7 @@ pub fn check(
 pub fn write(out: &Path, rep: &ResolutionReport) -> Result<Vec<String>, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
     let mut md = format!(
-        "# Lattice resolution: {} (R/h = {:.0})\n\n| rings | points | b / rim spacing | converged | iterations | s | F (κ/R) | {} |\n|---|---|---|---|---|---|---|{}\n",
+        "# Lattice resolution: {} (R/h = {:.0})\n\n| rings | points | b / rim spacing | converged | iterations | s | F (κ/R) | ε above the reaction | {} |\n|---|---|---|---|---|---|---|---|{}\n",
         rep.scene,
         rep.r_over_h,
         NAMES.iter().map(|n| format!("{n} (change)")).collect::<Vec<_>>().join(" | "),
@@ -146,7 +176,7 @@ pub fn write(out: &Path, rep: &ResolutionReport) -> Result<Vec<String>, String> 
     for l in &rep.levels {
         let v = l.observables.values();
         md += &format!(
-            "| {} | {} | {} | {} | {} | {:.1} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {:.1} | {} | {} | {} |\n",
             l.rings,
             l.points,
             l.b_over_spacing.filter(|b| b.is_finite()).map(|b| format!("{b:.2}")).unwrap_or("-".into()),
@@ -154,6 +184,7 @@ pub fn write(out: &Path, rep: &ResolutionReport) -> Result<Vec<String>, String> 
             l.iterations,
             l.seconds,
             l.force_over_kappa.map(|f| format!("{f:.2}")).unwrap_or("-".into()),
+            l.effective_deflection.map(|e| format!("{e:.5}")).unwrap_or("-".into()),
             (0..4).map(|k| format!("{:.5e} ({:.1e})", v[k], l.change[k])).collect::<Vec<_>>().join(" | ")
         );
     }
@@ -162,6 +193,9 @@ pub fn write(out: &Path, rep: &ResolutionReport) -> Result<Vec<String>, String> 
         rep.verdict(),
         100.0 * RESOLVED
     );
+    if let Some(note) = &rep.cushion_note {
+        md += &format!("\nNote: {note}.\n");
+    }
     Ok(vec![
         save(&out.join("resolution.json"), &serde_json::to_string_pretty(rep).unwrap())?,
         save(&out.join("resolution.md"), &md)?,
