@@ -93,8 +93,9 @@ pub enum Command {
         /// Largest displacement of a point per step, in local spacings.
         #[arg(long, default_value_t = 0.1)]
         max_step: f64,
-        /// Start from the positions of a state file of the same lattice (e.g. a relaxed
-        /// thicker sheet: continuation in h) instead of the configured initial state.
+        /// Start from a state file instead of the configured initial state: a relaxed
+        /// thicker sheet (continuation in h), or a state of another lattice of the same flat
+        /// sheet (a coarser one), whose displacement is interpolated onto this lattice.
         #[arg(long)]
         start: Option<PathBuf>,
         /// When the certificate finds a saddle, step along its negative mode and re-minimize,
@@ -119,7 +120,8 @@ pub enum Command {
     /// Print the energy split and gradient norms of a scene's initial state or of a state file.
     Eval {
         config: PathBuf,
-        /// Positions from a .vtu state file instead of the initial state.
+        /// Positions from a .vtu state file instead of the initial state (of another lattice
+        /// of a flat sheet: interpolated, as `run --start`).
         #[arg(long)]
         state: Option<PathBuf>,
         #[arg(long)]
@@ -491,10 +493,15 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 opts.observer = Some(crate::run::SharedObserver(std::sync::Arc::new(std::sync::Mutex::new(watch))));
             }
             if let Some(p) = &start {
-                opts.start = Some(
-                    crate::io::state::read_positions(p, scene.resolved.n_points)
-                        .map_err(|e| fail(EXIT_BAD_INPUT, e))?,
-                );
+                let s = crate::io::state::read_start(p, &scene.lattice).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
+                if let (Some(n), false) = (s.interpolated_from, quiet) {
+                    eprintln!(
+                        "thinsheet run: the start {} holds a lattice of {n} points: its displacement interpolated onto the scene's {}",
+                        p.display(),
+                        scene.lattice.rest.len()
+                    );
+                }
+                opts.start = Some(s.x);
             }
             // One run per output directory, held until this arm returns (the run, the
             // stability checks and the analysis all write in it).
@@ -592,9 +599,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
             let x = match &state {
                 None => scene.initial.clone(),
-                Some(p) => {
-                    crate::io::state::read_positions(p, scene.resolved.n_points).map_err(|e| fail(EXIT_BAD_INPUT, e))?
-                }
+                Some(p) => crate::io::state::read_start(p, &scene.lattice).map_err(|e| fail(EXIT_BAD_INPUT, e))?.x,
             };
             let (e, mx, rms, _) = crate::run::evaluate_state(&scene, &x);
             let finite = e.energy.total().is_finite() && mx.is_finite() && rms.is_finite() && e.reaction.is_finite();

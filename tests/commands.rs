@@ -172,21 +172,74 @@ fn eval_json_of_the_initial_state_and_of_a_runs_state() {
     assert!(g > 0.0 && g <= sm["max_force_tol"].as_f64().unwrap(), "max |∇E| {g:e} at a converged state");
 }
 
+/// A state relaxed on a coarser lattice of the same sheet starts a finer one: its
+/// displacement is interpolated (the coarse points, which are fine points of a uniform
+/// lattice, keep their positions exactly), and the run converges to the cold run's minimum.
 #[test]
-fn a_start_or_eval_state_from_another_lattice_is_refused_with_exit_2() {
+fn a_state_of_a_coarser_lattice_starts_a_finer_one_interpolated() {
+    let dir = tempfile::tempdir().unwrap();
+    let (coarse, fine) = (
+        write_scene(dir.path(), "coarse.toml", &dcone(6, 0.08, "")),
+        write_scene(dir.path(), "fine.toml", &dcone(12, 0.08, "")),
+    );
+    let gn = ["--method", "lbfgs", "--preconditioner", "gauss-newton"];
+    let (c_out, cold, warm) = (dir.path().join("coarse"), dir.path().join("cold"), dir.path().join("warm"));
+    for (cfg, out) in [(&coarse, &c_out), (&fine, &cold)] {
+        assert_eq!(run_command(cfg, out).args(gn).status().unwrap().code(), Some(0));
+    }
+    let state = c_out.join("state.vtu");
+    let o = run_command(&fine, &warm).args(gn).args(["--start", state.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let (c, w) = (summary(&cold), summary(&warm));
+    let (ec, ew) = (c["energy_total"].as_f64().unwrap(), w["energy_total"].as_f64().unwrap());
+    assert!((ec - ew).abs() <= 1e-9 * ec.abs(), "from the coarse state {ew:e}, cold {ec:e}");
+    // The interpolation itself: a coarse point (I, J) is the fine point (2I, 2J).
+    let fine_scene = scene(&dcone(12, 0.08, ""));
+    let start = thinsheet::io::state::read_start(&state, &fine_scene.lattice).unwrap();
+    assert_eq!(start.interpolated_from, Some(scene(&dcone(6, 0.08, "")).model.n_points));
+    let d = thinsheet::io::vtu::read_vtu(&state).unwrap();
+    let mut matched = 0;
+    let (_, rest) = d.point_field("rest_position").unwrap();
+    for (k, p) in d.points.iter().enumerate() {
+        let r = [rest[3 * k], rest[3 * k + 1]];
+        if let Some(v) = fine_scene.lattice.rest.iter().position(|q| (q[0] - r[0]).hypot(q[1] - r[1]) < 1e-12) {
+            for a in 0..3 {
+                assert!((start.x[3 * v + a] - p[a]).abs() < 1e-12, "coarse point {k} moved in the transfer");
+            }
+            matched += 1;
+        }
+    }
+    assert_eq!(matched, d.points.len(), "every coarse point is a fine point");
+}
+
+/// A state file of another lattice that cannot be interpolated onto the scene's is refused
+/// (exit 2) naming the file and the field: one without rest positions, one of a smaller
+/// sheet, and any other lattice's state for a cone (whose material plane differs).
+#[test]
+fn a_start_or_eval_state_that_cannot_be_interpolated_is_refused_with_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let small = dir.path().join("small.vtu");
     let st = thinsheet().args(["lattice", "configs/plate.toml", "--out", small.to_str().unwrap()]).output().unwrap();
     assert_eq!(st.status.code(), Some(0));
-    let cfg = write_scene(dir.path(), "scene.toml", &dcone(8, 0.03, ""));
-    let out = dir.path().join("out");
-    let o = run_command(&cfg, &out).args(["--start", small.to_str().unwrap()]).output().unwrap();
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains(&small.display().to_string()) && err.contains("points"), "{err}");
-    assert!(!out.join("summary.json").exists(), "nothing was run");
-    let o = thinsheet().args(["eval", cfg.to_str().unwrap(), "--state", small.to_str().unwrap()]).output().unwrap();
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let bare = dir.path().join("bare.vtu");
+    let d = thinsheet::io::vtu::read_vtu(&small).unwrap();
+    thinsheet::io::vtu::write_vtu(&bare, &d.points, &d.triangles, &[], &[]).unwrap();
+    let dcone_cfg = write_scene(dir.path(), "scene.toml", &dcone(8, 0.03, ""));
+    let cone_cfg = write_scene(dir.path(), "cone.toml", &ccone(8, 0.03, 1e-5));
+    for (cfg, state, field, why) in [
+        (&dcone_cfg, &small, "rest_position", "does not cover"),
+        (&dcone_cfg, &bare, "rest_position", "without rest positions"),
+        (&cone_cfg, &small, "Points", "cone"),
+    ] {
+        let out = dir.path().join("out");
+        let o = run_command(cfg, &out).args(["--start", state.to_str().unwrap()]).output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(&state.display().to_string()) && err.contains(field) && err.contains(why), "{err}");
+        assert!(!out.join("summary.json").exists(), "nothing was run");
+        let o = thinsheet().args(["eval", cfg.to_str().unwrap(), "--state", state.to_str().unwrap()]).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    }
 }
 
 #[test]

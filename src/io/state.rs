@@ -5,6 +5,7 @@
 
 use super::vtu::{read_vtu, write_vtu, Field, VtuError};
 use crate::backend::cpu_eval::triangle_tensors;
+use crate::lattice::locate::RestLocator;
 use crate::lattice::Lattice;
 use crate::model::Model;
 use std::path::Path;
@@ -67,6 +68,85 @@ pub fn write_state(
     cells.extend(extra.iter().cloned());
     let cd: Vec<Field> = cells.iter().map(|(n, c, d)| Field { name: n, components: *c, data: d }).collect();
     write_vtu(path, &points, &lat.triangles, &pd, &cd)
+}
+
+/// A start state read for a scene's lattice.
+pub struct Start {
+    /// Positions, 3 reals per point of the scene's lattice.
+    pub x: Vec<f64>,
+    /// The point count of the file's lattice where it was another lattice and the state was
+    /// interpolated onto the scene's.
+    pub interpolated_from: Option<usize>,
+}
+
+/// A start state for `lat`: the file's positions where it holds the same lattice, else its
+/// displacement field interpolated linearly on its own rest triangulation (`rest_position`)
+/// at the scene's rest points — a state relaxed on a coarser lattice, or at another
+/// resolution of the same sheet, starts a finer one. Only for flat sheets, whose material
+/// plane is the same for every lattice of the sheet, and only where the file's sheet covers
+/// the scene's.
+pub fn read_start(path: &Path, lat: &Lattice) -> Result<Start, String> {
+    let d = read_vtu(path).map_err(|e| e.to_string())?;
+    let at = |field: &str, rule: String| format!("{}: field `{field}`: {rule}", path.display());
+    if let Some(i) = d.points.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+        return Err(at("Points", format!("point {i} is not finite")));
+    }
+    let rest: Option<Vec<[f64; 2]>> = match d.point_field("rest_position") {
+        Some((3, v)) if v.len() == 3 * d.points.len() => Some(v.chunks(3).map(|c| [c[0], c[1]]).collect()),
+        Some((c, v)) => {
+            return Err(at(
+                "rest_position",
+                format!("has {c} components and {} values for {} points; needs 3 per point", v.len(), d.points.len()),
+            ))
+        }
+        None => None,
+    };
+    let scale = lat.uniform_spacing * 1e-6;
+    let same = d.points.len() == lat.rest.len()
+        && rest
+            .as_ref()
+            .is_none_or(|r| r.iter().zip(&lat.rest).all(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) <= scale));
+    if same {
+        return Ok(Start { x: d.points.iter().flat_map(|p| *p).collect(), interpolated_from: None });
+    }
+    let other = format!("holds another lattice ({} points; the scene's has {})", d.points.len(), lat.rest.len());
+    let Some(rest) = rest else {
+        return Err(at("rest_position", format!("{other}, and without rest positions it cannot be interpolated")));
+    };
+    if lat.half_angle.is_some() {
+        return Err(at(
+            "Points",
+            format!("{other}; a state is interpolated between lattices of a flat sheet only, and this scene is a cone"),
+        ));
+    }
+    if d.triangles.is_empty() {
+        return Err(at("Cells", format!("{other}, and without its triangles it cannot be interpolated")));
+    }
+    let reach = |r: &[[f64; 2]]| r.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max);
+    let (theirs, ours) = (reach(&rest), reach(&lat.rest));
+    if ours > theirs * (1.0 + 1e-3) {
+        return Err(at(
+            "rest_position",
+            format!("{other} on a sheet of radius {theirs:.6}, which does not cover the scene's ({ours:.6})"),
+        ));
+    }
+    let x: Vec<f64> = d.points.iter().flat_map(|p| *p).collect();
+    let grid = RestLocator::new(&rest, &d.triangles);
+    let moved = lat
+        .rest
+        .iter()
+        .flat_map(|&p| {
+            let u = grid.displacement(&x, p);
+            [p[0] + u[0], p[1] + u[1], u[2]]
+        })
+        .collect::<Vec<f64>>();
+    if let Some(i) = moved.iter().position(|v| !v.is_finite()) {
+        return Err(at(
+            "Cells",
+            format!("{other}; interpolated, point {} is not finite (a degenerate triangle)", i / 3),
+        ));
+    }
+    Ok(Start { x: moved, interpolated_from: Some(d.points.len()) })
 }
 
 /// Positions from a state file (written by thinsheet or any tool that keeps the points and

@@ -5,6 +5,7 @@ pub mod cone;
 /// The radial map lives with the `[[lattice.density]]` entries it gives meaning to.
 pub use crate::config::density;
 pub mod hexagon;
+pub mod locate;
 pub mod topology;
 
 use crate::config::{LatticeConfig, LatticeKind, SceneError};

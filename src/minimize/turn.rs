@@ -16,25 +16,12 @@
 //! triangle whose least barycentric coordinate is largest, found by a search of the bucket
 //! grid outwards from the point; held points stay where they are.
 
+use crate::lattice::locate::RestLocator;
 use crate::lattice::Lattice;
 
-/// The rest triangulation with a bucket grid for point location.
+/// The turn of a flat lattice's displacement field, by point location on its rest triangulation.
 pub struct PatternTurn {
-    rest: Vec<[f64; 2]>,
-    triangles: Vec<[u32; 3]>,
-    origin: [f64; 2],
-    cell: f64,
-    nx: usize,
-    ny: usize,
-    /// CSR buckets: triangles whose bounding box meets each cell.
-    starts: Vec<u32>,
-    items: Vec<u32>,
-    /// The least sin(α_min/2)/h_max over the triangles (α_min a triangle's smallest angle,
-    /// h_max its largest height): a point at distance D from a triangle's centroid has a
-    /// barycentric coordinate ≤ 1/3 − D·sin(α_min/2)/h_max in it, since some outward edge
-    /// normal lies within (π − α_min)/2 of the direction to the point. It bounds how far the
-    /// search for an outside point's triangle must look.
-    reach: f64,
+    grid: RestLocator,
 }
 
 impl PatternTurn {
@@ -44,173 +31,19 @@ impl PatternTurn {
         if lat.half_angle.is_some() || lat.triangles.is_empty() {
             return None;
         }
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for p in &lat.rest {
-            for k in 0..2 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
-        }
-        // About two triangles per cell on average.
-        let area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
-        let cell = (2.0 * area / lat.triangles.len() as f64).sqrt().max(f64::MIN_POSITIVE);
-        let nx = ((hi[0] - lo[0]) / cell).ceil() as usize + 1;
-        let ny = ((hi[1] - lo[1]) / cell).ceil() as usize + 1;
-        let cell_of = |v: f64, o: f64, n: usize| (((v - o) / cell).floor().max(0.0) as usize).min(n - 1);
-        let mut counts = vec![0u32; nx * ny + 1];
-        let boxes: Vec<[usize; 4]> = lat
-            .triangles
-            .iter()
-            .map(|t| {
-                let ps = t.map(|v| lat.rest[v as usize]);
-                let (x0, x1) = (
-                    ps.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min),
-                    ps.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max),
-                );
-                let (y0, y1) = (
-                    ps.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min),
-                    ps.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max),
-                );
-                [cell_of(x0, lo[0], nx), cell_of(x1, lo[0], nx), cell_of(y0, lo[1], ny), cell_of(y1, lo[1], ny)]
-            })
-            .collect();
-        for b in &boxes {
-            for j in b[2]..=b[3] {
-                for i in b[0]..=b[1] {
-                    counts[j * nx + i + 1] += 1;
-                }
-            }
-        }
-        for c in 1..counts.len() {
-            counts[c] += counts[c - 1];
-        }
-        let mut fill = counts.clone();
-        let mut items = vec![0u32; *counts.last().unwrap() as usize];
-        for (t, b) in boxes.iter().enumerate() {
-            for j in b[2]..=b[3] {
-                for i in b[0]..=b[1] {
-                    let c = j * nx + i;
-                    items[fill[c] as usize] = t as u32;
-                    fill[c] += 1;
-                }
-            }
-        }
-        let reach = lat
-            .triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|v| lat.rest[v as usize]);
-                let len = |p: [f64; 2], q: [f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]);
-                let (la, lb, lc) = (len(b, c), len(c, a), len(a, b));
-                let twice_area = ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])).abs();
-                let h_max = twice_area / la.min(lb).min(lc);
-                // The smallest angle faces the shortest edge: sin(α/2) = √((1 − cos α)/2).
-                let (s0, s1, s2) = sorted3(la, lb, lc);
-                let cos_min = (s1 * s1 + s2 * s2 - s0 * s0) / (2.0 * s1 * s2);
-                ((1.0 - cos_min) / 2.0).max(0.0).sqrt() / h_max
-            })
-            .fold(f64::INFINITY, f64::min);
-        Some(PatternTurn {
-            rest: lat.rest.clone(),
-            triangles: lat.triangles.clone(),
-            origin: lo,
-            cell,
-            nx,
-            ny,
-            starts: counts,
-            items,
-            reach,
-        })
-    }
-
-    /// Barycentric coordinates of q in triangle t.
-    fn barycentric(&self, t: usize, q: [f64; 2]) -> [f64; 3] {
-        let [a, b, c] = self.triangles[t].map(|v| self.rest[v as usize]);
-        let det = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
-        let l1 = ((q[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (q[1] - a[1])) / det;
-        let l2 = ((b[0] - a[0]) * (q[1] - a[1]) - (q[0] - a[0]) * (b[1] - a[1])) / det;
-        [1.0 - l1 - l2, l1, l2]
-    }
-
-    /// The triangle holding q and q's barycentric coordinates in it; outside the lattice,
-    /// the triangle whose coordinates are least negative (extrapolation from the nearest).
-    fn locate(&self, q: [f64; 2]) -> (usize, [f64; 3]) {
-        let i = ((q[0] - self.origin[0]) / self.cell).floor();
-        let j = ((q[1] - self.origin[1]) / self.cell).floor();
-        if i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny {
-            let c = j as usize * self.nx + i as usize;
-            for &t in &self.items[self.starts[c] as usize..self.starts[c + 1] as usize] {
-                let l = self.barycentric(t as usize, q);
-                if l.iter().all(|&v| v >= -1e-12) {
-                    return (t as usize, l);
-                }
-            }
-        }
-        self.nearest(q)
-    }
-
-    /// For q outside the lattice (rare: the outline's corners): the triangle whose least
-    /// barycentric coordinate of q is largest — ties to the lowest index, as a scan of the
-    /// whole list would give — searched ring by ring of cells about q's cell, until no
-    /// triangle beyond can do better (`reach`).
-    fn nearest(&self, q: [f64; 2]) -> (usize, [f64; 3]) {
-        let (ci, cj) = (
-            ((q[0] - self.origin[0]) / self.cell).floor() as i64,
-            ((q[1] - self.origin[1]) / self.cell).floor() as i64,
-        );
-        let (nx, ny) = (self.nx as i64, self.ny as i64);
-        let last_ring = ci.max(nx - 1 - ci).max(cj).max(ny - 1 - cj).max(0);
-        let mut best = (usize::MAX, [0.0; 3], f64::NEG_INFINITY);
-        for r in 0..=last_ring {
-            for j in (cj - r).max(0)..=(cj + r).min(ny - 1) {
-                // The ring's cells only: its top and bottom rows whole, else its two ends.
-                let step = if (j - cj).abs() == r { 1 } else { (2 * r).max(1) };
-                let mut i = ci - r;
-                while i <= ci + r {
-                    if (0..nx).contains(&i) {
-                        let c = (j * nx + i) as usize;
-                        for &t in &self.items[self.starts[c] as usize..self.starts[c + 1] as usize] {
-                            let t = t as usize;
-                            let l = self.barycentric(t, q);
-                            let worst = l.iter().cloned().fold(f64::INFINITY, f64::min);
-                            if worst > best.2 || (worst == best.2 && t < best.0) {
-                                best = (t, l, worst);
-                            }
-                        }
-                    }
-                    i += step;
-                }
-            }
-            // Every triangle not seen yet lies at least r cells from q.
-            if best.0 != usize::MAX && 1.0 / 3.0 - r as f64 * self.cell * self.reach < best.2 {
-                break;
-            }
-        }
-        (best.0.min(self.triangles.len() - 1), best.1)
+        Some(PatternTurn { grid: RestLocator::new(&lat.rest, &lat.triangles) })
     }
 
     /// x_i(φ) = X_i + R_φ u(R_{−φ} X_i) for every free point (x: 3 reals per point); held
     /// points keep their positions.
     pub fn turned(&self, x: &[f64], phi: f64, held: &[bool]) -> Vec<f64> {
         let (s, c) = phi.sin_cos();
-        let u = |v: usize| {
-            let p = self.rest[v];
-            [x[3 * v] - p[0], x[3 * v + 1] - p[1], x[3 * v + 2]]
-        };
         let mut out = x.to_vec();
-        for (v, p) in self.rest.iter().enumerate() {
+        for (v, p) in self.grid.rest.iter().enumerate() {
             if held.get(v).copied().unwrap_or(false) {
                 continue;
             }
-            let q = [c * p[0] + s * p[1], -s * p[0] + c * p[1]];
-            let (t, l) = self.locate(q);
-            let mut w = [0.0; 3];
-            for (k, &vk) in self.triangles[t].iter().enumerate() {
-                let uk = u(vk as usize);
-                for d in 0..3 {
-                    w[d] += l[k] * uk[d];
-                }
-            }
+            let w = self.grid.displacement(x, [c * p[0] + s * p[1], -s * p[0] + c * p[1]]);
             out[3 * v] = p[0] + c * w[0] - s * w[1];
             out[3 * v + 1] = p[1] + s * w[0] + c * w[1];
             out[3 * v + 2] = w[2];
@@ -227,13 +60,6 @@ impl PatternTurn {
         let (a, b) = (self.turned(x, eta, held), self.turned(x, -eta, held));
         a.iter().zip(&b).map(|(a, b)| (a - b) / (2.0 * eta)).collect()
     }
-}
-
-/// (a, b, c) in increasing order.
-fn sorted3(a: f64, b: f64, c: f64) -> (f64, f64, f64) {
-    let mut v = [a, b, c];
-    v.sort_by(f64::total_cmp);
-    (v[0], v[1], v[2])
 }
 
 #[cfg(test)]
@@ -281,41 +107,6 @@ mod tests {
             assert!((y[3 * v + 1] - x[3 * v + 1]).abs() < 1e-12, "point {v}: y moved");
             assert!((y[3 * v + 2] - z).abs() < 1e-12, "point {v}: z {} against {z}", y[3 * v + 2]);
         }
-    }
-
-    /// The ring search finds what a scan of every triangle finds, for points off the
-    /// outline (turned corners), far outside it, and inside it.
-    #[test]
-    fn the_outside_search_finds_the_triangle_a_scan_of_all_finds() {
-        let lat = lattice();
-        let turn = PatternTurn::new(&lat).unwrap();
-        let scan = |q: [f64; 2]| {
-            let mut best = (0, [0.0; 3], f64::NEG_INFINITY);
-            for t in 0..turn.triangles.len() {
-                let l = turn.barycentric(t, q);
-                let worst = l.iter().cloned().fold(f64::INFINITY, f64::min);
-                if worst > best.2 {
-                    best = (t, l, worst);
-                }
-            }
-            (best.0, best.1)
-        };
-        let corners: Vec<[f64; 2]> = (0..6)
-            .map(|k| {
-                let a = k as f64 * std::f64::consts::FRAC_PI_3;
-                [1.5 * a.cos(), 1.5 * a.sin()]
-            })
-            .collect();
-        let mut tried = 0;
-        for c in &corners {
-            for (phi, scale) in [(0.05, 1.0), (0.2, 1.0), (-0.15, 1.02), (0.1, 1.3), (0.7, 4.0), (0.3, 0.5)] {
-                let (s, co) = f64::sin_cos(phi);
-                let q = [scale * (co * c[0] - s * c[1]), scale * (s * c[0] + co * c[1])];
-                assert_eq!(turn.nearest(q), scan(q), "q = {q:?}");
-                tried += 1;
-            }
-        }
-        assert_eq!(tried, 36);
     }
 
     #[test]
