@@ -254,6 +254,10 @@ pub enum Command {
         /// Wall-clock limit of each relaxation.
         #[arg(long, default_value_t = 1800.0)]
         max_seconds: f64,
+        /// Start each level from the relaxed state of the coarser one before it (interpolated
+        /// onto its lattice), so every level relaxes the same state; flat sheets only.
+        #[arg(long)]
+        chain: bool,
         #[arg(long)]
         quiet: bool,
     },
@@ -679,18 +683,19 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             }
             Ok(EXIT_OK)
         }
-        Command::Resolution { config, out, levels, max_seconds, quiet } => {
+        Command::Resolution { config, out, levels, max_seconds, chain, quiet } => {
             if !(max_seconds.is_finite() && max_seconds > 0.0) {
                 return Err(fail(EXIT_BAD_INPUT, "--max-seconds: must be a finite number > 0"));
             }
             let (cfg, name) = load(config.as_deref())?;
-            let rep = crate::frontier::resolution::check(&cfg, &name, &levels, max_seconds, quiet).map_err(|e| {
-                if e.starts_with("--levels") {
-                    fail(EXIT_BAD_INPUT, e)
-                } else {
-                    fail(EXIT_ERROR, e)
-                }
-            })?;
+            let rep =
+                crate::frontier::resolution::check(&cfg, &name, &levels, max_seconds, chain, quiet).map_err(|e| {
+                    if e.starts_with("--levels") || e.starts_with("--chain") {
+                        fail(EXIT_BAD_INPUT, e)
+                    } else {
+                        fail(EXIT_ERROR, e)
+                    }
+                })?;
             let files = crate::frontier::resolution::write(&out, &rep).map_err(|e| fail(EXIT_ERROR, e))?;
             println!(
                 "{name}: rim ratio between {} and {} rings: {} (b = {} rim spacings on the finer){}; {}",

@@ -414,3 +414,36 @@ fn resolution_relaxes_two_lattices_and_reports_how_far_the_observables_move() {
     assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
     assert!(stderr(&bad).contains("--levels"), "{}", stderr(&bad));
 }
+
+/// `resolution --chain`: the finer level starts from the coarser one's relaxed state
+/// (interpolated) and reaches the cold start's minimum (the small d-cone is axisymmetric, one
+/// minimum); a cone's lattices cannot pass a state between them (exit 2, naming --chain).
+#[test]
+fn resolution_chain_starts_each_level_from_the_one_before() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = |out: &Path, extra: &[&str]| {
+        let o = thinsheet()
+            .args(["resolution", "configs/dcone.toml", "--out", out.to_str().unwrap(), "--levels", "1,1.41", "--quiet"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(out.join("resolution.json")).unwrap())
+            .unwrap()
+    };
+    let (cold, chained) = (report(&dir.path().join("cold"), &[]), report(&dir.path().join("chain"), &["--chain"]));
+    assert_eq!((cold["chained"].as_bool(), chained["chained"].as_bool()), (Some(false), Some(true)));
+    let energy = |r: &serde_json::Value, k: usize| r["levels"][k]["observables"]["energy"].as_f64().unwrap();
+    // The coarsest level starts cold either way: the same bits.
+    assert_eq!(energy(&cold, 0), energy(&chained, 0));
+    let (ec, ew) = (energy(&cold, 1), energy(&chained, 1));
+    assert!((ec - ew).abs() <= 1e-8 * ec, "finer level: chained {ew:e}, cold {ec:e}");
+    assert_eq!(chained["levels"][1]["converged"].as_bool(), Some(true));
+    let md = std::fs::read_to_string(dir.path().join("chain/resolution.md")).unwrap();
+    assert!(md.contains("started from the one before it"), "{md}");
+    let cone = write_scene(dir.path(), "cone.toml", &ccone(8, 0.03, 1e-5));
+    let o =
+        thinsheet().args(["resolution", cone.to_str().unwrap(), "--out", "/nonexistent", "--chain"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--chain") && stderr(&o).contains("cone"), "{}", stderr(&o));
+}

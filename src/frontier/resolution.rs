@@ -13,6 +13,7 @@
 use super::observe::{Observables, NAMES};
 use super::{build, save, with_solver};
 use crate::config::{DeflectionHold, LoadingMode, SceneConfig};
+use crate::lattice::locate::{transfer, RestLocator};
 use crate::run::{run, RunOptions};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -48,6 +49,8 @@ pub struct ResolutionReport {
     pub r_over_h: f64,
     /// Coarsest first.
     pub levels: Vec<Level>,
+    /// Whether each level started from the one before (`--chain`) rather than cold.
+    pub chained: bool,
     /// Rim ratio change between the two finest levels, and whether it is within [`RESOLVED`].
     pub ratio_change: f64,
     pub resolved: bool,
@@ -76,21 +79,30 @@ impl ResolutionReport {
 }
 
 /// Relax `cfg` at each ring-count factor with the scene's solver (`[solver] method`, "auto"
-/// where it names none) to the scene's tolerance, at most `max_seconds` each.
+/// where it names none) to the scene's tolerance, at most `max_seconds` each; with `chain`,
+/// each level after the coarsest starts from the one before it, interpolated onto its
+/// lattice (`lattice::locate::transfer`), so every level relaxes the same state — not each
+/// whichever its cold start falls into — and the finer ones start near their minimum.
 pub fn check(
     cfg: &SceneConfig,
     name: &str,
     factors: &[f64],
     max_seconds: f64,
+    chain: bool,
     quiet: bool,
 ) -> Result<ResolutionReport, String> {
     if factors.is_empty() || factors.iter().any(|f| !(f.is_finite() && *f > 0.0)) {
         return Err("--levels: ring-count factors must be finite and > 0".into());
     }
+    if chain && cfg.lattice.kind == crate::config::LatticeKind::Cone {
+        return Err("--chain: a state moves between the lattices of a flat sheet only; a cone's lattices have no common material plane (run each level cold)".into());
+    }
     let mut fs = factors.to_vec();
     fs.sort_by(f64::total_cmp);
     fs.dedup();
     let mut levels = Vec::new();
+    // The relaxed state of the level before: its lattice's point location and positions.
+    let mut before: Option<(RestLocator, Vec<f64>)> = None;
     for &f in &fs {
         let mut c = with_solver(cfg, 1.0, max_seconds);
         // A lattice sized by the physics is refined through its own knob (rings ∝ spacings per b).
@@ -103,6 +115,9 @@ pub fn check(
         // The scene's own solver ("auto" where it names none: the factor where it fits).
         let mut o = RunOptions::for_scene(PathBuf::new(), &c.solver);
         (o.write, o.quiet) = (false, true);
+        if let Some((grid, x)) = before.as_ref().filter(|_| chain) {
+            o.start = Some(transfer(grid, x, &scene.lattice.rest));
+        }
         let r = run(&scene, name, &o).map_err(|e| format!("{name} at {} rings: {e}", scene.config.lattice.rings))?;
         let s = &r.summary;
         let obs = Observables::of(&scene, &r.positions, s.energy_total);
@@ -136,6 +151,9 @@ pub fn check(
             observables: obs,
             change: [f64::NAN; 4],
         });
+        if chain {
+            before = Some((RestLocator::new(&scene.lattice.rest, &scene.lattice.triangles), r.positions));
+        }
     }
     let finest = levels.last().map(|l| l.observables).unwrap();
     for l in &mut levels {
@@ -157,6 +175,7 @@ pub fn check(
         scene: name.to_string(),
         r_over_h: super::r_over_h(cfg),
         levels,
+        chained: chain,
         ratio_change,
         resolved: ratio_change <= RESOLVED,
         cushion_note,
@@ -193,6 +212,9 @@ pub fn write(out: &Path, rep: &ResolutionReport) -> Result<Vec<String>, String> 
         rep.verdict(),
         100.0 * RESOLVED
     );
+    if rep.chained {
+        md += "\nEach level after the coarsest started from the one before it, interpolated (`--chain`).\n";
+    }
     if let Some(note) = &rep.cushion_note {
         md += &format!("\nNote: {note}.\n");
     }

@@ -5,7 +5,7 @@
 
 use super::vtu::{read_vtu, write_vtu, Field, VtuError};
 use crate::backend::cpu_eval::triangle_tensors;
-use crate::lattice::locate::RestLocator;
+use crate::lattice::locate::{transfer, RestLocator};
 use crate::lattice::Lattice;
 use crate::model::Model;
 use std::path::Path;
@@ -131,15 +131,7 @@ pub fn read_start(path: &Path, lat: &Lattice) -> Result<Start, String> {
         ));
     }
     let x: Vec<f64> = d.points.iter().flat_map(|p| *p).collect();
-    let grid = RestLocator::new(&rest, &d.triangles);
-    let moved = lat
-        .rest
-        .iter()
-        .flat_map(|&p| {
-            let u = grid.displacement(&x, p);
-            [p[0] + u[0], p[1] + u[1], u[2]]
-        })
-        .collect::<Vec<f64>>();
+    let moved = transfer(&RestLocator::new(&rest, &d.triangles), &x, &lat.rest);
     if let Some(i) = moved.iter().position(|v| !v.is_finite()) {
         return Err(at(
             "Cells",

@@ -187,6 +187,18 @@ impl RestLocator {
     }
 }
 
+/// Positions on the rest points `to` of another lattice of the same flat sheet: each point
+/// moved by the displacement of `x` (3 reals per point of `from`'s lattice) interpolated at
+/// its rest position.
+pub fn transfer(from: &RestLocator, x: &[f64], to: &[[f64; 2]]) -> Vec<f64> {
+    to.iter()
+        .flat_map(|&p| {
+            let u = from.displacement(x, p);
+            [p[0] + u[0], p[1] + u[1], u[2]]
+        })
+        .collect()
+}
+
 /// (a, b, c) in increasing order.
 fn sorted3(a: f64, b: f64, c: f64) -> (f64, f64, f64) {
     let mut v = [a, b, c];
