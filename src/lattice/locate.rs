@@ -207,13 +207,13 @@ fn sorted3(a: f64, b: f64, c: f64) -> (f64, f64, f64) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::config::{BoundaryBending, DensityRegion, LatticeConfig, LatticeKind, SymmetryKind};
     use crate::lattice::Lattice;
 
-    /// A 12-ring disk with a denser rim band, as the d-cone scenes have.
-    fn lattice(rings: usize) -> Lattice {
+    /// A disk with a denser rim band, as the d-cone scenes have (also the pattern turn's).
+    pub(crate) fn lattice(rings: usize) -> Lattice {
         Lattice::build(&LatticeConfig {
             kind: LatticeKind::Disk,
             rings,

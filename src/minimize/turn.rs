@@ -66,21 +66,9 @@ impl PatternTurn {
 mod tests {
     use super::*;
 
-    use crate::config::{BoundaryBending, DensityRegion, LatticeConfig, LatticeKind, SymmetryKind};
-
-    /// A 12-ring disk with a denser rim band, as the d-cone scenes have.
+    /// A 12-ring disk with a denser rim band.
     fn lattice() -> Lattice {
-        Lattice::build(&LatticeConfig {
-            kind: LatticeKind::Disk,
-            rings: 12,
-            side: 1.5,
-            half_angle_deg: None,
-            boundary_bending: BoundaryBending::None,
-            density: vec![DensityRegion { r: 0.9, w: 0.1, s: -0.003 }],
-            symmetry: SymmetryKind::None,
-            resolve: None,
-        })
-        .unwrap()
+        crate::lattice::locate::tests::lattice(12)
     }
 
     /// A displacement field that is itself axisymmetric turns into itself (up to the
