@@ -115,6 +115,13 @@ pub fn check(
         // The scene's own solver ("auto" where it names none: the factor where it fits).
         let mut o = RunOptions::for_scene(PathBuf::new(), &c.solver);
         (o.write, o.quiet) = (false, true);
+        // Memory before work, as `run` checks it: the certificate is skipped where its factor
+        // does not fit beside the rest, and a level that cannot fit at all is refused.
+        let memory = crate::run::fit_memory(&scene.config, &mut o, &crate::run::MemoryLimit::available())
+            .map_err(|e| format!("{name} at factor {f}: {e}"))?;
+        if !quiet {
+            eprintln!("resolution {name} at factor {f}: {memory}");
+        }
         if let Some((grid, x)) = before.as_ref().filter(|_| chain) {
             o.start = Some(transfer(grid, x, &scene.lattice.rest));
         }
