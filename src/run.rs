@@ -244,10 +244,12 @@ pub struct MemoryEstimate {
 impl MemoryEstimate {
     pub fn new(cfg: &SceneConfig, solver_factor: bool, certificate: bool) -> MemoryEstimate {
         let n = cfg.n_points();
-        let factor = crate::sparse::estimated_factor_bytes(3 * n);
         let lattice_model_bytes = n as u64 * crate::config::BYTES_PER_POINT;
-        let solver_factor_bytes = if solver_factor { factor } else { 0 };
-        let certificate_factor_bytes = if certificate { factor } else { 0 };
+        // The solver factors the reduced system of a symmetric reduction; the certificate
+        // always the whole sheet's Hessian.
+        let solver_factor_bytes =
+            if solver_factor { crate::sparse::estimated_factor_bytes(3 * cfg.solved_points()) } else { 0 };
+        let certificate_factor_bytes = if certificate { crate::sparse::estimated_factor_bytes(3 * n) } else { 0 };
         MemoryEstimate {
             lattice_model_bytes,
             solver_factor_bytes,

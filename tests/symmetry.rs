@@ -327,3 +327,19 @@ fn a_perturbed_re_minimization_after_a_reduced_run_runs_on_the_whole_sheet() {
     let de = js[0]["relative_energy_change"].as_f64().unwrap();
     assert!(de < -1e-7, "the whole sheet should leave the symmetric saddle downhill: ΔE/E = {de:e}");
 }
+
+/// The memory estimate sizes the solver's factor for the points a reduction solves, which the
+/// scene file gives before the lattice is built: the orbit count of the built reduction.
+#[test]
+fn the_solved_points_before_the_build_are_the_reductions_orbits() {
+    for (text, whole) in
+        [(dcone_text(9, 0.01, "mirror"), false), (ccone_text(9, "wedge"), false), (dcone_text(9, 0.01, "none"), true)]
+    {
+        let s = scene(&text);
+        let solved = s.config.solved_points();
+        match &s.symmetry {
+            Some(sym) => assert_eq!(solved, sym.n_reduced(), "{:?}", s.config.lattice.symmetry),
+            None => assert!(whole && solved == s.model.n_points),
+        }
+    }
+}

@@ -685,6 +685,18 @@ impl SceneConfig {
         3 * n * (n + 1) + 1
     }
 
+    /// The points the minimizer solves for: the whole hexagon's, or one per orbit of its
+    /// symmetric reduction — the mirror half keeps the 2n + 1 points on the line once, the
+    /// 60° wedge one point of every six and the centre (`model::symmetry`).
+    pub fn solved_points(&self) -> usize {
+        let n = self.lattice.rings;
+        match self.lattice.symmetry {
+            SymmetryKind::None => self.n_points(),
+            SymmetryKind::Mirror => (self.n_points() + 2 * n + 1) / 2,
+            SymmetryKind::Wedge => n * (n + 1) / 2 + 1,
+        }
+    }
+
     /// Every rule that does not need the built lattice. Density-map folding and the rim
     /// position are checked here too, since they only need the radial map; the mapped
     /// lattice itself is checked by `Lattice::build` (the lattice module).
