@@ -498,7 +498,8 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             }
             if let Some(p) = &start {
                 let s = crate::io::state::read_start(p, &scene.lattice).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
-                if let (Some(n), false) = (s.interpolated_from, quiet) {
+                // Said even under --quiet: the state a run starts from belongs in its log.
+                if let Some(n) = s.interpolated_from {
                     eprintln!(
                         "thinsheet run: the start {} holds a lattice of {n} points: its displacement interpolated onto the scene's {}",
                         p.display(),

@@ -253,6 +253,34 @@ fn bad_study_files_are_refused_before_any_case_runs() {
     }
 }
 
+/// Continuation along the lattice's resolution: a flat sheet's finer case starts from the
+/// coarser one's state, interpolated onto its lattice, and converges.
+#[test]
+fn continuation_in_resolution_interpolates_the_coarser_case() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("refined");
+    let file = study(
+        dir.path(),
+        "refined",
+        "continuation = \"previous\"\n[[vary]]\nfield = \"lattice.rings\"\nvalues = [14, 20]\n\
+         [run]\nmethod = \"lbfgs\"\npreconditioner = \"gauss-newton\"\n",
+    );
+    let st = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+    assert_eq!(st.status.code(), Some(0), "{}", String::from_utf8_lossy(&st.stderr));
+    let rows = results(&out);
+    assert_eq!(rows[1]["started_from"].as_str(), Some(rows[0]["dir"].as_str().unwrap()), "20 rings from 14");
+    let fine = out.join("cases").join(rows[1]["dir"].as_str().unwrap());
+    let cold =
+        straight_run(&fine, &dir.path().join("cold"), &["--method", "lbfgs", "--preconditioner", "gauss-newton"]);
+    // The run says it interpolated; it ends in a minimum of the same sheet (on this 20-ring
+    // sheet not always the cold start's: measured 0.2% above it).
+    let log = std::fs::read_to_string(fine.join("run.log")).unwrap();
+    assert!(log.contains("interpolated onto the scene's"), "{log}");
+    let (e, cold_e) = (rows[1]["energy_total"].as_f64().unwrap(), cold["energy_total"].as_f64().unwrap());
+    assert!((e - cold_e).abs() < 1e-2 * cold_e, "continued {e} vs cold {cold_e}");
+    assert!(rows.iter().all(|r| r["state"] == "converged"));
+}
+
 #[test]
 fn continuation_starts_each_case_from_its_finished_neighbour() {
     let dir = tempfile::tempdir().unwrap();

@@ -60,8 +60,10 @@ pub enum Continuation {
     #[default]
     None,
     /// From the relaxed state of its neighbour along the first [[vary]] (the case before it
-    /// with every other parameter equal), when that one has finished on the same lattice:
-    /// continuation in h or F. Cases then run one at a time, in order.
+    /// with every other parameter equal), when that one has finished: continuation in h, F
+    /// or the lattice's resolution. A flat sheet's state moves to another lattice by
+    /// interpolation (`run --start`); a cone's only to the same lattice. Cases then run one
+    /// at a time, in order.
     Previous,
 }
 
@@ -341,8 +343,9 @@ impl Study {
 
 impl Study {
     /// The case case `index` continues from under [`Continuation::Previous`]: the nearest
-    /// earlier case whose parameters other than the first [[vary]]'s are all equal and whose
-    /// lattice is the same (a state file only fits its own lattice).
+    /// earlier case whose parameters other than the first [[vary]]'s are all equal and, for
+    /// a cone, whose lattice is the same (a flat sheet's state is interpolated onto another
+    /// lattice of it; a cone's lattices share no material plane).
     pub fn neighbour(&self, index: usize) -> Option<&Case> {
         if self.continuation != Continuation::Previous {
             return None;
@@ -351,7 +354,13 @@ impl Study {
         let case = &self.cases[index];
         let others = |c: &Case| c.params.iter().filter(|p| p.name != *first).cloned().collect::<Vec<_>>();
         let lattice = |c: &Case| c.scene.parse::<toml::Table>().ok().and_then(|t| t.get("lattice").cloned());
-        self.cases[..index].iter().rev().find(|c| others(c) == others(case) && lattice(c) == lattice(case))
+        let cone =
+            |l: &Option<toml::Value>| l.as_ref().and_then(|l| l.get("kind")).and_then(|k| k.as_str()) == Some("cone");
+        let fits = |c: &Case| {
+            let (a, b) = (lattice(c), lattice(case));
+            a == b || !(cone(&a) || cone(&b))
+        };
+        self.cases[..index].iter().rev().find(|c| others(c) == others(case) && fits(c))
     }
 }
 
