@@ -3,12 +3,13 @@
 //! The r⁻⁸ wall keeps the sheet about a radial spacing below the ring line, so the centre
 //! held at εR above the ring stands εR + (cushion) above where the ring supports it. The
 //! support is measured as the height of the ring's reaction (the wall-force-weighted mean
-//! height, `analysis::rim::reaction_height`), which moves smoothly with the state. The
+//! height, [`reaction_height`]), which moves smoothly with the state. The
 //! cushion is set by the wall and the contact force, so it is known only after a
 //! relaxation: the run relaxes in passes, and between passes moves the held centre by the
 //! measured miss (a secant step once two passes are known), with a cone-shaped shift of the
 //! whole state so that the next pass starts beside its minimum.
 
+use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 
 /// The held centre's height may miss the effective target by this fraction of it (the
@@ -82,6 +83,30 @@ pub fn next_pass(passes: &[DeflectionPass], target: f64) -> NextPass {
     NextPass::MoveTo(last.nominal + miss / slope)
 }
 
+/// The height of the ring's reaction: the mean height of the sheet's points weighted by the
+/// r⁻⁸ wall's force on each, ∝ d⁻⁹ (d the distance from the ring line). Unlike the bins'
+/// closest approaches it is a smooth function of the state. None when no point is near.
+pub fn reaction_height(x: &[f64], rim: f64) -> Option<f64> {
+    let d = |p: &[f64]| ((p[0] * p[0] + p[1] * p[1]).sqrt() - rim).hypot(p[2]);
+    let dmin = x.chunks(3).map(d).fold(f64::INFINITY, f64::min);
+    // Weights relative to the closest point's, so that d⁻⁹ cannot overflow.
+    let (mut sw, mut swz) = (0.0, 0.0);
+    for p in x.chunks(3) {
+        let w = (dmin / d(p)).powi(9);
+        sw += w;
+        swz += w * p[2];
+    }
+    (dmin.is_finite() && dmin > 0.0 && sw > 0.0).then(|| swz / sw)
+}
+
+/// The centre's height above the [`reaction_height`] of state `x`, ÷R: the effective
+/// deflection that `loading.hold = "effective"` holds (rim.json's `reaction_deflection`).
+/// None when the scene has no ring.
+pub fn reaction_deflection(scene: &Scene, x: &[f64]) -> Option<f64> {
+    let rim = scene.config.container.as_ref()?.radius;
+    Some((x[3 * scene.model.center + 2] - reaction_height(x, rim)?) / rim)
+}
+
 /// Moves the centre of state `x` (whole sheet, x y z per point) up by `dz`, with the cone's
 /// generators through the fixed ring: each point rises by dz(1 − ρ/R), ρ its distance from
 /// the axis, so the ring line stays where it is and the sheet outside the ring keeps its
@@ -113,7 +138,11 @@ mod tests {
             panic!("a miss of 1.2% must move the centre");
         };
         assert!((z - (0.08 - 0.0012 / 0.94)).abs() < 1e-12, "{z}");
-        assert_eq!(next_pass(&[first[0], pass(0.08, 0.10005)], 0.1), NextPass::Held);
+        // Within the tolerance it holds; just outside it, it moves again.
+        let within = 0.1 * (1.0 + 0.5 * HOLD_TOLERANCE);
+        assert_eq!(next_pass(&[first[0], pass(0.08, within)], 0.1), NextPass::Held);
+        let outside = 0.1 * (1.0 + 2.0 * HOLD_TOLERANCE);
+        assert!(matches!(next_pass(&[first[0], pass(0.08, outside)], 0.1), NextPass::MoveTo(_)));
     }
 
     #[test]

@@ -972,7 +972,7 @@ fn hold_effective(
     let rim = scene.config.container.as_ref().map(|c| c.radius)?;
     let target = scene.config.loading.deflection?;
     let nominal = x[3 * scene.model.center + 2] / rim;
-    let effective = crate::analysis::rim::reaction_deflection(scene, x);
+    let effective = crate::deflection_hold::reaction_deflection(scene, x);
     let this = DeflectionPass { nominal, effective, iterations };
     // A finished run resumed converges at once in its last pass: the same pass, not a new one.
     if book.deflection_passes.last() != Some(&this) {

@@ -1,5 +1,5 @@
 //! The data road (README, "Architecture"): config → lattice → model (and sparse, multigrid, certificate)
-//! → scene → backend → minimize, io → run → stability → analysis → bench, cli. A module
+//! → scene → backend → minimize, io → deflection_hold → run → stability → analysis → bench, cli. A module
 //! may use the ones before it, never one after it, so data flows down the road. This test
 //! reads every `crate::…` path in src/ and fails on an import that points up it, except the
 //! edges listed below, each with the reason it is still there.
@@ -16,6 +16,7 @@ const ROAD: &[(&str, u32)] = &[
     ("backend", 4),
     ("minimize", 5),
     ("io", 5),
+    ("deflection_hold", 6),
     ("certificate", 2),
     ("run", 7),
     ("stability", 8),

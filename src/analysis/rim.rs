@@ -73,7 +73,7 @@ pub struct RimReport {
     /// the sheet rides (see [`contact_line`]). None when nothing touches the ring.
     pub effective_deflection: Option<f64>,
     /// The centre's height above the ring's reaction (the points' mean height weighted by
-    /// the wall's force on each, [`reaction_height`]), ÷R: the effective deflection as
+    /// the wall's force on each, [`crate::deflection_hold::reaction_height`]), ÷R: the effective deflection as
     /// `loading.hold = "effective"` holds it. It moves smoothly with the state, where the
     /// bins' contact line jumps as a bin's closest point changes (measured: by up to 3·10⁻³R
     /// between passes on a 20-ring lattice); it stands about 1% of ε below
@@ -204,30 +204,6 @@ pub fn contact_line(x: &[f64], rim: f64, max_bins: usize, roughness: f64) -> Opt
 /// ring holds once the wall's cushion is counted (rim.json's `effective_deflection`).
 fn centre_above(scene: &Scene, x: &[f64], contact_z: f64, rim: f64) -> f64 {
     (x[3 * scene.model.center + 2] - contact_z) / rim
-}
-
-/// The height of the ring's reaction: the mean height of the sheet's points weighted by the
-/// r⁻⁸ wall's force on each, ∝ d⁻⁹ (d the distance from the ring line). Unlike the bins'
-/// closest approaches it is a smooth function of the state. None when no point is near.
-pub fn reaction_height(x: &[f64], rim: f64) -> Option<f64> {
-    let d = |p: &[f64]| ((p[0] * p[0] + p[1] * p[1]).sqrt() - rim).hypot(p[2]);
-    let dmin = x.chunks(3).map(d).fold(f64::INFINITY, f64::min);
-    // Weights relative to the closest point's, so that d⁻⁹ cannot overflow.
-    let (mut sw, mut swz) = (0.0, 0.0);
-    for p in x.chunks(3) {
-        let w = (dmin / d(p)).powi(9);
-        sw += w;
-        swz += w * p[2];
-    }
-    (dmin.is_finite() && dmin > 0.0 && sw > 0.0).then(|| swz / sw)
-}
-
-/// [`centre_above`] the [`reaction_height`] of state `x`: the effective deflection that
-/// `loading.hold = "effective"` holds (rim.json's `reaction_deflection`). None when the
-/// scene has no ring.
-pub fn reaction_deflection(scene: &Scene, x: &[f64]) -> Option<f64> {
-    let rim = scene.config.container.as_ref()?.radius;
-    Some(centre_above(scene, x, reaction_height(x, rim)?, rim))
 }
 
 /// How a d-cone's region off the ring compares with the inextensible d-cone's (issue 12:
@@ -485,7 +461,7 @@ pub fn report(
         depth_d: depth,
         deflection: x[3 * scene.model.center + 2] / rim,
         effective_deflection: effective,
-        reaction_deflection: reaction_deflection(scene, x),
+        reaction_deflection: crate::deflection_hold::reaction_deflection(scene, x),
         contact_z: contact.map(|(z, _)| z / rim),
         contact_standoff: contact.map(|(_, s)| s / rim),
         lift,

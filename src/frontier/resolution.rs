@@ -154,7 +154,7 @@ pub fn check(
             iterations: s.iterations,
             seconds: s.wall_seconds,
             force_over_kappa: force,
-            effective_deflection: crate::analysis::rim::reaction_deflection(&scene, &r.positions),
+            effective_deflection: crate::deflection_hold::reaction_deflection(&scene, &r.positions),
             observables: obs,
             change: [f64::NAN; 4],
         });
