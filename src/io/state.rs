@@ -113,7 +113,7 @@ pub fn read_start(path: &Path, lat: &Lattice) -> Result<Start, String> {
     let Some(rest) = rest else {
         return Err(at("rest_position", format!("{other}, and without rest positions it cannot be interpolated")));
     };
-    if lat.half_angle.is_some() {
+    if !lat.is_flat() {
         return Err(at(
             "Points",
             format!("{other}; a state is interpolated between lattices of a flat sheet only, and this scene is a cone"),

@@ -52,6 +52,13 @@ pub struct Lattice {
 }
 
 impl Lattice {
+    /// Whether the material plane is the space plane (a disk), so that displacement fields
+    /// turn about the axis and move between lattices of the sheet; a c-cone's compressed
+    /// sector is not.
+    pub fn is_flat(&self) -> bool {
+        self.half_angle.is_none()
+    }
+
     /// Build from a lattice config and check the mapped lattice: every point finite, no
     /// folded or degenerate triangle, spacings within [`MAX_SPACING_RATIO`] of each other.
     /// The config should have passed [`crate::config::SceneConfig::validate`] (which bounds

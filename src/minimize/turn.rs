@@ -28,7 +28,7 @@ impl PatternTurn {
     /// For a flat (disk) lattice centred on the axis; None for a c-cone's sector, whose
     /// material plane is not the space plane.
     pub fn new(lat: &Lattice) -> Option<PatternTurn> {
-        if lat.half_angle.is_some() || lat.triangles.is_empty() {
+        if !lat.is_flat() || lat.triangles.is_empty() {
             return None;
         }
         Some(PatternTurn { grid: RestLocator::new(&lat.rest, &lat.triangles) })
