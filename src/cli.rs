@@ -242,7 +242,7 @@ pub enum Command {
     },
     /// Is the lattice fine enough for the thickness? Relax the scene on its lattice and with the
     /// ring count scaled (default one level coarser, ×0.71) and report how far energy, rim
-    /// ratio, rim C_rr, b and the force move, with b in rim spacings (DIR/resolution.{json,md}).
+    /// ratio, rim C_rr, b and the force move, with b in rim spacings (DIR/resolution.{json,md}; each level is a run directory, DIR/rings-N/).
     Resolution {
         /// Scene file (default: the embedded default scene).
         config: Option<PathBuf>,
@@ -258,6 +258,10 @@ pub enum Command {
         /// onto its lattice), so every level relaxes the same state; flat sheets only.
         #[arg(long)]
         chain: bool,
+        /// Resume each level from the checkpoint in its run directory (DIR/rings-N/); a
+        /// level that finished returns at once.
+        #[arg(long)]
+        resume: bool,
         #[arg(long)]
         quiet: bool,
     },
@@ -684,19 +688,28 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             }
             Ok(EXIT_OK)
         }
-        Command::Resolution { config, out, levels, max_seconds, chain, quiet } => {
+        Command::Resolution { config, out, levels, max_seconds, chain, resume, quiet } => {
             if !(max_seconds.is_finite() && max_seconds > 0.0) {
                 return Err(fail(EXIT_BAD_INPUT, "--max-seconds: must be a finite number > 0"));
             }
             let (cfg, name) = load(config.as_deref())?;
-            let rep =
-                crate::frontier::resolution::check(&cfg, &name, &levels, max_seconds, chain, quiet).map_err(|e| {
-                    if e.starts_with("--levels") || e.starts_with("--chain") {
-                        fail(EXIT_BAD_INPUT, e)
-                    } else {
-                        fail(EXIT_ERROR, e)
-                    }
-                })?;
+            let opts = crate::frontier::resolution::CheckOptions {
+                factors: levels,
+                max_seconds,
+                chain,
+                out: out.clone(),
+                resume,
+                quiet,
+            };
+            let rep = crate::frontier::resolution::check(&cfg, &name, &opts).map_err(|e| {
+                use crate::frontier::resolution::CheckError;
+                let code = match &e {
+                    CheckError::BadInput(_) => EXIT_BAD_INPUT,
+                    CheckError::NotConverged(_) => EXIT_NOT_CONVERGED,
+                    CheckError::Failed(_) => EXIT_ERROR,
+                };
+                fail(code, e.to_string())
+            })?;
             let files = crate::frontier::resolution::write(&out, &rep).map_err(|e| fail(EXIT_ERROR, e))?;
             println!(
                 "{name}: rim ratio between {} and {} rings: {} (b = {} rim spacings on the finer){}; {}",

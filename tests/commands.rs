@@ -447,3 +447,45 @@ fn resolution_chain_starts_each_level_from_the_one_before() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--chain") && stderr(&o).contains("cone"), "{}", stderr(&o));
 }
+
+/// Each level of a check is a run directory (DIR/rings-N/, with its state and checkpoint),
+/// so a long check survives being stopped: a chained check whose coarse level runs out of
+/// time stops there (exit 3, naming --resume) before any finer level starts from the
+/// unrelaxed state, and `--resume` goes on from the checkpoints to the report an
+/// uninterrupted check writes, bit for bit.
+#[test]
+fn a_stopped_resolution_check_resumes_to_the_uninterrupted_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let check = |scene: &Path, out: &Path, extra: &[&str]| {
+        thinsheet()
+            .args(["resolution", scene.to_str().unwrap(), "--out", out.to_str().unwrap()])
+            .args(["--levels", "1,1.41", "--chain", "--quiet"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let read = |out: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join("resolution.json")).unwrap()).unwrap()
+    };
+    let scene = Path::new("configs/dcone.toml");
+    let whole = dir.path().join("whole");
+    let o = check(scene, &whole, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(whole.join("rings-20/state.vtu").exists() && whole.join("rings-28/summary.json").exists());
+    // Cut by the clock (its coarse level takes about 0.5 s here): wherever the cut falls, a
+    // resumed run goes on bit for bit from its last checkpoint.
+    let out = dir.path().join("resumed");
+    let o = check(scene, &out, &["--max-seconds", "0.02"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--resume") && stderr(&o).contains("20 rings"), "{}", stderr(&o));
+    assert!(out.join("rings-20/checkpoint.bin").exists());
+    assert!(!out.join("rings-28").exists(), "the finer level started from an unrelaxed state");
+    let o = check(scene, &out, &["--resume"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let (a, b) = (read(&whole), read(&out));
+    for k in 0..2 {
+        let (la, lb) = (&a["levels"][k], &b["levels"][k]);
+        assert_eq!(la["iterations"], lb["iterations"], "level {k}");
+        assert_eq!(la["observables"], lb["observables"], "level {k}: the resumed observables differ");
+    }
+}

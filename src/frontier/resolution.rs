@@ -4,6 +4,11 @@
 //! publishes move between them, with the rim band's width b in lattice spacings. A rim
 //! ratio that moves by more than [`RESOLVED`] between the two finest levels is not resolved.
 //!
+//! Each level is an ordinary run directory, DIR/rings-N/ (state.vtu, rim.json, summary.json,
+//! checkpoints): a check of a thin sheet takes hours, so it shows each level's progress and
+//! survives being stopped — `--resume` resumes each level from its checkpoint (a level that
+//! finished returns at once), as `run --resume` does.
+//!
 //! The wall's stand-off scales with the rim spacing (§II's r⁻⁸ wall, `container.wall =
 //! "auto"`), so under a nominal deflection each level holds a different effective one, and
 //! the observables move with it as well as with the lattice. Each level records the
@@ -78,24 +83,58 @@ impl ResolutionReport {
     }
 }
 
+/// How a check runs its levels.
+#[derive(Debug, Clone)]
+pub struct CheckOptions {
+    /// Ring-count factors against the scene's lattice.
+    pub factors: Vec<f64>,
+    /// Wall-clock limit of each level's relaxation (a resumed level counts its time before).
+    pub max_seconds: f64,
+    /// Start each level from the one before it.
+    pub chain: bool,
+    /// The report's directory; each level runs in its `rings-N/`.
+    pub out: PathBuf,
+    /// Resume each level from its checkpoint.
+    pub resume: bool,
+    pub quiet: bool,
+}
+
+/// Why a check stopped, by the exit status it deserves.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CheckError {
+    /// A bad option (exit 2).
+    BadInput(String),
+    /// A chained level did not converge (exit 3): resume it.
+    NotConverged(String),
+    Failed(String),
+}
+
+impl std::fmt::Display for CheckError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CheckError::BadInput(m) | CheckError::NotConverged(m) | CheckError::Failed(m) => f.write_str(m),
+        }
+    }
+}
+
+/// The run directory of the level with `rings` rings.
+pub fn level_dir(out: &Path, rings: usize) -> PathBuf {
+    out.join(format!("rings-{rings}"))
+}
+
 /// Relax `cfg` at each ring-count factor with the scene's solver (`[solver] method`, "auto"
 /// where it names none) to the scene's tolerance, at most `max_seconds` each; with `chain`,
 /// each level after the coarsest starts from the one before it, interpolated onto its
 /// lattice (`lattice::locate::transfer`), so every level relaxes the same state — not each
 /// whichever its cold start falls into — and the finer ones start near their minimum.
-pub fn check(
-    cfg: &SceneConfig,
-    name: &str,
-    factors: &[f64],
-    max_seconds: f64,
-    chain: bool,
-    quiet: bool,
-) -> Result<ResolutionReport, String> {
+pub fn check(cfg: &SceneConfig, name: &str, opts: &CheckOptions) -> Result<ResolutionReport, CheckError> {
+    let CheckOptions { factors, max_seconds, chain, quiet, .. } = opts;
+    let (max_seconds, chain, quiet) = (*max_seconds, *chain, *quiet);
     if factors.is_empty() || factors.iter().any(|f| !(f.is_finite() && *f > 0.0)) {
-        return Err("--levels: ring-count factors must be finite and > 0".into());
+        return Err(CheckError::BadInput("--levels: ring-count factors must be finite and > 0".into()));
     }
     if chain && cfg.lattice.kind == crate::config::LatticeKind::Cone {
-        return Err("--chain: a state moves between the lattices of a flat sheet only; a cone's lattices have no common material plane (run each level cold)".into());
+        return Err(CheckError::BadInput("--chain: a state moves between the lattices of a flat sheet only; a cone's lattices have no common material plane (run each level cold)".into()));
     }
     let mut fs = factors.to_vec();
     fs.sort_by(f64::total_cmp);
@@ -110,22 +149,31 @@ pub fn check(
             Some(r) => r.rim_spacings_per_b *= f,
             None => c.lattice.rings = ((cfg.lattice.rings as f64 * f).round() as usize).max(2),
         }
-        c.validate(name).map_err(|e| e.to_string())?;
-        let scene = build(&c, name)?;
+        c.validate(name).map_err(|e| CheckError::Failed(e.to_string()))?;
+        let scene = build(&c, name).map_err(CheckError::Failed)?;
         // The scene's own solver ("auto" where it names none: the factor where it fits).
-        let mut o = RunOptions::for_scene(PathBuf::new(), &c.solver);
-        (o.write, o.quiet) = (false, true);
+        let mut o = RunOptions::for_scene(level_dir(&opts.out, scene.config.lattice.rings), &c.solver);
+        (o.quiet, o.resume) = (quiet, opts.resume);
         // Memory before work, as `run` checks it: the certificate is skipped where its factor
         // does not fit beside the rest, and a level that cannot fit at all is refused.
         let memory = crate::run::fit_memory(&scene.config, &mut o, &crate::run::MemoryLimit::available())
-            .map_err(|e| format!("{name} at factor {f}: {e}"))?;
+            .map_err(|e| CheckError::Failed(format!("{name} at factor {f}: {e}")))?;
         if !quiet {
             eprintln!("resolution {name} at factor {f}: {memory}");
         }
         if let Some((grid, x)) = before.as_ref().filter(|_| chain) {
             o.start = Some(transfer(grid, x, &scene.lattice.rest));
         }
-        let r = run(&scene, name, &o).map_err(|e| format!("{name} at {} rings: {e}", scene.config.lattice.rings))?;
+        if !quiet {
+            eprintln!(
+                "resolution {name}: {} rings, {} points in {}",
+                scene.config.lattice.rings,
+                scene.resolved.n_points,
+                o.out.display()
+            );
+        }
+        let r = run(&scene, name, &o)
+            .map_err(|e| CheckError::Failed(format!("{name} at {} rings: {e}", scene.config.lattice.rings)))?;
         let s = &r.summary;
         let obs = Observables::of(&scene, &r.positions, s.energy_total);
         let kappa = scene.model.material.kappa;
@@ -159,6 +207,16 @@ pub fn check(
             change: [f64::NAN; 4],
         });
         if chain {
+            // An unrelaxed state is no start for the finer levels: their runs (and checkpoints)
+            // would hold another state than the chain's.
+            if !s.converged {
+                return Err(CheckError::NotConverged(format!(
+                    "{name} at {} rings did not converge ({}); the finer levels start from its state, so the check stops here: rerun with --resume (and a larger --max-seconds where the time ran out) to go on from {}",
+                    scene.config.lattice.rings,
+                    s.stop_reason,
+                    o.out.display()
+                )));
+            }
             before = Some((RestLocator::new(&scene.lattice.rest, &scene.lattice.triangles), r.positions));
         }
     }
