@@ -283,6 +283,14 @@ pub enum LatticeKind {
     Cone,
 }
 
+impl LatticeKind {
+    /// Whether the material plane is the space plane, so that a state moves between lattices
+    /// of the sheet (`lattice::locate::transfer`; the built lattice's `Lattice::is_flat`).
+    pub fn is_flat(self) -> bool {
+        self == LatticeKind::Disk
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum BoundaryBending {

@@ -133,7 +133,7 @@ pub fn check(cfg: &SceneConfig, name: &str, opts: &CheckOptions) -> Result<Resol
     if factors.is_empty() || factors.iter().any(|f| !(f.is_finite() && *f > 0.0)) {
         return Err(CheckError::BadInput("--levels: ring-count factors must be finite and > 0".into()));
     }
-    if chain && cfg.lattice.kind == crate::config::LatticeKind::Cone {
+    if chain && !cfg.lattice.kind.is_flat() {
         return Err(CheckError::BadInput("--chain: a state moves between the lattices of a flat sheet only; a cone's lattices have no common material plane (run each level cold)".into()));
     }
     let mut fs = factors.to_vec();

@@ -354,12 +354,9 @@ impl Study {
         let case = &self.cases[index];
         let others = |c: &Case| c.params.iter().filter(|p| p.name != *first).cloned().collect::<Vec<_>>();
         let lattice = |c: &Case| c.scene.parse::<toml::Table>().ok().and_then(|t| t.get("lattice").cloned());
-        let cone =
-            |l: &Option<toml::Value>| l.as_ref().and_then(|l| l.get("kind")).and_then(|k| k.as_str()) == Some("cone");
-        let fits = |c: &Case| {
-            let (a, b) = (lattice(c), lattice(case));
-            a == b || !(cone(&a) || cone(&b))
-        };
+        let flat =
+            |c: &Case| crate::config::SceneConfig::from_toml(&c.scene, "case").is_ok_and(|s| s.lattice.kind.is_flat());
+        let fits = |c: &Case| lattice(c) == lattice(case) || (flat(c) && flat(case));
         self.cases[..index].iter().rev().find(|c| others(c) == others(case) && fits(c))
     }
 }
@@ -562,12 +559,34 @@ mod tests {
     use super::*;
 
     fn study(text: &str) -> Result<Study, ConfigError> {
+        study_of("dcone.toml", text)
+    }
+
+    fn study_of(config: &str, text: &str) -> Result<Study, ConfigError> {
         let dir = tempfile::tempdir().unwrap();
-        let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/dcone.toml")).unwrap();
+        let base = std::fs::read_to_string(format!("{}/configs/{config}", env!("CARGO_MANIFEST_DIR"))).unwrap();
         std::fs::write(dir.path().join("base.toml"), base).unwrap();
         let p = dir.path().join("s.toml");
         std::fs::write(&p, text).unwrap();
         Study::from_file(&p)
+    }
+
+    /// Continuation across lattices: a flat sheet's case continues from the case on the
+    /// coarser lattice (its state is interpolated); a cone's does not (its lattices share no
+    /// material plane), but it does along a parameter that keeps the lattice.
+    #[test]
+    fn continuation_crosses_lattices_of_flat_sheets_only() {
+        let rings = "scene = \"base.toml\"\ncontinuation = \"previous\"\n[[vary]]\nfield = \"lattice.rings\"\nvalues = [10, 14]\n";
+        let disk = study_of("dcone.toml", rings).unwrap();
+        assert_eq!(disk.neighbour(1).map(|c| c.index), Some(0));
+        let cone = study_of("ccone-small.toml", rings).unwrap();
+        assert!(cone.neighbour(1).is_none(), "a cone's case continued across lattices");
+        let cone = study_of(
+            "ccone-small.toml",
+            "scene = \"base.toml\"\ncontinuation = \"previous\"\n[[vary]]\nfield = \"material.thickness\"\nvalues = [0.002, 0.001]\n",
+        )
+        .unwrap();
+        assert_eq!(cone.neighbour(1).map(|c| c.index), Some(0));
     }
 
     #[test]
