@@ -242,7 +242,8 @@ pub enum Command {
     },
     /// Is the lattice fine enough for the thickness? Relax the scene on its lattice and with the
     /// ring count scaled (default one level coarser, ×0.71) and report how far energy, rim
-    /// ratio, rim C_rr, b and the force move, with b in rim spacings (DIR/resolution.{json,md}; each level is a run directory, DIR/rings-N/).
+    /// ratio, rim C_rr, b and the force move, with b in rim spacings (DIR/resolution.{json,md};
+    /// each level is a run directory, DIR/rings-N/).
     Resolution {
         /// Scene file (default: the embedded default scene).
         config: Option<PathBuf>,
@@ -259,7 +260,7 @@ pub enum Command {
         #[arg(long)]
         chain: bool,
         /// Resume each level from the checkpoint in its run directory (DIR/rings-N/); a
-        /// level that finished returns at once.
+        /// level that had finished is not relaxed again (its certificate is recomputed).
         #[arg(long)]
         resume: bool,
         #[arg(long)]

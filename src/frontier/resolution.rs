@@ -4,10 +4,11 @@
 //! publishes move between them, with the rim band's width b in lattice spacings. A rim
 //! ratio that moves by more than [`RESOLVED`] between the two finest levels is not resolved.
 //!
-//! Each level is an ordinary run directory, DIR/rings-N/ (state.vtu, rim.json, summary.json,
-//! checkpoints): a check of a thin sheet takes hours, so it shows each level's progress and
-//! survives being stopped — `--resume` resumes each level from its checkpoint (a level that
-//! finished returns at once), as `run --resume` does.
+//! Each level is an ordinary run directory, DIR/rings-N/ (state.vtu, summary.json,
+//! convergence.csv, checkpoints): a check of a thin sheet takes hours, so it shows each
+//! level's progress and survives being stopped — `--resume` resumes each level from its
+//! checkpoint as `run --resume` does (a level that had finished is not relaxed again; only
+//! its certificate is recomputed).
 //!
 //! The wall's stand-off scales with the rim spacing (§II's r⁻⁸ wall, `container.wall =
 //! "auto"`), so under a nominal deflection each level holds a different effective one, and
