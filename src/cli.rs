@@ -713,10 +713,11 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             })?;
             let files = crate::frontier::resolution::write(&out, &rep).map_err(|e| fail(EXIT_ERROR, e))?;
             println!(
-                "{name}: rim ratio between {} and {} rings: {} (b = {} rim spacings on the finer){}; {}",
+                "{name}: rim ratio between {} and {} rings: {}, the back sectors' mean {} (b = {} rim spacings on the finer){}; {}",
                 rep.levels[rep.levels.len().saturating_sub(2)].rings,
                 rep.levels.last().unwrap().rings,
                 rep.verdict(),
+                rep.back_verdict(),
                 rep.levels.last().unwrap().b_over_spacing.map(|b| format!("{b:.1}")).unwrap_or("-".into()),
                 if rep.levels.iter().all(|l| l.converged) { "" } else { " — some levels did not converge" },
                 files.join(", ")

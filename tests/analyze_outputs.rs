@@ -94,6 +94,11 @@ fn a_one_fold_dcone_gives_one_lifted_region_and_rim_values_that_match_its_profil
     assert!(c_rr <= near[0] && c_rr >= near[3], "C_rr {c_rr} against the profile's top four {:?}", &near[..4]);
     let ratio = (c_rr / rim["c_tt_rim"].as_f64().unwrap()).abs();
     assert!((rim["ratio"].as_f64().unwrap() - ratio).abs() < 1e-12);
+    // The paper's one sector is a back sector (facing away from the fold): their mean is it.
+    assert_eq!(
+        (rim["back_sectors"].as_u64(), rim["back_ratio_mean"].as_f64()),
+        (Some(1), rim["sector_ratios"][0].as_f64())
+    );
     // b ∝ √(hR) (paper fig. 7): the c-cones of docs/studies/fig4-ccone give b = 1.5–1.7 √(hR)
     // and the paper finds the d-cone's b equal to the c-cone's; allow a factor 2 either way.
     let b = rim["width_b"].as_f64().unwrap();

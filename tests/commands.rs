@@ -369,6 +369,10 @@ fn resolution_relaxes_two_lattices_and_reports_how_far_the_observables_move() {
     assert!(levels[1]["b_over_spacing"].as_f64().unwrap() > 1.0);
     let md = std::fs::read_to_string(out.join("resolution.md")).unwrap();
     assert!(md.contains("| 28 |") && md.contains("criterion 2%"), "{md}");
+    // This sheet stays axisymmetric (no buckled region): no back of the ring to average.
+    assert!(levels.iter().all(|l| l["back_ratio"].is_null() && l["back_sectors"] == 0), "{rep}");
+    assert_eq!(rep["back_resolved"].as_bool(), Some(false));
+    assert!(md.contains("the back sectors' mean: cannot tell"), "{md}");
     // Under the nominal deflection the wall's stand-off shrinks with the spacing: each level
     // stands deeper than ε = 0.1 above the ring's reaction, the coarser one deeper, and the
     // report says that part of the change is the cushion's.
@@ -413,6 +417,40 @@ fn resolution_relaxes_two_lattices_and_reports_how_far_the_observables_move() {
         .unwrap();
     assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
     assert!(stderr(&bad).contains("--levels"), "{}", stderr(&bad));
+}
+
+/// A buckled sheet's check reads the back of the ring too: the mean ratio of the 17 sectors
+/// facing away from the fold (every 7.5°), its change and its own verdict beside the one
+/// sector's (which carries the lattice's phase, README).
+#[test]
+fn resolution_of_a_buckled_sheet_reports_the_back_sectors_mean() {
+    let dir = tempfile::tempdir().unwrap();
+    // The small d-cone at R/h = 100 from a one-fold start (3 s for both levels).
+    let text = std::fs::read_to_string("configs/dcone.toml")
+        .unwrap()
+        .replace("thickness = 0.03", "thickness = 0.01")
+        .replace("perturb = 0.01", "perturb = 0.01\nfold = 0.2");
+    let scene = write_scene(dir.path(), "fold.toml", &text);
+    let out = dir.path().join("res");
+    let o = thinsheet()
+        .args(["resolution", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--levels", "1,1.41", "--chain"])
+        .args(["--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("resolution.json")).unwrap()).unwrap();
+    let levels = rep["levels"].as_array().unwrap();
+    let back: Vec<f64> = levels.iter().map(|l| l["back_ratio"].as_f64().unwrap()).collect();
+    assert!(levels.iter().all(|l| l["back_sectors"] == 17), "{rep}");
+    assert!(back.iter().all(|b| (0.3..10.0).contains(b)), "back ratios {back:?}");
+    let change = rep["back_ratio_change"].as_f64().unwrap();
+    assert!((change - ((back[0] - back[1]) / back[1]).abs()).abs() < 1e-12);
+    assert_eq!(rep["back_resolved"].as_bool(), Some(change <= 0.02));
+    // One sector and the mean of seventeen are different readings of the same rim.
+    assert_ne!(rep["back_ratio_change"], rep["ratio_change"]);
+    let md = std::fs::read_to_string(out.join("resolution.md")).unwrap();
+    assert!(md.contains(" (17) (") && md.contains("the back sectors' mean: "), "{md}");
 }
 
 /// `resolution --chain`: the finer level starts from the coarser one's relaxed state

@@ -56,6 +56,12 @@ pub struct RimReport {
     pub ratio: f64,
     /// |C_rr/C_θθ| of each sector on its own (their spread is the sector uncertainty, §II).
     pub sector_ratios: Vec<f64>,
+    /// The mean of `sector_ratios` over the back sectors of a d-cone ([`back_ratios`]) and
+    /// how many there are; None without a buckled region. Measured on the held resolution
+    /// checks, one sector reads the lattice's phase (±3% at R/h = 3464, N ≈ 6–8) where the
+    /// back's mean does not (README, "Model no more than a scene needs").
+    pub back_ratio_mean: Option<f64>,
+    pub back_sectors: usize,
     /// Each sector's rim C_rr and C_θθ (the means of its four largest C_rr and their C_θθ).
     pub sector_c_rr: Vec<f64>,
     pub sector_c_tt: Vec<f64>,
@@ -337,6 +343,34 @@ pub fn sector_centers(buckle: Option<&Buckle>, period: f64, settings: &RimSettin
     centers
 }
 
+/// The back of a d-cone's ring: the sectors that reach within 60° of the azimuth opposite
+/// the buckled region (their centres within 60° and half the default sector width of it),
+/// i.e. those 120°–240° from the fold. No count of sectors up to hundreds puts a centre on
+/// that edge (the sectors sit at 150° + k·360°/n from the fold, the edge at an irrational
+/// angle in degrees), so rounding never decides: of 8 sectors the back ones are those 150°,
+/// 195° and 240° from the fold, of [`BACK_SECTORS`] every 7.5° from 120° to 240°; the
+/// paper's one sector at 5π/6 is a back sector. One sector reads the lattice's phase: at
+/// 5π/6 the paper lattice at ε = 0.15 reads |C_θθ| low and the ratio 12–34% high at
+/// R/h = 1379–3464 against its neighbours (README, fig. 3).
+pub const BACK_HALF_WIDTH: f64 = std::f64::consts::FRAC_PI_3 + 0.025;
+
+/// Sectors that read the back every 7.5° (17 of them): what `thinsheet resolution`
+/// averages, so that its verdict is not the lattice's phase in one sector (measured at
+/// R/h = 3464: 9 sectors every 15° still moved 1% with the 150° one, 17 not).
+pub const BACK_SECTORS: usize = 48;
+
+/// The ratios of the sectors centred within [`BACK_HALF_WIDTH`] of the azimuth opposite
+/// `buckle`, in the order of `centers`.
+pub fn back_ratios(centers: &[f64], ratios: &[f64], buckle: &Buckle) -> Vec<f64> {
+    let back = buckle.center + PI;
+    centers
+        .iter()
+        .zip(ratios)
+        .filter(|(c, _)| angle_diff(**c, back).abs() <= BACK_HALF_WIDTH)
+        .map(|(_, r)| *r)
+        .collect()
+}
+
 /// a − b in (−period/2, period/2]: material angles of a c-cone have the period Θ = 2π sin θ₀,
 /// so a sector across the seam gathers from both of its sides.
 fn angle_diff_in(a: f64, b: f64, period: f64) -> f64 {
@@ -403,6 +437,7 @@ pub fn report(
     let mean = |f: &dyn Fn(&SectorPeak) -> f64| peaks.iter().map(f).sum::<f64>() / n;
     let (c_rr, c_tt, rp, b) = (mean(&|p| p.c_rr), mean(&|p| p.c_tt), mean(&|p| p.radius), mean(&|p| p.fwhm));
     let ratios: Vec<f64> = peaks.iter().map(|p| (p.c_rr / p.c_tt).abs()).collect();
+    let back = buckle.as_ref().map(|b| back_ratios(&centers, &ratios, b)).unwrap_or_default();
     let mut profile: Vec<[f64; 3]> = sectors.concat();
     profile.sort_by(|a, b| a[0].total_cmp(&b[0]));
     // Depth: deviation of the meridian (ρ, z) in the sector from the straight line fitted
@@ -453,6 +488,8 @@ pub fn report(
         c_rr_rim: c_rr,
         c_tt_rim: c_tt,
         ratio: (c_rr / c_tt).abs(),
+        back_ratio_mean: (!back.is_empty()).then(|| back.iter().sum::<f64>() / back.len() as f64),
+        back_sectors: back.len(),
         sector_ratios: ratios,
         sector_c_rr: peaks.iter().map(|p| p.c_rr).collect(),
         sector_c_tt: peaks.iter().map(|p| p.c_tt).collect(),
@@ -686,6 +723,13 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<RimReport, Analy
                 rep.sector_ratios.len(),
                 rep.settings.sectors
             );
+            if let Some(m) = rep.back_ratio_mean.filter(|_| rep.back_sectors > 1) {
+                println!(
+                    "  the back of the ring ({} sectors within {:.1}° of the azimuth opposite the fold): mean |C_rr/C_θθ| {m:.4}",
+                    rep.back_sectors,
+                    BACK_HALF_WIDTH.to_degrees()
+                );
+            }
         }
         if scene.lattice.half_angle.is_none() && rep.lifted_regions > 1 {
             eprintln!(
@@ -730,5 +774,27 @@ mod tests {
         assert!(lifted_regions(&x, 1.0, 120, 0.01).is_empty());
         let (z, standoff) = contact_line(&x, 1.0, 120, 0.01).unwrap();
         assert!((z + 1e-3).abs() < 1e-12 && standoff >= 1e-3, "contact at z = {z}, stand-off {standoff}");
+    }
+
+    #[test]
+    fn the_back_sectors_are_those_facing_away_from_the_fold_and_no_edge_decides() {
+        // 8 sectors: those 150°, 195° and 240° from the fold; 48: every 7.5° from 120° to 240°.
+        // Each sector's ratio is its offset from the fold in degrees, so the selection reads off.
+        let buckle = Buckle { center: 1.0, width: 0.6 };
+        for (n, want) in [(8, vec![150.0, 195.0, 240.0]), (BACK_SECTORS, (16..=32).map(|k| 7.5 * k as f64).collect())] {
+            let centers = sector_centers(Some(&buckle), TAU, &RimSettings { sectors: n, ..Default::default() });
+            let offsets: Vec<f64> = centers
+                .iter()
+                .map(|c| (2.0 * (c - buckle.center).rem_euclid(TAU).to_degrees()).round() / 2.0)
+                .collect();
+            let mut got = back_ratios(&centers, &offsets, &buckle);
+            got.sort_by(f64::total_cmp);
+            assert_eq!(got, want, "{n} sectors");
+            // No centre lies within 1° of the edge, so a rounding of the fold's azimuth cannot move one in or out.
+            for c in &centers {
+                let from_back = angle_diff(*c, buckle.center + PI).abs();
+                assert!((from_back - BACK_HALF_WIDTH).abs() > 1f64.to_radians(), "{n} sectors: a centre at the edge");
+            }
+        }
     }
 }

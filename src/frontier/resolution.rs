@@ -3,6 +3,10 @@
 //! coarser, ×0.71 ≈ 1/√2, half the points), and report how far the observables a user
 //! publishes move between them, with the rim band's width b in lattice spacings. A rim
 //! ratio that moves by more than [`RESOLVED`] between the two finest levels is not resolved.
+//! Beside the paper's one sector at 5π/6 it reports the mean over the back of the ring
+//! (the ratio every 7.5°, 120°–240° from the fold,
+//! [`crate::analysis::rim::back_ratios`]) and its own verdict: measured, one sector carries
+//! the lattice's phase (±3% at R/h = 3464), which no step of the lattice makes smaller.
 //!
 //! Each level is an ordinary run directory, DIR/rings-N/ (state.vtu, summary.json,
 //! convergence.csv, checkpoints): a check of a thin sheet takes hours, so it shows each
@@ -18,6 +22,7 @@
 
 use super::observe::{Observables, NAMES};
 use super::{build, save, with_solver};
+use crate::analysis::rim::{report, RimSettings, BACK_SECTORS};
 use crate::config::{DeflectionHold, LoadingMode, SceneConfig};
 use crate::lattice::locate::{transfer, RestLocator};
 use crate::run::{run, RunOptions};
@@ -47,6 +52,12 @@ pub struct Level {
     pub observables: Observables,
     /// Relative change of each observable (NAMES order) against the finest level.
     pub change: [f64; 4],
+    /// The mean rim ratio of the back sectors among [`BACK_SECTORS`] (None where the sheet
+    /// has no buckled region or the analysis cannot be made), how many, and its relative
+    /// change against the finest level.
+    pub back_ratio: Option<f64>,
+    pub back_sectors: usize,
+    pub back_ratio_change: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -60,6 +71,9 @@ pub struct ResolutionReport {
     /// Rim ratio change between the two finest levels, and whether it is within [`RESOLVED`].
     pub ratio_change: f64,
     pub resolved: bool,
+    /// The same for the back sectors' mean ratio (NaN where a level has none).
+    pub back_ratio_change: f64,
+    pub back_resolved: bool,
     /// Set where a nominal deflection let the effective one move between the two finest
     /// levels by more than [`CUSHION_MOVES`]: by how much, and what to do about it.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -72,15 +86,25 @@ pub struct ResolutionReport {
 pub const CUSHION_MOVES: f64 = 1e-3;
 
 impl ResolutionReport {
-    /// "0.42% — resolved", or why not.
+    /// "0.42% — resolved", or why not: the one sector's change.
     pub fn verdict(&self) -> String {
-        if self.ratio_change.is_nan() {
-            "cannot tell — a level has no rim values (too coarse for the analysis, or a single level)".into()
-        } else if self.resolved {
-            format!("{:.2}% — resolved", 100.0 * self.ratio_change)
-        } else {
-            format!("{:.2}% — NOT resolved: refine the lattice where b is", 100.0 * self.ratio_change)
-        }
+        verdict_of(self.ratio_change)
+    }
+
+    /// The same for the back sectors' mean.
+    pub fn back_verdict(&self) -> String {
+        verdict_of(self.back_ratio_change)
+    }
+}
+
+fn verdict_of(change: f64) -> String {
+    if change.is_nan() {
+        "cannot tell — a level has no rim values (too coarse for the analysis, no buckled region, or a single level)"
+            .into()
+    } else if change <= RESOLVED {
+        format!("{:.2}% — resolved", 100.0 * change)
+    } else {
+        format!("{:.2}% — NOT resolved: refine the lattice where b is", 100.0 * change)
     }
 }
 
@@ -177,19 +201,24 @@ pub fn check(cfg: &SceneConfig, name: &str, opts: &CheckOptions) -> Result<Resol
             .map_err(|e| CheckError::Failed(format!("{name} at {} rings: {e}", scene.config.lattice.rings)))?;
         let s = &r.summary;
         let obs = Observables::of(&scene, &r.positions, s.energy_total);
+        let back =
+            report(&scene, &r.positions, RimSettings { sectors: BACK_SECTORS, ..Default::default() }, None, None)
+                .ok()
+                .and_then(|(b, _)| b.back_ratio_mean.map(|m| (m, b.back_sectors)));
         let kappa = scene.model.material.kappa;
         let radius = c.container.as_ref().map(|k| k.radius).unwrap_or(1.0);
         let force = s.reaction_force.or(s.pushing_force).map(|f| f.abs() * radius / kappa);
         let spacing = scene.resolved.spacing_rim;
         if !quiet {
             eprintln!(
-                "resolution {name}: {} rings, {} points: {} in {} iterations, {:.1} s; rim ratio {:.4}, b/spacing {}",
+                "resolution {name}: {} rings, {} points: {} in {} iterations, {:.1} s; rim ratio {:.4} (back mean {}), b/spacing {}",
                 scene.config.lattice.rings,
                 scene.resolved.n_points,
                 if s.converged { "converged" } else { "NOT converged" },
                 s.iterations,
                 s.wall_seconds,
                 obs.ratio,
+                back.map(|(m, _)| format!("{m:.4}")).unwrap_or("-".into()),
                 spacing.map(|sp| format!("{:.2}", obs.width_b / sp)).unwrap_or("-".into())
             );
         }
@@ -206,6 +235,9 @@ pub fn check(cfg: &SceneConfig, name: &str, opts: &CheckOptions) -> Result<Resol
             effective_deflection: crate::deflection_hold::reaction_deflection(&scene, &r.positions),
             observables: obs,
             change: [f64::NAN; 4],
+            back_ratio: back.map(|b| b.0),
+            back_sectors: back.map(|b| b.1).unwrap_or(0),
+            back_ratio_change: f64::NAN,
         });
         if chain {
             // An unrelaxed state is no start for the finer levels: their runs (and checkpoints)
@@ -221,11 +253,17 @@ pub fn check(cfg: &SceneConfig, name: &str, opts: &CheckOptions) -> Result<Resol
             before = Some((RestLocator::new(&scene.lattice.rest, &scene.lattice.triangles), r.positions));
         }
     }
-    let finest = levels.last().map(|l| l.observables).unwrap();
+    let finest = levels.last().map(|l| (l.observables, l.back_ratio)).unwrap();
     for l in &mut levels {
-        l.change = l.observables.errors(&finest);
+        l.change = l.observables.errors(&finest.0);
+        l.back_ratio_change = match (l.back_ratio, finest.1) {
+            (Some(a), Some(b)) => ((a - b) / b).abs(),
+            _ => f64::NAN,
+        };
     }
-    let ratio_change = if levels.len() >= 2 { levels[levels.len() - 2].change[1] } else { f64::NAN };
+    let next_finest = |f: fn(&Level) -> f64| if levels.len() >= 2 { f(&levels[levels.len() - 2]) } else { f64::NAN };
+    let ratio_change = next_finest(|l| l.change[1]);
+    let back_ratio_change = next_finest(|l| l.back_ratio_change);
     let nominal = cfg.loading.mode == LoadingMode::Deflection && cfg.loading.hold == DeflectionHold::Nominal;
     let cushion_note = match (nominal, &levels[..]) {
         (true, [.., a, b]) => match (a.effective_deflection, b.effective_deflection) {
@@ -244,6 +282,8 @@ pub fn check(cfg: &SceneConfig, name: &str, opts: &CheckOptions) -> Result<Resol
         chained: chain,
         ratio_change,
         resolved: ratio_change <= RESOLVED,
+        back_ratio_change,
+        back_resolved: back_ratio_change <= RESOLVED,
         cushion_note,
     })
 }
@@ -252,7 +292,7 @@ pub fn check(cfg: &SceneConfig, name: &str, opts: &CheckOptions) -> Result<Resol
 pub fn write(out: &Path, rep: &ResolutionReport) -> Result<Vec<String>, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
     let mut md = format!(
-        "# Lattice resolution: {} (R/h = {:.0})\n\n| rings | points | b / rim spacing | converged | iterations | s | F (κ/R) | ε above the reaction | {} |\n|---|---|---|---|---|---|---|---|{}\n",
+        "# Lattice resolution: {} (R/h = {:.0})\n\n| rings | points | b / rim spacing | converged | iterations | s | F (κ/R) | ε above the reaction | {} | back ratio (sectors) (change) |\n|---|---|---|---|---|---|---|---|{}---|\n",
         rep.scene,
         rep.r_over_h,
         NAMES.iter().map(|n| format!("{n} (change)")).collect::<Vec<_>>().join(" | "),
@@ -261,7 +301,7 @@ pub fn write(out: &Path, rep: &ResolutionReport) -> Result<Vec<String>, String> 
     for l in &rep.levels {
         let v = l.observables.values();
         md += &format!(
-            "| {} | {} | {} | {} | {} | {:.1} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {:.1} | {} | {} | {} | {} |\n",
             l.rings,
             l.points,
             l.b_over_spacing.filter(|b| b.is_finite()).map(|b| format!("{b:.2}")).unwrap_or("-".into()),
@@ -270,12 +310,16 @@ pub fn write(out: &Path, rep: &ResolutionReport) -> Result<Vec<String>, String> 
             l.seconds,
             l.force_over_kappa.map(|f| format!("{f:.2}")).unwrap_or("-".into()),
             l.effective_deflection.map(|e| format!("{e:.5}")).unwrap_or("-".into()),
-            (0..4).map(|k| format!("{:.5e} ({:.1e})", v[k], l.change[k])).collect::<Vec<_>>().join(" | ")
+            (0..4).map(|k| format!("{:.5e} ({:.1e})", v[k], l.change[k])).collect::<Vec<_>>().join(" | "),
+            l.back_ratio
+                .map(|b| format!("{b:.5e} ({}) ({:.1e})", l.back_sectors, l.back_ratio_change))
+                .unwrap_or("-".into())
         );
     }
     md += &format!(
-        "\nRim ratio change between the two finest levels: {} (criterion {}%).\n",
+        "\nRim ratio change between the two finest levels, one sector at 5π/6 (§II): {}; the back sectors' mean: {} (criterion {}%).\n",
         rep.verdict(),
+        rep.back_verdict(),
         100.0 * RESOLVED
     );
     if rep.chained {

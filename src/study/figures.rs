@@ -8,7 +8,7 @@
 //!
 //! - fig3: |C_rr/C_θθ| at the rim of d-cones against h/R, one series per ε (paper: slopes
 //!   0.36 at ε = 0.10 and 0.34 at ε = 0.15, lowest ratio 0.76 at h/R = 2.9·10⁻⁴);
-//! - fig3_back_sectors: the same with the mean of the back sectors (`results::BACK_HALF_WIDTH`),
+//! - fig3_back_sectors: the same with the mean of the back sectors (`analysis::rim::BACK_HALF_WIDTH`),
 //!   error bars their spread: one sector alone reads the lattice's phase;
 //! - fig4: the ratio against (R/h)^{5/2} F/(YR²), c-cones and d-cones;
 //! - fig5: C_rr profiles near the rim, each divided by its peak (no scaling of r);

@@ -8,7 +8,7 @@
 
 use super::spec::Study;
 use super::sweep::{case_path, case_state, CaseState};
-use crate::analysis::rim::{angle_diff, report, sector_centers, Buckle, RimSettings};
+use crate::analysis::rim::{report, sector_centers, Buckle, RimSettings};
 use crate::io::atomic::write_atomic;
 use crate::run::{read_summary, Summary};
 use crate::scene::Scene;
@@ -242,21 +242,11 @@ pub struct SectorValues {
     pub width_b: f64,
 }
 
-/// The back sectors of a d-cone: those whose centre lies within this angle (67.5°) of the
-/// azimuth opposite the buckled region (midway between two of 8 sectors' offsets from it,
-/// 60° and 75°, so that rounding never decides). One sector reads the lattice's phase: at
-/// 5π/6 from the fold, the paper's sector, the paper lattice at ε = 0.15 reads |C_θθ| low
-/// and the ratio 12–34% high at R/h = 1379–3464 against its neighbours (README, fig. 3).
-/// With 8 sectors asked the back ones are those 150°, 195° and 240° from the fold
-/// (120°–165° on either side of it), which average over that phase on the side the fold
-/// does not reach.
-pub const BACK_HALF_WIDTH: f64 = 3.0 * std::f64::consts::FRAC_PI_8;
-
 /// The ratios of the back sectors, from the sector values and rim.json's buckled region
 /// (the sectors' centres rebuilt by the rim analysis's own rule); None for a scene without
 /// a buckled region (a c-cone, a thick d-cone) or a cache that does not match the rule.
 fn back_ratios(s: &SectorValues, rim: Option<&Value>) -> Option<Vec<f64>> {
-    use std::f64::consts::{PI, TAU};
+    use std::f64::consts::TAU;
     let b = &rim?["buckled_region"];
     let buckle = Buckle { center: b["center"].as_f64()?, width: b["width"].as_f64()? };
     if s.asked == 0 {
@@ -266,13 +256,7 @@ fn back_ratios(s: &SectorValues, rim: Option<&Value>) -> Option<Vec<f64>> {
     if centers.len() != s.ratios.len() {
         return None;
     }
-    let back = buckle.center + PI;
-    let v: Vec<f64> = centers
-        .iter()
-        .zip(&s.ratios)
-        .filter(|(c, _)| angle_diff(**c, back).abs() <= BACK_HALF_WIDTH)
-        .map(|(_, r)| *r)
-        .collect();
+    let v = crate::analysis::rim::back_ratios(&centers, &s.ratios, &buckle);
     (!v.is_empty()).then_some(v)
 }
 
