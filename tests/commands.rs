@@ -26,6 +26,18 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// `thinsheet resolution SCENE --levels 1,1.41 --quiet [EXTRA]` into `out`, which must
+/// succeed; its resolution.json.
+fn resolution_report(scene: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
+    let o = thinsheet()
+        .args(["resolution", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--levels", "1,1.41", "--quiet"])
+        .args(extra)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    serde_json::from_str(&std::fs::read_to_string(out.join("resolution.json")).unwrap()).unwrap()
+}
+
 fn summary(out: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
 }
@@ -348,13 +360,7 @@ fn resolution_relaxes_two_lattices_and_reports_how_far_the_observables_move() {
     // rim values at all: "cannot tell").
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("res");
-    let o = thinsheet()
-        .args(["resolution", "configs/dcone.toml", "--out", out.to_str().unwrap(), "--levels", "1,1.41", "--quiet"])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let rep: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("resolution.json")).unwrap()).unwrap();
+    let rep = resolution_report(Path::new("configs/dcone.toml"), &out, &[]);
     let levels = rep["levels"].as_array().unwrap();
     assert_eq!(levels.len(), 2);
     assert_eq!((levels[0]["rings"].as_u64(), levels[1]["rings"].as_u64()), (Some(20), Some(28)));
@@ -389,22 +395,7 @@ fn resolution_relaxes_two_lattices_and_reports_how_far_the_observables_move() {
             .unwrap()
             .replace("deflection = 0.1\n", "deflection = 0.1\nhold = \"effective\"\n"),
     );
-    let out_held = dir.path().join("res-held");
-    let o = thinsheet()
-        .args([
-            "resolution",
-            held.to_str().unwrap(),
-            "--out",
-            out_held.to_str().unwrap(),
-            "--levels",
-            "1,1.41",
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let rep: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out_held.join("resolution.json")).unwrap()).unwrap();
+    let rep = resolution_report(&held, &dir.path().join("res-held"), &[]);
     for l in rep["levels"].as_array().unwrap() {
         let e = l["effective_deflection"].as_f64().unwrap();
         assert!((e - 0.1).abs() <= 1e-4 * 0.1 * 1.01, "held effective deflection {e}");
@@ -432,14 +423,7 @@ fn resolution_of_a_buckled_sheet_reports_the_back_sectors_mean() {
         .replace("perturb = 0.01", "perturb = 0.01\nfold = 0.2");
     let scene = write_scene(dir.path(), "fold.toml", &text);
     let out = dir.path().join("res");
-    let o = thinsheet()
-        .args(["resolution", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--levels", "1,1.41", "--chain"])
-        .args(["--quiet"])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let rep: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("resolution.json")).unwrap()).unwrap();
+    let rep = resolution_report(&scene, &out, &["--chain"]);
     let levels = rep["levels"].as_array().unwrap();
     let back: Vec<f64> = levels.iter().map(|l| l["back_ratio"].as_f64().unwrap()).collect();
     assert!(levels.iter().all(|l| l["back_sectors"] == 17), "{rep}");
@@ -459,16 +443,7 @@ fn resolution_of_a_buckled_sheet_reports_the_back_sectors_mean() {
 #[test]
 fn resolution_chain_starts_each_level_from_the_one_before() {
     let dir = tempfile::tempdir().unwrap();
-    let report = |out: &Path, extra: &[&str]| {
-        let o = thinsheet()
-            .args(["resolution", "configs/dcone.toml", "--out", out.to_str().unwrap(), "--levels", "1,1.41", "--quiet"])
-            .args(extra)
-            .output()
-            .unwrap();
-        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-        serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(out.join("resolution.json")).unwrap())
-            .unwrap()
-    };
+    let report = |out: &Path, extra: &[&str]| resolution_report(Path::new("configs/dcone.toml"), out, extra);
     let (cold, chained) = (report(&dir.path().join("cold"), &[]), report(&dir.path().join("chain"), &["--chain"]));
     assert_eq!((cold["chained"].as_bool(), chained["chained"].as_bool()), (Some(false), Some(true)));
     let energy = |r: &serde_json::Value, k: usize| r["levels"][k]["observables"]["energy"].as_f64().unwrap();
