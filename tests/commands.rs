@@ -26,11 +26,11 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// `thinsheet resolution SCENE --levels 1,1.41 --quiet [EXTRA]` into `out`, which must
+/// `thinsheet resolution SCENE --levels LEVELS --quiet [EXTRA]` into `out`, which must
 /// succeed; its resolution.json.
-fn resolution_report(scene: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
+fn resolution_report(scene: &Path, out: &Path, levels: &str, extra: &[&str]) -> serde_json::Value {
     let o = thinsheet()
-        .args(["resolution", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--levels", "1,1.41", "--quiet"])
+        .args(["resolution", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--levels", levels, "--quiet"])
         .args(extra)
         .output()
         .unwrap();
@@ -360,7 +360,7 @@ fn resolution_relaxes_two_lattices_and_reports_how_far_the_observables_move() {
     // rim values at all: "cannot tell").
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("res");
-    let rep = resolution_report(Path::new("configs/dcone.toml"), &out, &[]);
+    let rep = resolution_report(Path::new("configs/dcone.toml"), &out, "1,1.41", &[]);
     let levels = rep["levels"].as_array().unwrap();
     assert_eq!(levels.len(), 2);
     assert_eq!((levels[0]["rings"].as_u64(), levels[1]["rings"].as_u64()), (Some(20), Some(28)));
@@ -375,6 +375,7 @@ fn resolution_relaxes_two_lattices_and_reports_how_far_the_observables_move() {
     assert!(levels[1]["b_over_spacing"].as_f64().unwrap() > 1.0);
     let md = std::fs::read_to_string(out.join("resolution.md")).unwrap();
     assert!(md.contains("| 28 |") && md.contains("criterion 2%"), "{md}");
+    assert!(rep.get("extrapolation").is_none() && !md.contains("Extrapolated"), "two levels extrapolate nothing");
     // This sheet stays axisymmetric (no buckled region): no back of the ring to average.
     assert!(levels.iter().all(|l| l["back_ratio"].is_null() && l["back_sectors"] == 0), "{rep}");
     assert_eq!(rep["back_resolved"].as_bool(), Some(false));
@@ -395,7 +396,7 @@ fn resolution_relaxes_two_lattices_and_reports_how_far_the_observables_move() {
             .unwrap()
             .replace("deflection = 0.1\n", "deflection = 0.1\nhold = \"effective\"\n"),
     );
-    let rep = resolution_report(&held, &dir.path().join("res-held"), &[]);
+    let rep = resolution_report(&held, &dir.path().join("res-held"), "1,1.41", &[]);
     for l in rep["levels"].as_array().unwrap() {
         let e = l["effective_deflection"].as_f64().unwrap();
         assert!((e - 0.1).abs() <= 1e-4 * 0.1 * 1.01, "held effective deflection {e}");
@@ -416,25 +417,39 @@ fn resolution_relaxes_two_lattices_and_reports_how_far_the_observables_move() {
 #[test]
 fn resolution_of_a_buckled_sheet_reports_the_back_sectors_mean() {
     let dir = tempfile::tempdir().unwrap();
-    // The small d-cone at R/h = 100 from a one-fold start (3 s for both levels).
+    // The small d-cone at R/h = 100 from a one-fold start, on 20, 28 and 40 rings (6 s).
     let text = std::fs::read_to_string("configs/dcone.toml")
         .unwrap()
         .replace("thickness = 0.03", "thickness = 0.01")
         .replace("perturb = 0.01", "perturb = 0.01\nfold = 0.2");
     let scene = write_scene(dir.path(), "fold.toml", &text);
     let out = dir.path().join("res");
-    let rep = resolution_report(&scene, &out, &["--chain"]);
+    let rep = resolution_report(&scene, &out, "1,1.41,2", &["--chain"]);
     let levels = rep["levels"].as_array().unwrap();
     let back: Vec<f64> = levels.iter().map(|l| l["back_ratio"].as_f64().unwrap()).collect();
     assert!(levels.iter().all(|l| l["back_sectors"] == 17), "{rep}");
     assert!(back.iter().all(|b| (0.3..10.0).contains(b)), "back ratios {back:?}");
     let change = rep["back_ratio_change"].as_f64().unwrap();
-    assert!((change - ((back[0] - back[1]) / back[1]).abs()).abs() < 1e-12);
+    assert!((change - ((back[1] - back[2]) / back[2]).abs()).abs() < 1e-12);
     assert_eq!(rep["back_resolved"].as_bool(), Some(change <= 0.02));
     // One sector and the mean of seventeen are different readings of the same rim.
     assert_ne!(rep["back_ratio_change"], rep["ratio_change"]);
     let md = std::fs::read_to_string(out.join("resolution.md")).unwrap();
     assert!(md.contains(" (17) (") && md.contains("the back sectors' mean: "), "{md}");
+    // Three levels: each observable extrapolated from them, or said not to converge.
+    let ex = rep["extrapolation"].as_array().expect("an extrapolation with three levels");
+    let names: Vec<&str> = ex.iter().map(|e| e["observable"].as_str().unwrap()).collect();
+    assert_eq!(names, ["energy", "ratio", "c_rr", "width_b", "back_ratio"]);
+    for (k, e) in ex.iter().enumerate() {
+        let last = if k < 4 { levels[1]["change"][k].as_f64() } else { levels[1]["back_ratio_change"].as_f64() };
+        assert!((e["last_change"].as_f64().unwrap() - last.unwrap()).abs() < 1e-12, "{e}");
+        match e["behaviour"].as_str().unwrap() {
+            "converging" => assert!(e["order"].as_f64().unwrap() > 0.0 && e["gci_fine"].as_f64().unwrap() > 0.0, "{e}"),
+            "oscillating" | "not_shrinking" => assert!(e["order"].is_null() && e["extrapolated"].is_null(), "{e}"),
+            other => panic!("{other}: every level has every value here"),
+        }
+    }
+    assert!(md.contains("Extrapolated from the three finest levels"), "{md}");
 }
 
 /// `resolution --chain`: the finer level starts from the coarser one's relaxed state
@@ -443,7 +458,7 @@ fn resolution_of_a_buckled_sheet_reports_the_back_sectors_mean() {
 #[test]
 fn resolution_chain_starts_each_level_from_the_one_before() {
     let dir = tempfile::tempdir().unwrap();
-    let report = |out: &Path, extra: &[&str]| resolution_report(Path::new("configs/dcone.toml"), out, extra);
+    let report = |out: &Path, extra: &[&str]| resolution_report(Path::new("configs/dcone.toml"), out, "1,1.41", extra);
     let (cold, chained) = (report(&dir.path().join("cold"), &[]), report(&dir.path().join("chain"), &["--chain"]));
     assert_eq!((cold["chained"].as_bool(), chained["chained"].as_bool()), (Some(false), Some(true)));
     let energy = |r: &serde_json::Value, k: usize| r["levels"][k]["observables"]["energy"].as_f64().unwrap();

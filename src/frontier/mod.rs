@@ -16,6 +16,7 @@
 
 pub mod charts;
 pub mod configuration;
+pub mod extrapolate;
 pub mod map;
 pub mod observe;
 pub mod resolution;

@@ -7,6 +7,9 @@
 //! (the ratio every 7.5°, 120°–240° from the fold,
 //! [`crate::analysis::rim::back_ratios`]) and its own verdict: measured, one sector carries
 //! the lattice's phase (±3% at R/h = 3464), which no step of the lattice makes smaller.
+//! With three levels or more it also extrapolates each observable from the three finest
+//! ([`super::extrapolate`]: the observed order, the value at zero spacing and the GCI of the
+//! finest level), or says that their changes do not shrink.
 //!
 //! Each level is an ordinary run directory, DIR/rings-N/ (state.vtu, summary.json,
 //! convergence.csv, checkpoints): a check of a thin sheet takes hours, so it shows each
@@ -20,6 +23,7 @@
 //! effective deflection; where it moves, the report says so and names `hold = "effective"`,
 //! which compares the levels at equal effective deflection.
 
+use super::extrapolate::{richardson, Extrapolation};
 use super::observe::{Observables, NAMES};
 use super::{build, save, with_solver};
 use crate::analysis::rim::{report, RimSettings, BACK_SECTORS};
@@ -74,10 +78,40 @@ pub struct ResolutionReport {
     /// The same for the back sectors' mean ratio (NaN where a level has none).
     pub back_ratio_change: f64,
     pub back_resolved: bool,
+    /// With three levels or more: each observable (NAMES, then `back_ratio`) extrapolated from
+    /// the three finest, at their rim spacings.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub extrapolation: Vec<Extrapolated>,
     /// Set where a nominal deflection let the effective one move between the two finest
     /// levels by more than [`CUSHION_MOVES`]: by how much, and what to do about it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cushion_note: Option<String>,
+}
+
+/// One observable's extrapolation.
+#[derive(Debug, Clone, Serialize)]
+pub struct Extrapolated {
+    pub observable: String,
+    #[serde(flatten)]
+    pub result: Extrapolation,
+}
+
+/// Each observable of the three finest levels extrapolated to zero spacing (the rim spacing,
+/// or the inverse ring factor where a lattice has none); empty below three levels.
+fn extrapolate(levels: &[Level]) -> Vec<Extrapolated> {
+    let [.., c, b, a] = levels else { return Vec::new() };
+    let h = [a, b, c].map(|l| l.spacing_rim.unwrap_or(1.0 / l.factor));
+    let mut out: Vec<Extrapolated> = (0..NAMES.len())
+        .map(|k| Extrapolated {
+            observable: NAMES[k].to_string(),
+            result: richardson(h, [a, b, c].map(|l| l.observables.values()[k])),
+        })
+        .collect();
+    out.push(Extrapolated {
+        observable: "back_ratio".into(),
+        result: richardson(h, [a, b, c].map(|l| l.back_ratio.unwrap_or(f64::NAN))),
+    });
+    out
 }
 
 /// The relative move of the effective deflection between the two finest levels above which
@@ -264,6 +298,7 @@ pub fn check(cfg: &SceneConfig, name: &str, opts: &CheckOptions) -> Result<Resol
     let next_finest = |f: fn(&Level) -> f64| if levels.len() >= 2 { f(&levels[levels.len() - 2]) } else { f64::NAN };
     let ratio_change = next_finest(|l| l.change[1]);
     let back_ratio_change = next_finest(|l| l.back_ratio_change);
+    let extrapolation = extrapolate(&levels);
     let nominal = cfg.loading.mode == LoadingMode::Deflection && cfg.loading.hold == DeflectionHold::Nominal;
     let cushion_note = match (nominal, &levels[..]) {
         (true, [.., a, b]) => match (a.effective_deflection, b.effective_deflection) {
@@ -284,6 +319,7 @@ pub fn check(cfg: &SceneConfig, name: &str, opts: &CheckOptions) -> Result<Resol
         resolved: ratio_change <= RESOLVED,
         back_ratio_change,
         back_resolved: back_ratio_change <= RESOLVED,
+        extrapolation,
         cushion_note,
     })
 }
@@ -322,6 +358,23 @@ pub fn write(out: &Path, rep: &ResolutionReport) -> Result<Vec<String>, String> 
         rep.back_verdict(),
         100.0 * RESOLVED
     );
+    if !rep.extrapolation.is_empty() {
+        md += "\nExtrapolated from the three finest levels (Richardson with the observed order; GCI, Roache's error band of the finest value, Celik et al. 2008):\n\n| observable | behaviour | order | extrapolated | GCI of the finest | last change |\n|---|---|---|---|---|---|\n";
+        for e in &rep.extrapolation {
+            let r = &e.result;
+            let num = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map(f).unwrap_or("-".into());
+            md += &format!(
+                "| {} | {} | {} | {} | {} | {:.2}% |\n",
+                e.observable,
+                serde_json::to_value(r.behaviour).unwrap().as_str().unwrap_or("-").replace('_', " "),
+                num(r.order, &|p| format!("{p:.2}")),
+                num(r.extrapolated, &|v| format!("{v:.5e}")),
+                num(r.gci_fine, &|g| format!("{:.2}%", 100.0 * g)),
+                100.0 * r.last_change
+            );
+        }
+        md += "\nWhere the changes do not shrink, the lattices are not in the asymptotic range: the finest value's error is at least its last change, and no extrapolation is made.\n";
+    }
     if rep.chained {
         md += "\nEach level after the coarsest started from the one before it, interpolated (`--chain`).\n";
     }
