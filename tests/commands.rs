@@ -446,6 +446,7 @@ fn resolution_of_a_buckled_sheet_reports_the_back_sectors_mean() {
         match e["behaviour"].as_str().unwrap() {
             "converging" => assert!(e["order"].as_f64().unwrap() > 0.0 && e["gci_fine"].as_f64().unwrap() > 0.0, "{e}"),
             "oscillating" | "not_shrinking" => assert!(e["order"].is_null() && e["extrapolated"].is_null(), "{e}"),
+            "slow" => assert!(e["order"].as_f64().unwrap() < 0.5 && e["extrapolated"].is_null(), "{e}"),
             other => panic!("{other}: every level has every value here"),
         }
     }

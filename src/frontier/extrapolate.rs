@@ -11,12 +11,21 @@ use serde::Serialize;
 /// Roache's safety factor for a three-level study with an observed order.
 pub const SAFETY: f64 = 1.25;
 
+/// Below this observed order the changes shrink too slowly to extrapolate: with p → 0 the
+/// extrapolated value runs off and the GCI grows without bound, so they would say more about
+/// the formula than about the sheet (the lattice's own order is 1–2: measured on the R/h = 433
+/// held check, the one-sector rim ratio converges with p = 2.0).
+pub const MIN_ORDER: f64 = 0.5;
+
 /// How an observable behaves over three levels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Behaviour {
     /// Changes of one sign, shrinking: an order, an extrapolation and a GCI.
     Converging,
+    /// Changes of one sign shrinking with an order below [`MIN_ORDER`]: not yet in the
+    /// asymptotic range; no extrapolation.
+    Slow,
     /// The changes alternate in sign: no order.
     Oscillating,
     /// The finer step moved the value as much as the coarser one or more: the lattices are not
@@ -71,8 +80,11 @@ pub fn richardson(h: [f64; 3], phi: [f64; 3]) -> Extrapolation {
             break;
         }
     }
-    if !(p.is_finite() && p > 0.0) {
+    if !p.is_finite() {
         return none(Behaviour::Undetermined);
+    }
+    if p < MIN_ORDER {
+        return Extrapolation { order: Some(p), ..none(Behaviour::Slow) };
     }
     let rp = r21.powf(p);
     Extrapolation {
@@ -113,6 +125,10 @@ mod tests {
         assert_eq!((e.behaviour, e.order, e.gci_fine), (Behaviour::NotShrinking, None, None));
         assert!((e.last_change - 0.0203 / 1.4548).abs() < 1e-12);
         assert_eq!(richardson(h, [1.0, 1.1, 1.05]).behaviour, Behaviour::Oscillating);
+        // R/h = 866's back mean: +1.10%, then +1.05% — shrinking, but at p ≈ 0.1.
+        let slow = richardson([0.004385, 0.006222, 0.008728], [1.4114, 1.3967, 1.3815]);
+        assert_eq!((slow.behaviour, slow.extrapolated, slow.gci_fine), (Behaviour::Slow, None, None));
+        assert!(slow.order.unwrap() < MIN_ORDER, "{slow:?}");
         assert_eq!(richardson(h, [1.0, f64::NAN, 1.05]).behaviour, Behaviour::Undetermined);
         assert_eq!(richardson(h, [1.0, 1.0, 1.05]).behaviour, Behaviour::Undetermined);
         assert_eq!(richardson([2.0, 1.41, 1.0], [1.0, 1.1, 1.15]).behaviour, Behaviour::Undetermined);

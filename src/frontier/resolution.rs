@@ -373,7 +373,7 @@ pub fn write(out: &Path, rep: &ResolutionReport) -> Result<Vec<String>, String> 
                 100.0 * r.last_change
             );
         }
-        md += "\nWhere the changes do not shrink, the lattices are not in the asymptotic range: the finest value's error is at least its last change, and no extrapolation is made.\n";
+        md += &format!("\nWhere the changes do not shrink, or shrink with an order below {} (slow), the lattices are not in the asymptotic range: the finest value's error is at least its last change, and no extrapolation is made.\n", super::extrapolate::MIN_ORDER);
     }
     if rep.chained {
         md += "\nEach level after the coarsest started from the one before it, interpolated (`--chain`).\n";
