@@ -356,7 +356,8 @@ pub const BACK_HALF_WIDTH: f64 = std::f64::consts::FRAC_PI_3 + 0.025;
 
 /// Sectors that read the back every 7.5° (17 of them): what `thinsheet resolution`
 /// averages, so that its verdict is not the lattice's phase in one sector (measured at
-/// R/h = 3464: 9 sectors every 15° still moved 1% with the 150° one, 17 not).
+/// R/h = 3464 under a √2 refinement: the sector at 150° +7.4%, the 9 back sectors of 24
+/// +3.3%, the 17 of 48 +2.35%, the last two differing mostly by the 150° sector's weight).
 pub const BACK_SECTORS: usize = 48;
 
 /// The ratios of the sectors centred within [`BACK_HALF_WIDTH`] of the azimuth opposite
