@@ -35,6 +35,19 @@ pub enum Behaviour {
     Undetermined,
 }
 
+impl Behaviour {
+    /// As the report's table writes it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Behaviour::Converging => "converging",
+            Behaviour::Slow => "slow",
+            Behaviour::Oscillating => "oscillating",
+            Behaviour::NotShrinking => "not shrinking",
+            Behaviour::Undetermined => "undetermined",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Extrapolation {
     pub behaviour: Behaviour,

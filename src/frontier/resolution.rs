@@ -366,7 +366,7 @@ pub fn write(out: &Path, rep: &ResolutionReport) -> Result<Vec<String>, String> 
             md += &format!(
                 "| {} | {} | {} | {} | {} | {:.2}% |\n",
                 e.observable,
-                serde_json::to_value(r.behaviour).unwrap().as_str().unwrap_or("-").replace('_', " "),
+                r.behaviour.label(),
                 num(r.order, &|p| format!("{p:.2}")),
                 num(r.extrapolated, &|v| format!("{v:.5e}")),
                 num(r.gci_fine, &|g| format!("{:.2}%", 100.0 * g)),
