@@ -5,8 +5,11 @@
 //! stability certificate) allocates nothing after the first.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, LdltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
@@ -23,7 +26,8 @@ pub fn estimated_factor_bytes(dim: usize) -> u64 {
 }
 
 /// A symmetric matrix's lower triangle in compressed columns (rows sorted in each column,
-/// the diagonal first), and a Cholesky factorization of it plus a diagonal shift.
+/// the diagonal first), and a Cholesky (LLᵀ) or, for an indefinite matrix, an LDLᵀ
+/// factorization of it plus a diagonal shift.
 pub struct SparseFactor {
     dim: usize,
     col_ptr: Vec<usize>,
@@ -35,7 +39,14 @@ pub struct SparseFactor {
     work: MemBuffer,
     work_bytes: usize,
     par: Par,
-    factored: bool,
+    factored: Option<Kind>,
+}
+
+/// Which factorization `l_values` holds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Llt,
+    Ldlt,
 }
 
 impl SparseFactor {
@@ -73,6 +84,7 @@ impl SparseFactor {
         let par = faer::get_global_parallelism();
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
+            symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(1, par),
         ]);
         let nnz = row_idx.len();
@@ -86,7 +98,7 @@ impl SparseFactor {
             work_bytes: req.size_bytes(),
             symbolic,
             par,
-            factored: false,
+            factored: None,
         })
     }
 
@@ -128,19 +140,10 @@ impl SparseFactor {
     /// Factor A + diag(shift); false (and nothing usable) when it is not numerically
     /// definite.
     pub fn factor(&mut self, values: &[f64], shift: &[f64]) -> bool {
-        if self.l_values.is_empty() {
-            self.l_values = vec![0.0; self.symbolic.len_val()];
-        }
-        self.shifted.copy_from_slice(values);
-        for (c, s) in self.col_ptr[..self.dim].iter().zip(shift) {
-            self.shifted[*c] += s;
-        }
-        let a = SparseColMatRef::new(
-            SymbolicSparseColMatRef::new_checked(self.dim, self.dim, &self.col_ptr, None, &self.row_idx),
-            &self.shifted,
-        );
+        self.load_shifted(values, shift);
+        let a = lower_ref(self.dim, &self.col_ptr, &self.row_idx, &self.shifted);
         let stack = MemStack::new(&mut self.work);
-        self.factored = self
+        let ok = self
             .symbolic
             .factorize_numeric_llt(
                 &mut self.l_values,
@@ -152,25 +155,101 @@ impl SparseFactor {
                 Default::default(),
             )
             .is_ok();
-        self.factored
+        self.factored = ok.then_some(Kind::Llt);
+        ok
+    }
+
+    /// Factor A + diag(shift) as L D Lᵀ without pivoting (in the fill-reducing order), for
+    /// a matrix that need not be definite; the number of negative pivots, which is the
+    /// number of negative eigenvalues (Sylvester's law of inertia), or None where a pivot
+    /// is zero or not finite. Without pivoting this is only as stable as the matrix is
+    /// close to definite: meant for a few negative eigenvalues well apart from zero.
+    pub fn factor_ldlt(&mut self, values: &[f64], shift: &[f64]) -> Option<usize> {
+        self.load_shifted(values, shift);
+        let a = lower_ref(self.dim, &self.col_ptr, &self.row_idx, &self.shifted);
+        let stack = MemStack::new(&mut self.work);
+        let ok = self
+            .symbolic
+            .factorize_numeric_ldlt(
+                &mut self.l_values,
+                a,
+                Side::Lower,
+                LdltRegularization::default(),
+                self.par,
+                stack,
+                Default::default(),
+            )
+            .is_ok();
+        self.factored = None;
+        if !ok {
+            return None;
+        }
+        let pivots = self.ldlt_pivots();
+        if pivots.iter().any(|d| !d.is_finite() || *d == 0.0) {
+            return None;
+        }
+        self.factored = Some(Kind::Ldlt);
+        Some(pivots.iter().filter(|d| **d < 0.0).count())
+    }
+
+    /// The diagonal D of the LDLᵀ factor just computed: the first value of each column
+    /// (simplicial), or the diagonal of each supernode's column-major block (supernodal).
+    fn ldlt_pivots(&self) -> Vec<f64> {
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => s.col_ptr()[..self.dim].iter().map(|&c| self.l_values[c]).collect(),
+            SymbolicCholeskyRaw::Supernodal(s) => {
+                let mut d = Vec::with_capacity(self.dim);
+                let (begin, end) = (s.supernode_begin(), s.supernode_end());
+                let (vptr, rptr) = (s.col_ptr_for_val(), s.col_ptr_for_row_idx());
+                for k in 0..s.n_supernodes() {
+                    let cols = end[k] - begin[k];
+                    let rows = cols + (rptr[k + 1] - rptr[k]);
+                    d.extend((0..cols).map(|j| self.l_values[vptr[k] + j * rows + j]));
+                }
+                d
+            }
+        }
+    }
+
+    /// The matrix to factor, A + diag(shift), into `self.shifted` (and the factor's storage
+    /// allocated on first use).
+    fn load_shifted(&mut self, values: &[f64], shift: &[f64]) {
+        if self.l_values.is_empty() {
+            self.l_values = vec![0.0; self.symbolic.len_val()];
+        }
+        self.shifted.copy_from_slice(values);
+        for (c, s) in self.col_ptr[..self.dim].iter().zip(shift) {
+            self.shifted[*c] += s;
+        }
     }
 
     pub fn is_factored(&self) -> bool {
-        self.factored
+        self.factored.is_some()
     }
 
     /// v ← (A + diag(shift))⁻¹ v with the last successful factorization.
     pub fn solve(&mut self, v: &mut [f64]) {
-        assert!(self.factored, "solve before a successful factorization");
-        let l = LltRef::new(&self.symbolic, &self.l_values);
         let n = v.len();
-        l.solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(v, n, 1),
-            self.par,
-            MemStack::new(&mut self.work),
-        );
+        let rhs = MatMut::from_column_major_slice_mut(v, n, 1);
+        let stack = MemStack::new(&mut self.work);
+        match self.factored.expect("solve before a successful factorization") {
+            Kind::Llt => {
+                LltRef::new(&self.symbolic, &self.l_values).solve_in_place_with_conj(Conj::No, rhs, self.par, stack)
+            }
+            Kind::Ldlt => {
+                LdltRef::new(&self.symbolic, &self.l_values).solve_in_place_with_conj(Conj::No, rhs, self.par, stack)
+            }
+        }
     }
+}
+
+fn lower_ref<'a>(
+    dim: usize,
+    col_ptr: &'a [usize],
+    row_idx: &'a [usize],
+    val: &'a [f64],
+) -> SparseColMatRef<'a, usize, f64> {
+    SparseColMatRef::new(SymbolicSparseColMatRef::new_checked(dim, dim, col_ptr, None, row_idx), val)
 }
 
 /// y = A x for a symmetric A given by its lower triangle (col_ptr, row_idx, val).
@@ -272,4 +351,55 @@ pub fn coupled_points(n_points: usize, per_point: usize, col_ptr: &[usize], row_
 /// The unknowns' elimination order from the points' order (`per_point` components each).
 pub fn expand_order(points: &[usize], per_point: usize) -> Vec<usize> {
     points.iter().flat_map(|&p| (0..per_point).map(move |k| per_point * p + k)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 5-point Laplacian of an n×n grid minus σ: its eigenvalues are
+    /// 4 − 2cos(iπ/(n+1)) − 2cos(jπ/(n+1)) − σ, so the number below zero is known exactly.
+    /// Large enough (n = 150, 22,500 unknowns) for faer to factor it supernodally; small
+    /// ones go the simplicial way (n = 6), and both must count the same inertia.
+    fn shifted_laplacian(n: usize, sigma: f64) -> (SparseFactor, Vec<f64>, usize) {
+        let dim = n * n;
+        let (mut col_ptr, mut row_idx, mut val) = (vec![0], Vec::new(), Vec::new());
+        for c in 0..dim {
+            let (i, j) = (c / n, c % n);
+            row_idx.push(c);
+            val.push(4.0 - sigma);
+            if j + 1 < n {
+                row_idx.push(c + 1);
+                val.push(-1.0);
+            }
+            if i + 1 < n {
+                row_idx.push(c + n);
+                val.push(-1.0);
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let h = std::f64::consts::PI / (n + 1) as f64;
+        let below = (1..=n)
+            .flat_map(|i| (1..=n).map(move |j| 4.0 - 2.0 * (i as f64 * h).cos() - 2.0 * (j as f64 * h).cos()))
+            .filter(|l| *l < sigma)
+            .count();
+        (SparseFactor::new(dim, col_ptr, row_idx).unwrap(), val, below)
+    }
+
+    #[test]
+    fn ldlt_counts_the_negative_eigenvalues_and_solves() {
+        for (n, sigma) in [(6, 0.0), (6, 1.3), (150, 0.0), (150, 0.003), (150, 0.02)] {
+            let (mut f, val, below) = shifted_laplacian(n, sigma);
+            let zero = vec![0.0; n * n];
+            let supernodal = matches!(f.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_));
+            assert_eq!(supernodal, n == 150, "n = {n}: the factor's kind");
+            assert_eq!(f.factor(&val, &zero), below == 0, "n = {n}, σ = {sigma}: Cholesky succeeds only if definite");
+            assert_eq!(f.factor_ldlt(&val, &zero), Some(below), "n = {n}, σ = {sigma}: inertia");
+            let x: Vec<f64> = (0..n * n).map(|k| (k as f64 * 0.37).sin()).collect();
+            let mut b = symmetric_multiply(&f.col_ptr, &f.row_idx, &val, &x);
+            f.solve(&mut b);
+            let err = b.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-8, "n = {n}, σ = {sigma}: LDLᵀ solve error {err:e}");
+        }
+    }
 }

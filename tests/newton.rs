@@ -166,9 +166,9 @@ fn newton_turns_the_main_jobs_fold_to_the_same_minimum_in_fewer_iterations() {
     // symmetric saddle (the fold on the lattice's mirror line) and leaves it along its
     // negative mode; the pattern turn (`minimize::turn`) then carries the fold to the bottom
     // of its valley, about 11° off the line. Without the turn Newton creeps there in short
-    // straight steps (measured 2026-12-18: 45 iterations with the turn, 17 of them relaxing
-    // its trials, against the README's 76 without). Both end in the same certified minimum
-    // (the README's 1.719570697·10⁻⁷ Y R³).
+    // straight steps (measured 2026-12-20: 29 iterations with the turn, its trials relaxed
+    // with the turn held, against the README's 76 without). Both end in the same certified
+    // minimum (the README's 1.719570697·10⁻⁷ Y R³).
     let relax = |turn: bool| {
         let text = format!("{}\n[solver]\nturn_pattern = {turn}\n", thinsheet::config::DEFAULT_SCENE);
         let s = scene(&text);
@@ -188,6 +188,10 @@ fn newton_turns_the_main_jobs_fold_to_the_same_minimum_in_fewer_iterations() {
     }
     let p = with.summary.preconditioner.as_ref().unwrap();
     assert_eq!(p.pattern_turns, 1, "one saddle left, one turn");
+    // Inside the held trials the exact H was indefinite but definite on the hold's plane:
+    // LDLᵀ steps there instead of Gauss–Newton ones.
+    assert!(p.ldlt_factorizations >= 1, "{} LDLᵀ factorizations", p.ldlt_factorizations);
+    assert!(with.summary.iterations <= 30, "{} iterations with the turn (issue 10: ≤ 30)", with.summary.iterations);
     // The probe skipped an exact factorization that would have failed (the path is the
     // same with or without it: tests/regression.rs holds the counts).
     assert!((1..=p.gauss_newton_steps).contains(&p.indefinite_by_probe), "{} skipped", p.indefinite_by_probe);
@@ -209,7 +213,8 @@ fn newton_leaves_a_long_gauss_newton_crawl_along_the_negative_mode() {
     // indefinite for thousands of iterations with forces far above the saddle test's, so
     // Newton crawled in Gauss–Newton steps (measured 2026-12-19: 4,903 iterations, 4,870 of
     // them Gauss–Newton steps). After GN_CRAWL such steps in a row it looks for the negative
-    // mode and steps along it: 133 iterations, to L-BFGS + Gauss–Newton's minimum.
+    // mode and steps along it: 78 iterations (2026-12-20; 133 before the held pattern-turn
+    // trials), to L-BFGS + Gauss–Newton's minimum.
     let s = scene(&std::fs::read_to_string("configs/dcone-force.toml").unwrap());
     let dir = tempfile::tempdir().unwrap();
     let mut o = RunOptions::new(dir.path().to_path_buf());

@@ -93,11 +93,12 @@ fn every_method_reaches_the_same_minimum_of_the_default_dcone_at_r_over_h_100() 
 fn gauss_newton_and_newton_iterations_at_r_over_h_33_50_100() {
     // README, Newton section: (h, L-BFGS + Gauss–Newton, Newton, Newton's Gauss–Newton
     // steps, its steps along a negative mode, its pattern turns). At R/h = 50 Newton leaves
-    // the symmetric saddle, turns the fold by 13.4° and ends 0.88% below L-BFGS + Gauss–
-    // Newton's minimum (1.935713·10⁻⁶ against 1.952859·10⁻⁶): another minimum, which the
-    // straight steps before the turn did not reach (they ended in L-BFGS's).
+    // the symmetric saddle, turns the fold and ends 0.88% below L-BFGS + Gauss–Newton's
+    // minimum (1.935713·10⁻⁶ against 1.952859·10⁻⁶): another minimum, which the straight
+    // steps before the turn did not reach (they ended in L-BFGS's). 101 iterations since the
+    // turn's trials are relaxed with the turn held (2026-12-20; 129 before).
     let want: [(f64, u64, u64, u64, u64, u64); 3] =
-        [(0.03, 60, 23, 14, 0, 0), (0.02, 223, 129, 65, 1, 1), (0.01, 319, 101, 29, 0, 0)];
+        [(0.03, 60, 23, 14, 0, 0), (0.02, 223, 101, 62, 1, 1), (0.01, 319, 101, 29, 0, 0)];
     for (h, gn_it, nt_it, nt_gn, nt_neg, nt_turns) in want {
         let s = default_scene(h);
         let gn = relax(&s, (Method::Lbfgs, PreconditionerKind::GaussNewton));

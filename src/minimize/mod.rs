@@ -59,6 +59,10 @@ pub struct FactorStats {
     /// failed.
     #[serde(default)]
     pub indefinite_by_probe: u64,
+    /// LDLᵀ factorizations of an indefinite exact Hessian, inside the pattern turn's held
+    /// trials (`newton.rs`, `held_definite`); counted in `factorizations` too.
+    #[serde(default)]
+    pub ldlt_factorizations: u64,
     /// Newton steps along the negative mode of a nearby saddle.
     #[serde(default)]
     pub negative_curvature_steps: u64,

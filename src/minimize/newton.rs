@@ -19,7 +19,8 @@
 //! 9–13° off the lattice's mirror line; straight Newton steps follow that curved valley in
 //! displacements of about b/70 (250 iterations on the paper sheet). After an escape the
 //! iteration therefore turns the whole pattern (`turn.rs`) to the zero of the energy's slope
-//! along the turn, found from a few relaxed trials, and goes on from the best trial
+//! along the turn, found from a few trials relaxed with the turn held (so that they converge
+//! quadratically instead of crawling on along the valley), and goes on from the best trial
 //! (`[solver] turn_pattern`, on by default where it applies).
 //!
 //! The factor lives on the host: a GPU backend pays one download of x and g and one upload
@@ -78,9 +79,22 @@ const PROBE_KRYLOV_KEPT: usize = 2;
 const TURN_PROBE_DEG: f64 = 8.0;
 const TURN_RELAX: usize = 12;
 const TURN_SETTLED: f64 = 1e-4;
-const TURN_TRIALS: usize = 5;
+const TURN_TRIALS: usize = 8;
 const TURN_PRECISION_DEG: f64 = 0.05;
-const MAX_TURNS: u64 = 2;
+const MAX_TURNS: u64 = 1;
+
+/// The zero of the slope along the turn by inverse quadratic interpolation through the
+/// three trials of smallest |slope|: φ(s) at s = 0. None with fewer trials or equal slopes.
+fn inverse_quadratic(trials: &[Trial]) -> Option<f64> {
+    let mut near: Vec<&Trial> = trials.iter().collect();
+    near.sort_by(|a, b| a.slope.abs().total_cmp(&b.slope.abs()));
+    let [a, b, c] = near.get(..3)? else { return None };
+    let (sa, sb, sc) = (a.slope, b.slope, c.slope);
+    let q = a.phi * sb * sc / ((sa - sb) * (sa - sc))
+        + b.phi * sa * sc / ((sb - sa) * (sb - sc))
+        + c.phi * sa * sb / ((sc - sa) * (sc - sb));
+    q.is_finite().then_some(q)
+}
 
 /// What one Newton iteration did.
 enum Step {
@@ -137,6 +151,9 @@ pub struct NewtonState {
     /// it only lets an iteration skip a factorization that would fail, so the path, and a
     /// resumed run's, does not depend on it.
     probe: Option<Vec<f64>>,
+    /// While a pattern-turn trial relaxes: the turn's tangent at the trial (rotation-free,
+    /// unit), along which its steps may not move (`direction`).
+    hold_turn: Option<Vec<f64>>,
 }
 
 impl NewtonState {
@@ -164,6 +181,7 @@ impl NewtonState {
             failure: None,
             turn,
             probe: None,
+            hold_turn: None,
         })
     }
 
@@ -290,9 +308,25 @@ impl NewtonState {
         self.hessian.weight_rhs(&mut v);
         self.factor.solve(&mut v);
         v.iter_mut().for_each(|c| *c = -*c);
-        if let Some(r) = rotation {
-            let c = self.hessian.dot(&v, r);
-            v.iter_mut().zip(r).for_each(|(a, b)| *a -= c * b);
+        let unrotate = |v: &mut Vec<f64>| {
+            if let Some(r) = rotation {
+                let c = self.hessian.dot(v, r);
+                v.iter_mut().zip(r).for_each(|(a, b)| *a -= c * b);
+            }
+        };
+        unrotate(&mut v);
+        if let Some(c) = &self.hold_turn {
+            // The quadratic model's minimum on the plane c·Δ = 0: Δ = v − (c·v / c·w) w,
+            // w = H⁻¹c (the Lagrange condition HΔ = −g + λc).
+            let mut w = c.clone();
+            self.hessian.weight_rhs(&mut w);
+            self.factor.solve(&mut w);
+            self.s.stats.solves += 1;
+            unrotate(&mut w);
+            let (cv, cw) = (self.hessian.dot(c, &v), self.hessian.dot(c, &w));
+            if cw.abs() > 0.0 && (cv / cw).is_finite() {
+                v.iter_mut().zip(&w).for_each(|(a, b)| *a -= cv / cw * b);
+            }
         }
         b.upload(self.d, &v);
         self.s.stats.solves += 1;
@@ -339,13 +373,15 @@ impl NewtonState {
 
 impl NewtonState {
     /// After an escape from a saddle: turn the pattern by a few angles φ (`turn.rs`), relax
-    /// each trial by Newton steps, and keep the lowest energy if it is below the present
-    /// one. The side is the escape's (its step projected on the turn's tangent); the
-    /// angles come from the energy's slope along the turn at each relaxed trial, g·∂x/∂φ:
-    /// TURN_PROBE_DEG, then twice that or half (by the slope's sign), then the secant's
-    /// zero. Every relaxation step counts as an iteration.
-    fn turn_search<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, saddle: &[f64]) {
-        let Some(turn) = self.turn.take() else { return };
+    /// each trial by Newton steps with the turn held (`turn_trial`), and keep the trial of
+    /// smallest slope if it lies below the present energy (true then; the caller releases
+    /// it with one free step). The side is the escape's (its step projected on the turn's
+    /// tangent); the angles come from the energy's slope along the turn at each relaxed
+    /// trial, g·∂x/∂φ: TURN_PROBE_DEG, then twice that or half (by the slope's sign), then
+    /// inside the bracket the inverse quadratic (or the secant). Each trial starts from the
+    /// relaxed trial nearest in angle. Every relaxation step counts as an iteration.
+    fn turn_search<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, saddle: &[f64]) -> bool {
+        let Some(turn) = self.turn.take() else { return false };
         self.s.stats.pattern_turns += 1;
         let x0 = b.download(self.x);
         let g0 = b.download(self.g);
@@ -360,7 +396,14 @@ impl NewtonState {
         let mut trials: Vec<Trial> = Vec::new();
         let mut phi = d;
         for _ in 0..TURN_TRIALS {
-            let Some(t) = self.turn_trial(b, &turn, &x0, &held, phi, tol) else { break };
+            // From the relaxed trial nearest in angle, turned by the difference (or the start).
+            let (base, base_phi) =
+                match trials.iter().min_by(|a, c| (a.phi - phi).abs().total_cmp(&(c.phi - phi).abs())) {
+                    Some(t) if (t.phi - phi).abs() < phi.abs() => (t.x.clone(), t.phi),
+                    _ => (x0.clone(), 0.0),
+                };
+            let Some(mut t) = self.turn_trial(b, &turn, &base, &held, phi - base_phi, tol) else { break };
+            t.phi = phi;
             trials.push(t);
             let below =
                 trials.iter().filter(|t| t.slope * side < 0.0).max_by(|a, c| (a.phi * side).total_cmp(&(c.phi * side)));
@@ -369,9 +412,22 @@ impl NewtonState {
                 .filter(|t| t.slope * side >= 0.0)
                 .min_by(|a, c| (a.phi * side).total_cmp(&(c.phi * side)));
             let next = match (below, above) {
-                (Some(l), Some(h)) => l.phi - l.slope * (h.phi - l.phi) / (h.slope - l.slope),
+                (Some(l), Some(h)) => {
+                    let secant = l.phi - l.slope * (h.phi - l.phi) / (h.slope - l.slope);
+                    // The slope curves along the valley, and the secant of the bracket's ends
+                    // (regula falsi) creeps from one side: with three trials, the inverse
+                    // quadratic through the three nearest the zero, where it stays inside.
+                    let (lo, hi) = if l.phi < h.phi { (l.phi, h.phi) } else { (h.phi, l.phi) };
+                    match inverse_quadratic(&trials) {
+                        Some(q) if q > lo && q < hi => q,
+                        _ => secant,
+                    }
+                }
                 (Some(l), None) => 2.0 * l.phi,
-                (None, Some(h)) => 0.5 * h.phi,
+                // The bottom lies between the start and every trial so far: worth halving
+                // only while the trial nearest the start is below the start's energy.
+                (None, Some(h)) if h.energy < e0 => 0.5 * h.phi,
+                (None, Some(_)) => break,
                 (None, None) => break,
             };
             if (next - phi).abs() < TURN_PRECISION_DEG.to_radians() || (next * side) > 4.0 * d * side {
@@ -380,6 +436,7 @@ impl NewtonState {
             phi = next;
         }
         let best = trials.into_iter().filter(|t| t.energy < e0).min_by(|a, c| a.slope.abs().total_cmp(&c.slope.abs()));
+        let kept = best.is_some();
         match best {
             Some(t) => {
                 b.upload_positions(self.x, &t.x);
@@ -400,6 +457,52 @@ impl NewtonState {
             }
         }
         self.turn = Some(turn);
+        kept
+    }
+
+    /// Inside a held trial where H itself is indefinite: whether H is definite on the plane
+    /// the hold leaves (c·Δ = 0), so that the held Newton step is a descent step and
+    /// converges as on a minimum. Factors H + MU_EXACT·D as LDLᵀ (kept for the step) and
+    /// reads it by the inertia of the bordered matrix [H c; cᵀ 0], which is H's inertia
+    /// plus that of −cᵀH⁻¹c (Haynsworth): the plane is definite exactly when H has no
+    /// negative eigenvalue with cᵀH⁻¹c > 0, or one with cᵀH⁻¹c < 0. Near a symmetric saddle
+    /// the one negative mode of H is the turn itself, which the hold removes.
+    fn held_definite(&mut self, h: &[f64], diag: &[f64]) -> bool {
+        let Some(c) = self.hold_turn.clone() else { return false };
+        let shift: Vec<f64> = diag.iter().map(|d| MU_EXACT * d).collect();
+        let t = Instant::now();
+        let negative = self.factor.factor_ldlt(h, &shift);
+        self.s.stats.factor_seconds += t.elapsed().as_secs_f64();
+        self.s.stats.factorizations += 1;
+        self.s.stats.ldlt_factorizations += 1;
+        let Some(negative) = negative else { return false };
+        let mut w = c.clone();
+        self.hessian.weight_rhs(&mut w);
+        self.factor.solve(&mut w);
+        self.s.stats.solves += 1;
+        let cw = self.hessian.dot(&c, &w);
+        match negative {
+            0 => cw > 0.0,
+            1 => cw < 0.0,
+            _ => false,
+        }
+    }
+
+    /// The turn's tangent at the present state, without its rotation component, unit.
+    fn turn_constraint<B: Backend>(
+        &self,
+        b: &mut B,
+        turn: &super::turn::PatternTurn,
+        held: &[bool],
+    ) -> Option<Vec<f64>> {
+        let x = b.download(self.x);
+        let mut c = turn.tangent(&x, held);
+        if let Some(r) = self.hessian.rotation(b.model(), &x) {
+            let k = self.hessian.dot(&c, &r);
+            c.iter_mut().zip(&r).for_each(|(a, b)| *a -= k * b);
+        }
+        let n = self.hessian.dot(&c, &c).sqrt();
+        (n > 0.0 && n.is_finite()).then(|| c.iter().map(|a| a / n).collect())
     }
 
     /// The pattern of x0 turned by φ and relaxed; None where the energy is not finite or a
@@ -420,6 +523,9 @@ impl NewtonState {
             return None;
         }
         let mut q = Progress::measured(b, self.last, self.g);
+        // Relax with the turn held (the trial's angle is what it measures; free, the steps
+        // crawl along the valley towards its bottom, b/70 each).
+        self.hold_turn = self.turn_constraint(b, turn, held);
         // Relax until a step gains less than TURN_SETTLED of what the relaxation has gained.
         let start = self.last.energy.total();
         for _ in 0..TURN_RELAX {
@@ -429,6 +535,7 @@ impl NewtonState {
             let before = self.last.energy.total();
             if let Step::Failed = self.iterate(b, tol, &mut q, false) {
                 self.failure = None;
+                self.hold_turn = None;
                 return None;
             }
             let now = self.last.energy.total();
@@ -436,6 +543,7 @@ impl NewtonState {
                 break;
             }
         }
+        self.hold_turn = None;
         let energy = self.last.energy.total();
         let (x, g) = (b.download(self.x), b.download(self.g));
         let slope = turn.tangent(&x, held).iter().zip(&g).map(|(t, g)| t * g).sum();
@@ -469,6 +577,9 @@ impl NewtonState {
         } else {
             self.factor_shifted(&h, &diag, first, MU_EXACT)
         };
+        if mu.is_none() && self.hold_turn.is_some() && self.held_definite(&h, &diag) {
+            mu = Some(MU_EXACT);
+        }
         let gauss_newton = mu.is_none();
         if gauss_newton && escape && near_saddle(p.max_force) {
             if let Some(acc) = self.negative_curvature_step(b, &xh, &h) {
@@ -517,7 +628,10 @@ impl NewtonState {
                 let wall = b.model().wall_step_limit(&self.hessian.whole(&xh), &self.hessian.whole(&dh));
                 let alpha_max = (reach * self.max_move / dmax).max(1.0).min(wall);
                 let alpha0 = 1.0f64.min(self.max_move / dmax).min(alpha_max);
-                let ls = LineSearch { c: if gauss_newton { GN_CURVATURE } else { EXACT_CURVATURE }, max_evals: 30 };
+                // A Gauss–Newton step cut to the move cap says nothing about where its line
+                // minimum lies: search it as nearly exactly as an exact step's.
+                let c = if gauss_newton && alpha0 >= 1.0 { GN_CURVATURE } else { EXACT_CURVATURE };
+                let ls = LineSearch { c, max_evals: 30 };
                 if let Some(acc) = ls.search(b, self.x, self.d, self.xt, self.gt, slope0, alpha0, alpha_max) {
                     break Some((acc, m));
                 }
@@ -577,7 +691,13 @@ impl<B: Backend> super::Solver<B> for NewtonState {
             match self.iterate(b, tol, &mut p, true) {
                 Step::Failed => break,
                 Step::Escape(saddle) if self.turn.is_some() && self.s.stats.pattern_turns < MAX_TURNS => {
-                    self.turn_search(b, tol, &mut p, &saddle)
+                    // The trial kept was relaxed with the turn held; however small its
+                    // forces, one free step releases it to the minimum itself.
+                    if self.turn_search(b, tol, &mut p, &saddle) {
+                        if let Step::Failed = self.iterate(b, tol, &mut p, true) {
+                            break;
+                        }
+                    }
                 }
                 _ => {}
             }
