@@ -213,7 +213,7 @@ fn newton_leaves_a_long_gauss_newton_crawl_along_the_negative_mode() {
     // indefinite for thousands of iterations with forces far above the saddle test's, so
     // Newton crawled in Gauss–Newton steps (measured 2026-12-19: 4,903 iterations, 4,870 of
     // them Gauss–Newton steps). After GN_CRAWL such steps in a row it looks for the negative
-    // mode and steps along it: 78 iterations (2026-12-20; 133 before the held pattern-turn
+    // mode and steps along it: 102 iterations (2026-12-20; 133 before the held pattern-turn
     // trials), to L-BFGS + Gauss–Newton's minimum.
     let s = scene(&std::fs::read_to_string("configs/dcone-force.toml").unwrap());
     let dir = tempfile::tempdir().unwrap();

@@ -424,9 +424,11 @@ impl NewtonState {
                     }
                 }
                 (Some(l), None) => 2.0 * l.phi,
-                // The bottom lies between the start and every trial so far: worth halving
-                // only while the trial nearest the start is below the start's energy.
-                (None, Some(h)) if h.energy < e0 => 0.5 * h.phi,
+                // The bottom lies between the start and every trial so far: halve twice in
+                // any case (the paper lattice's 4° turn at R/h = 1732 has its 8° trial above
+                // the start's energy), then only while the nearest trial lies below it
+                // (`dcone-force.toml`: 162 iterations with eight halvings to 0.06°, 102 so).
+                (None, Some(h)) if h.energy < e0 || trials.len() < 3 => 0.5 * h.phi,
                 (None, Some(_)) => break,
                 (None, None) => break,
             };
