@@ -96,6 +96,13 @@ fn inverse_quadratic(trials: &[Trial]) -> Option<f64> {
     q.is_finite().then_some(q)
 }
 
+/// v ← v − ⟨v, r⟩ r for a unit r (the whole sheet's inner product): the rotation about the
+/// axis taken out of a step or a direction.
+fn remove_along(h: &SystemHessian, v: &mut [f64], r: &[f64]) {
+    let k = h.dot(v, r);
+    v.iter_mut().zip(r).for_each(|(a, b)| *a -= k * b);
+}
+
 /// What one Newton iteration did.
 enum Step {
     Newton,
@@ -310,8 +317,7 @@ impl NewtonState {
         v.iter_mut().for_each(|c| *c = -*c);
         let unrotate = |v: &mut Vec<f64>| {
             if let Some(r) = rotation {
-                let c = self.hessian.dot(v, r);
-                v.iter_mut().zip(r).for_each(|(a, b)| *a -= c * b);
+                remove_along(&self.hessian, v, r);
             }
         };
         unrotate(&mut v);
@@ -500,8 +506,7 @@ impl NewtonState {
         let x = b.download(self.x);
         let mut c = turn.tangent(&x, held);
         if let Some(r) = self.hessian.rotation(b.model(), &x) {
-            let k = self.hessian.dot(&c, &r);
-            c.iter_mut().zip(&r).for_each(|(a, b)| *a -= k * b);
+            remove_along(&self.hessian, &mut c, &r);
         }
         let n = self.hessian.dot(&c, &c).sqrt();
         (n > 0.0 && n.is_finite()).then(|| c.iter().map(|a| a / n).collect())
