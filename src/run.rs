@@ -137,6 +137,9 @@ pub struct Summary {
     /// Cost of the sparse factorizations (Gauss–Newton preconditioner, Newton).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub preconditioner: Option<FactorStats>,
+    /// Newton's pattern turns with their trials (`[solver] turn_pattern`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pattern_turns: Vec<crate::minimize::TurnRecord>,
     /// The stability certificate of the final state (converged runs; `--no-certify` skips it).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub certificate: Option<crate::certificate::Certificate>,
@@ -762,6 +765,7 @@ pub fn run_with<B: Backend>(
         stop,
         method: m.label(),
         preconditioner: m.factor_stats(),
+        pattern_turns: m.turns(),
         certificate,
         escapes: book.escapes,
         peak_memory_bytes: peak_memory_bytes(),

@@ -166,9 +166,10 @@ fn newton_turns_the_main_jobs_fold_to_the_same_minimum_in_fewer_iterations() {
     // symmetric saddle (the fold on the lattice's mirror line) and leaves it along its
     // negative mode; the pattern turn (`minimize::turn`) then carries the fold to the bottom
     // of its valley, about 11° off the line. Without the turn Newton creeps there in short
-    // straight steps (measured 2026-12-20: 29 iterations with the turn, its trials relaxed
-    // with the turn held, against the README's 76 without). Both end in the same certified
-    // minimum (the README's 1.719570697·10⁻⁷ Y R³).
+    // straight steps (measured 2026-12-21: 20 iterations with the turn — its trials relaxed
+    // with the turn held, their angles from a cubic through energies and slopes — against the
+    // README's 76 without). Both end in the same certified minimum (the README's
+    // 1.719570697·10⁻⁷ Y R³).
     let relax = |turn: bool| {
         let text = format!("{}\n[solver]\nturn_pattern = {turn}\n", thinsheet::config::DEFAULT_SCENE);
         let s = scene(&text);
@@ -192,10 +193,18 @@ fn newton_turns_the_main_jobs_fold_to_the_same_minimum_in_fewer_iterations() {
     // LDLᵀ steps there instead of Gauss–Newton ones.
     assert!(p.ldlt_factorizations >= 1, "{} LDLᵀ factorizations", p.ldlt_factorizations);
     assert!(with.summary.iterations <= 30, "{} iterations with the turn (issue 10: ≤ 30)", with.summary.iterations);
-    // The probe skipped an exact factorization that would have failed (the path is the
-    // same with or without it: tests/regression.rs holds the counts).
-    assert!((1..=p.gauss_newton_steps).contains(&p.indefinite_by_probe), "{} skipped", p.indefinite_by_probe);
+    // The probe skips only exact factorizations that would fail, so at most one per
+    // Gauss–Newton step (since 2026-12-21 it skips none here; its unit test is in newton.rs).
+    assert!(p.indefinite_by_probe <= p.gauss_newton_steps, "{} skipped", p.indefinite_by_probe);
     assert!((9.0..13.0).contains(&p.turn_degrees.abs()), "turned by {}°", p.turn_degrees);
+    // summary.json lists the turn's trials: the one kept is the lowest, below the start,
+    // and every trial was relaxed by at least one held step.
+    let [turn] = &with.summary.pattern_turns[..] else { panic!("{:?}", with.summary.pattern_turns) };
+    assert_eq!(turn.kept_degrees, Some(p.turn_degrees));
+    let lowest = turn.trials.iter().min_by(|a, b| a.energy.total_cmp(&b.energy)).unwrap();
+    assert_eq!(lowest.degrees, p.turn_degrees);
+    assert!(lowest.energy < turn.start_energy);
+    assert!(turn.trials.iter().all(|t| t.steps >= 1), "{:?}", turn.trials);
     assert_eq!(without.summary.preconditioner.as_ref().unwrap().pattern_turns, 0);
     assert!(
         with.summary.iterations < without.summary.iterations,
@@ -213,7 +222,7 @@ fn newton_leaves_a_long_gauss_newton_crawl_along_the_negative_mode() {
     // indefinite for thousands of iterations with forces far above the saddle test's, so
     // Newton crawled in Gauss–Newton steps (measured 2026-12-19: 4,903 iterations, 4,870 of
     // them Gauss–Newton steps). After GN_CRAWL such steps in a row it looks for the negative
-    // mode and steps along it: 102 iterations (2026-12-20; 133 before the held pattern-turn
+    // mode and steps along it: 78 iterations (2026-12-21; 133 before the held pattern-turn
     // trials), to L-BFGS + Gauss–Newton's minimum.
     let s = scene(&std::fs::read_to_string("configs/dcone-force.toml").unwrap());
     let dir = tempfile::tempdir().unwrap();

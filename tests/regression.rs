@@ -1,5 +1,6 @@
 //! The README's small measured tables as regression tests: iterations of the small d-cone
-//! per method at R/h = 33 and 100 (and that all of them reach the same minimum there), L-BFGS +
+//! per method at R/h = 33 and 100 (and that all of them reach the same minimum there; CG
+//! only at 33), L-BFGS +
 //! Gauss–Newton and Newton at R/h = 33, 50 and 100, and the paper-thickness c-cone
 //! (R/h = 866). Raw outputs: docs/measurements/ (`docs/measurements/measure.sh`).
 //!
@@ -67,19 +68,23 @@ fn every_method_reaches_the_same_minimum_of_the_default_dcone_at_r_over_h_33() {
 fn every_method_reaches_the_same_minimum_of_the_default_dcone_at_r_over_h_100() {
     // README "Iterations to converge the small d-cone against thickness", R/h = 100 row,
     // and its sentence "all four (and Newton) reach the same minimum at R/h = 33 and 100"
-    // (issue 16: it was untested). The slowest test of the suite (CG: 161,103 iterations).
-    let want = [66_756, 161_103, 50_670, 319, 101];
+    // (issue 16: it was untested). Every method but CG: its 161,103 iterations took 305 of
+    // this row's 440 seconds (2026-12-21, beside another run) and pushed the suite past
+    // CI's half hour; CG's count stays in the README's table (`docs/measurements/measure.sh`)
+    // and its minimum is tested at R/h = 33, where it takes 6,595.
+    let solvers: Vec<_> = ALL_SOLVERS.iter().copied().filter(|&(m, _)| m != Method::Cg).collect();
+    let want = [66_756, 50_670, 319, 101];
     let s = default_scene(0.01);
-    let runs: Vec<RunResult> = ALL_SOLVERS.iter().map(|&m| relax(&s, m)).collect();
-    for (m, r) in ALL_SOLVERS.iter().zip(&runs) {
+    let runs: Vec<RunResult> = solvers.iter().map(|&m| relax(&s, m)).collect();
+    for (m, r) in solvers.iter().zip(&runs) {
         println!("{}: {} iterations, E = {:.12e}", label(*m), r.summary.iterations, r.summary.energy_total);
     }
     let got: Vec<u64> = runs.iter().map(|r| r.summary.iterations).collect();
-    assert_eq!(got, want, "iterations per method (FIRE, CG, L-BFGS, L-BFGS + Gauss–Newton, Newton)");
+    assert_eq!(got, want, "iterations per method (FIRE, L-BFGS, L-BFGS + Gauss–Newton, Newton)");
     // The README prints ten equal digits, 3.181973228e-7.
     let e0 = runs[0].summary.energy_total;
     assert!((e0 - 3.181973228e-7).abs() < 1e-16, "FIRE's energy {e0:e}");
-    for (m, r) in ALL_SOLVERS.iter().zip(&runs).skip(1) {
+    for (m, r) in solvers.iter().zip(&runs).skip(1) {
         let rel = (r.summary.energy_total - e0).abs() / e0;
         assert!(rel < 1e-9, "{}: energy differs from FIRE's by {rel:e}", label(*m));
         // Newton ends in the mirror image of FIRE's state (0.29 R apart point by point, the
@@ -95,10 +100,11 @@ fn gauss_newton_and_newton_iterations_at_r_over_h_33_50_100() {
     // steps, its steps along a negative mode, its pattern turns). At R/h = 50 Newton leaves
     // the symmetric saddle, turns the fold and ends 0.88% below L-BFGS + Gauss–Newton's
     // minimum (1.935713·10⁻⁶ against 1.952859·10⁻⁶): another minimum, which the straight
-    // steps before the turn did not reach (they ended in L-BFGS's). 101 iterations since the
-    // turn's trials are relaxed with the turn held (2026-12-20; 129 before).
+    // steps before the turn did not reach (they ended in L-BFGS's). 93 iterations since the
+    // turn search ends at a trial that does not settle (2026-12-21; 101 before, 129 before
+    // the turn's trials were relaxed with the turn held).
     let want: [(f64, u64, u64, u64, u64, u64); 3] =
-        [(0.03, 60, 23, 14, 0, 0), (0.02, 223, 101, 62, 1, 1), (0.01, 319, 101, 29, 0, 0)];
+        [(0.03, 60, 23, 14, 0, 0), (0.02, 223, 93, 61, 3, 1), (0.01, 319, 101, 29, 0, 0)];
     for (h, gn_it, nt_it, nt_gn, nt_neg, nt_turns) in want {
         let s = default_scene(h);
         let gn = relax(&s, (Method::Lbfgs, PreconditionerKind::GaussNewton));

@@ -83,6 +83,28 @@ pub struct FactorStats {
     pub device_solves: u64,
 }
 
+/// One pattern turn of Newton's method (`newton.rs`, `turn_search`), for summary.json: the
+/// state it started from and its relaxed trials in the order tried.
+#[derive(Debug, Clone, Default, Serialize, serde::Deserialize, PartialEq)]
+pub struct TurnRecord {
+    pub start_energy: f64,
+    /// dE/dφ along the turn at the start (per radian).
+    pub start_slope: f64,
+    pub trials: Vec<TurnTrialRecord>,
+    /// The angle kept (degrees), None where no trial lay below the start.
+    pub kept_degrees: Option<f64>,
+}
+
+/// One relaxed trial of a pattern turn: its angle from the start (degrees), energy, slope
+/// dE/dφ (per radian) and the held Newton steps that relaxed it.
+#[derive(Debug, Clone, Default, Serialize, serde::Deserialize, PartialEq)]
+pub struct TurnTrialRecord {
+    pub degrees: f64,
+    pub energy: f64,
+    pub slope: f64,
+    pub steps: u64,
+}
+
 /// One minimization method. `B` is the backend its vectors live in.
 pub trait Solver<B: Backend> {
     /// The method (and preconditioner), as checkpoints and summaries name it.
@@ -115,6 +137,10 @@ pub trait Solver<B: Backend> {
     /// Cost of its sparse factorizations, if it has any.
     fn factor_stats(&self) -> Option<FactorStats> {
         None
+    }
+    /// Newton's pattern turns, if it made any.
+    fn turns(&self) -> Vec<TurnRecord> {
+        Vec::new()
     }
     /// Why the last step failed, where the method knows more than "no descent step".
     fn failure(&self) -> Option<String> {

@@ -18,8 +18,8 @@
 //! Leaving a symmetric saddle, a d-cone's fold must still turn about the axis to its place,
 //! 9–13° off the lattice's mirror line; straight Newton steps follow that curved valley in
 //! displacements of about b/70 (250 iterations on the paper sheet). After an escape the
-//! iteration therefore turns the whole pattern (`turn.rs`) to the zero of the energy's slope
-//! along the turn, found from a few trials relaxed with the turn held (so that they converge
+//! iteration therefore turns the whole pattern (`turn.rs`) to the energy's minimum along the
+//! turn, found from a few trials relaxed with the turn held (so that they converge
 //! quadratically instead of crawling on along the valley), and goes on from the best trial
 //! (`[solver] turn_pattern`, on by default where it applies).
 //!
@@ -83,17 +83,73 @@ const TURN_TRIALS: usize = 8;
 const TURN_PRECISION_DEG: f64 = 0.05;
 const MAX_TURNS: u64 = 1;
 
-/// The zero of the slope along the turn by inverse quadratic interpolation through the
-/// three trials of smallest |slope|: φ(s) at s = 0. None with fewer trials or equal slopes.
-fn inverse_quadratic(trials: &[Trial]) -> Option<f64> {
-    let mut near: Vec<&Trial> = trials.iter().collect();
-    near.sort_by(|a, b| a.slope.abs().total_cmp(&b.slope.abs()));
-    let [a, b, c] = near.get(..3)? else { return None };
-    let (sa, sb, sc) = (a.slope, b.slope, c.slope);
-    let q = a.phi * sb * sc / ((sa - sb) * (sa - sc))
-        + b.phi * sa * sc / ((sb - sa) * (sb - sc))
-        + c.phi * sa * sb / ((sc - sa) * (sc - sb));
-    q.is_finite().then_some(q)
+/// A point of the energy along the turn: angle φ, energy, slope dE/dφ.
+#[derive(Clone, Copy)]
+struct TurnPoint {
+    phi: f64,
+    energy: f64,
+    slope: f64,
+}
+
+/// The local minimum of the cubic through two points' energies and slopes, inside or
+/// outside their interval; None where the cubic has none. With t = φ − φ_a and
+/// p(t) = E_a + s_a t + c₂t² + c₃t³, the minimum is the root of p′ where p″ > 0,
+/// t = −s_a / (c₂ + √(c₂² − 3c₃s_a)) (the form without cancellation, and c₃ = 0 included).
+fn cubic_minimum(a: TurnPoint, b: TurnPoint) -> Option<f64> {
+    let h = b.phi - a.phi;
+    let mean = (b.energy - a.energy) / h;
+    let c2 = (3.0 * mean - 2.0 * a.slope - b.slope) / h;
+    let c3 = (a.slope + b.slope - 2.0 * mean) / (h * h);
+    let disc = c2 * c2 - 3.0 * c3 * a.slope;
+    let den = c2 + disc.sqrt();
+    // NaN (a negative discriminant) fails the test too.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    if !(den > 0.0) {
+        return None;
+    }
+    let m = a.phi - a.slope / den;
+    m.is_finite().then_some(m)
+}
+
+/// The next trial angle of the turn search from the start (`points[0]`, φ = 0) and the
+/// trials so far, all measured along `side` (±1): where the slope changes sign between two
+/// neighbours (the valley's bottom between them), the cubic's minimum inside them, else
+/// their midpoint; where every point still descends, the cubic's minimum beyond the
+/// farthest two (where their mean slope lies between their slopes, else one interval
+/// further), at least a quarter and at most three times their distance further. The start
+/// is not relaxed with the turn held as the trials are, and its slope bends the cubic (the
+/// default d-cone at R/h = 50 crept 8°, 6.05°, 5.44°, 5.09° towards 3.07° from it): it
+/// bounds one cubic (`start_bracketed` records it), then only midpoints. A start that
+/// already ascends brackets nothing and is left out; None where the nearest trial ascends
+/// too.
+fn next_turn_angle(points: &[TurnPoint], side: f64, start_bracketed: &mut bool) -> Option<f64> {
+    let skip = usize::from(points[0].slope * side >= 0.0);
+    let mut p = points[skip..].to_vec();
+    p.sort_by(|a, b| (a.phi * side).total_cmp(&(b.phi * side)));
+    match p.iter().position(|q| q.slope * side >= 0.0) {
+        Some(0) => None,
+        Some(i) => {
+            let (l, h) = (p[i - 1], p[i]);
+            let (lo, hi) = (l.phi.min(h.phi), l.phi.max(h.phi));
+            // Trials never lie at φ = 0 exactly: the start is the point there.
+            let from_start = l.phi == 0.0;
+            let again = from_start && *start_bracketed;
+            *start_bracketed |= from_start;
+            let cubic = cubic_minimum(l, h).filter(|m| *m > lo && *m < hi && !again);
+            Some(cubic.unwrap_or(0.5 * (lo + hi)))
+        }
+        None => {
+            let [.., a, b] = p[..] else { return p.last().map(|q| 2.0 * q.phi) };
+            let w = b.phi - a.phi;
+            // Trials not yet relaxed (the energy fell faster between them than either
+            // slope says) fit no cubic: one interval further (R/h = 50's capped trials
+            // crept 2°, 0.5°, 0.125° on).
+            let mean = (b.energy - a.energy) / w;
+            let consistent = mean >= a.slope.min(b.slope) && mean <= a.slope.max(b.slope);
+            let m = cubic_minimum(a, b).filter(|_| consistent).unwrap_or(b.phi + w);
+            Some(((m - b.phi) / w).clamp(0.25, 3.0) * w + b.phi)
+        }
+    }
 }
 
 /// v ← v − ⟨v, r⟩ r for a unit r (the whole sheet's inner product): the rotation about the
@@ -117,6 +173,8 @@ struct Trial {
     energy: f64,
     /// dE/dφ along the turn at the relaxed trial.
     slope: f64,
+    /// Whether the relaxation settled within TURN_RELAX steps.
+    relaxed: bool,
     x: Vec<f64>,
     g: Vec<f64>,
     last: Eval,
@@ -136,6 +194,9 @@ pub struct NewtonScalars {
     #[serde(default)]
     pub gn_streak: u32,
     pub stats: FactorStats,
+    /// Each pattern turn's trials, for summary.json (`turn_search`).
+    #[serde(default)]
+    pub turns: Vec<super::TurnRecord>,
 }
 
 pub struct NewtonState {
@@ -174,7 +235,15 @@ impl NewtonState {
         let factor = hessian.factor()?;
         let stats = FactorStats { nnz: hessian.nnz(), factor_nnz: factor.factor_nnz(), ..Default::default() };
         Ok(NewtonState {
-            s: NewtonScalars { iteration: 0, evaluations: 0, mu: MU_MIN, streak: 0, gn_streak: 0, stats },
+            s: NewtonScalars {
+                iteration: 0,
+                evaluations: 0,
+                mu: MU_MIN,
+                streak: 0,
+                gn_streak: 0,
+                stats,
+                turns: Vec::new(),
+            },
             x,
             g: b.alloc(),
             d: b.alloc(),
@@ -380,12 +449,13 @@ impl NewtonState {
 impl NewtonState {
     /// After an escape from a saddle: turn the pattern by a few angles φ (`turn.rs`), relax
     /// each trial by Newton steps with the turn held (`turn_trial`), and keep the trial of
-    /// smallest slope if it lies below the present energy (true then; the caller releases
+    /// lowest energy if it lies below the present energy (true then; the caller releases
     /// it with one free step). The side is the escape's (its step projected on the turn's
-    /// tangent); the angles come from the energy's slope along the turn at each relaxed
-    /// trial, g·∂x/∂φ: TURN_PROBE_DEG, then twice that or half (by the slope's sign), then
-    /// inside the bracket the inverse quadratic (or the secant). Each trial starts from the
-    /// relaxed trial nearest in angle. Every relaxation step counts as an iteration.
+    /// tangent); the first angle TURN_PROBE_DEG, the next ones from the energies and slopes
+    /// along the turn, g·∂x/∂φ, of the start and the relaxed trials (`next_turn_angle`: a
+    /// line search's cubic, bracketed), until an angle lies within TURN_PRECISION_DEG of one
+    /// tried. Each trial starts from the relaxed trial nearest in angle. Every relaxation
+    /// step counts as an iteration; `pattern_turns` in summary.json lists the trials.
     fn turn_search<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, saddle: &[f64]) -> bool {
         let Some(turn) = self.turn.take() else { return false };
         self.s.stats.pattern_turns += 1;
@@ -397,10 +467,17 @@ impl NewtonState {
         let side =
             if x0.iter().zip(saddle).zip(&t0).map(|((a, s), t)| (a - s) * t).sum::<f64>() < 0.0 { -1.0 } else { 1.0 };
         let d = side * TURN_PROBE_DEG.to_radians();
-        // The zero of the slope along the turn (the valley's bottom), by bracketing and the
-        // secant: the trials' energies differ by less than what their relaxation leaves.
+        // The valley's bottom along the turn, from the energies and slopes of the start and
+        // the relaxed trials (`next_turn_angle`).
+        let start = TurnPoint {
+            phi: 0.0,
+            energy: e0,
+            slope: turn.tangent(&x0, &held).iter().zip(&g0).map(|(t, g)| t * g).sum(),
+        };
         let mut trials: Vec<Trial> = Vec::new();
+        let mut record = Vec::new();
         let mut phi = d;
+        let mut start_bracketed = false;
         for _ in 0..TURN_TRIALS {
             // From the relaxed trial nearest in angle, turned by the difference (or the start).
             let (base, base_phi) =
@@ -408,43 +485,54 @@ impl NewtonState {
                     Some(t) if (t.phi - phi).abs() < phi.abs() => (t.x.clone(), t.phi),
                     _ => (x0.clone(), 0.0),
                 };
-            let Some(mut t) = self.turn_trial(b, &turn, &base, &held, phi - base_phi, tol) else { break };
+            let Some(mut t) = self.turn_trial(b, &turn, &base, phi - base_phi, tol, e0) else { break };
             t.phi = phi;
+            record.push(super::TurnTrialRecord {
+                degrees: phi.to_degrees(),
+                energy: t.energy,
+                slope: t.slope,
+                steps: t.progress.steps,
+            });
+            let relaxed = t.relaxed;
             trials.push(t);
-            let below =
-                trials.iter().filter(|t| t.slope * side < 0.0).max_by(|a, c| (a.phi * side).total_cmp(&(c.phi * side)));
-            let above = trials
-                .iter()
-                .filter(|t| t.slope * side >= 0.0)
-                .min_by(|a, c| (a.phi * side).total_cmp(&(c.phi * side)));
-            let next = match (below, above) {
-                (Some(l), Some(h)) => {
-                    let secant = l.phi - l.slope * (h.phi - l.phi) / (h.slope - l.slope);
-                    // The slope curves along the valley, and the secant of the bracket's ends
-                    // (regula falsi) creeps from one side: with three trials, the inverse
-                    // quadratic through the three nearest the zero, where it stays inside.
-                    let (lo, hi) = if l.phi < h.phi { (l.phi, h.phi) } else { (h.phi, l.phi) };
-                    match inverse_quadratic(&trials) {
-                        Some(q) if q > lo && q < hi => q,
-                        _ => secant,
+            // A trial that did not settle tells no slope to trust (`dcone.toml` at R/h = 50:
+            // every trial ran into the cap, and the search wandered over 8° to 24°).
+            if !relaxed {
+                break;
+            }
+            let points: Vec<TurnPoint> = std::iter::once(start)
+                .chain(trials.iter().map(|t| TurnPoint { phi: t.phi, energy: t.energy, slope: t.slope }))
+                .collect();
+            let next = match next_turn_angle(&points, side, &mut start_bracketed) {
+                Some(next) => next,
+                // The start ascends towards the side already and so does the nearest trial:
+                // halve twice in any case (the paper lattice's 4° turn at R/h = 1732
+                // has its 8° trial above the start's energy), then only while the nearest
+                // trial lies below the start (`dcone-force.toml`: 162 iterations with eight
+                // halvings to 0.06°, 102 so).
+                None => {
+                    let near = trials.iter().min_by(|a, c| a.phi.abs().total_cmp(&c.phi.abs())).unwrap();
+                    if near.energy < e0 || trials.len() < 3 {
+                        0.5 * near.phi
+                    } else {
+                        break;
                     }
                 }
-                (Some(l), None) => 2.0 * l.phi,
-                // The bottom lies between the start and every trial so far: halve twice in
-                // any case (the paper lattice's 4° turn at R/h = 1732 has its 8° trial above
-                // the start's energy), then only while the nearest trial lies below it
-                // (`dcone-force.toml`: 162 iterations with eight halvings to 0.06°, 102 so).
-                (None, Some(h)) if h.energy < e0 || trials.len() < 3 => 0.5 * h.phi,
-                (None, Some(_)) => break,
-                (None, None) => break,
             };
-            if (next - phi).abs() < TURN_PRECISION_DEG.to_radians() || (next * side) > 4.0 * d * side {
+            let nearest = points.iter().map(|q| (q.phi - next).abs()).fold(f64::INFINITY, f64::min);
+            if nearest < TURN_PRECISION_DEG.to_radians() || (next * side) > 4.0 * d * side {
                 break;
             }
             phi = next;
         }
-        let best = trials.into_iter().filter(|t| t.energy < e0).min_by(|a, c| a.slope.abs().total_cmp(&c.slope.abs()));
+        let best = trials.into_iter().filter(|t| t.energy < e0).min_by(|a, c| a.energy.total_cmp(&c.energy));
         let kept = best.is_some();
+        self.s.turns.push(super::TurnRecord {
+            start_energy: e0,
+            start_slope: start.slope,
+            trials: record,
+            kept_degrees: best.as_ref().map(|t| t.phi.to_degrees()),
+        });
         match best {
             Some(t) => {
                 b.upload_positions(self.x, &t.x);
@@ -512,17 +600,20 @@ impl NewtonState {
         (n > 0.0 && n.is_finite()).then(|| c.iter().map(|a| a / n).collect())
     }
 
-    /// The pattern of x0 turned by φ and relaxed; None where the energy is not finite or a
-    /// Newton step fails (the trial is dropped, not the run).
+    /// The pattern of x0 turned by φ and relaxed (e0: the energy the turn started from);
+    /// None where the energy is not finite or a Newton step fails (the trial is dropped, not
+    /// the run).
     fn turn_trial<B: Backend>(
         &mut self,
         b: &mut B,
         turn: &super::turn::PatternTurn,
         x0: &[f64],
-        held: &[bool],
         phi: f64,
         tol: (f64, f64),
+        e0: f64,
     ) -> Option<Trial> {
+        let held = b.model().held.clone();
+        let held = &held[..];
         b.upload_positions(self.x, &turn.turned(x0, phi, held));
         self.last = b.evaluate(self.x, self.g);
         self.s.evaluations += 1;
@@ -533,10 +624,19 @@ impl NewtonState {
         // Relax with the turn held (the trial's angle is what it measures; free, the steps
         // crawl along the valley towards its bottom, b/70 each).
         self.hold_turn = self.turn_constraint(b, turn, held);
-        // Relax until a step gains less than TURN_SETTLED of what the relaxation has gained.
+        // Relax until a step gains less than TURN_SETTLED of what the relaxation has gained
+        // and of the trial's distance in energy from the start: on a thin sheet the turn's
+        // interpolation costs far more than the turn gains (R/h = 1732: ~10⁻¹² against
+        // 6·10⁻¹⁶), and relaxed only against the former, the trials' slopes were noise.
+        // The step that shows it is rarely needed: the gains fall at least geometrically, so
+        // the next one is predicted from the last two (gain²/previous gain).
         let start = self.last.energy.total();
+        let floor = 1e-12 * e0.abs();
+        let mut previous = f64::INFINITY;
+        let mut relaxed = false;
         for _ in 0..TURN_RELAX {
             if q.meets(tol) {
+                relaxed = true;
                 break;
             }
             let before = self.last.energy.total();
@@ -546,15 +646,19 @@ impl NewtonState {
                 return None;
             }
             let now = self.last.energy.total();
-            if before - now < TURN_SETTLED * (start - now) {
+            let gain = before - now;
+            let settled = TURN_SETTLED * (start - now).min((now - e0).abs().max(floor));
+            if gain < settled || (previous.is_finite() && gain < previous && gain * gain / previous < settled) {
+                relaxed = true;
                 break;
             }
+            previous = gain;
         }
         self.hold_turn = None;
         let energy = self.last.energy.total();
         let (x, g) = (b.download(self.x), b.download(self.g));
         let slope = turn.tangent(&x, held).iter().zip(&g).map(|(t, g)| t * g).sum();
-        energy.is_finite().then_some(Trial { phi, energy, slope, x, g, last: self.last, progress: q })
+        energy.is_finite().then_some(Trial { phi, energy, slope, relaxed, x, g, last: self.last, progress: q })
     }
 }
 
@@ -733,6 +837,9 @@ impl<B: Backend> super::Solver<B> for NewtonState {
     fn factor_stats(&self) -> Option<FactorStats> {
         Some(self.s.stats)
     }
+    fn turns(&self) -> Vec<super::TurnRecord> {
+        self.s.turns.clone()
+    }
     fn failure(&self) -> Option<String> {
         self.failure.clone()
     }
@@ -744,6 +851,71 @@ mod tests {
     use crate::backend::cpu::CpuBackend;
     use crate::config::SceneConfig;
     use crate::scene::Scene;
+
+    /// E(φ) = (φ − m)² (φ + 1) + 5 and its slope, a cubic with its local minimum at m (for m
+    /// > −1/3).
+    fn cubic_point(phi: f64, m: f64) -> TurnPoint {
+        let (d, e) = (phi - m, phi + 1.0);
+        TurnPoint { phi, energy: d * d * e + 5.0, slope: 2.0 * d * e + d * d }
+    }
+
+    /// The cubic through two points' energies and slopes is the energy itself where that is
+    /// a cubic: its minimum from any two points, inside their interval or beyond it, on
+    /// either side; a concave energy (slopes growing apart) has none.
+    #[test]
+    fn the_cubic_through_two_points_finds_a_cubics_minimum() {
+        for (a, b) in [(0.0, 0.5), (0.5, 0.0), (0.05, 0.1), (0.4, 0.8), (-0.2, 0.1)] {
+            let m = cubic_minimum(cubic_point(a, 0.3), cubic_point(b, 0.3)).unwrap();
+            assert!((m - 0.3).abs() < 1e-12, "from {a} and {b}: {m}");
+        }
+        let concave = |phi: f64| TurnPoint { phi, energy: -phi * phi, slope: -2.0 * phi };
+        assert_eq!(cubic_minimum(concave(0.1), concave(0.2)), None);
+    }
+
+    /// The search's next angle: inside a bracket the cubic's minimum, but a midpoint once
+    /// the start bounds a bracket the second time; beyond the farthest trial while all
+    /// descend, between a quarter and three times the last interval further; on the
+    /// negative side the same; a start that ascends is left out, and with it the nearest
+    /// trial ascending nothing is proposed (the caller halves).
+    #[test]
+    fn the_next_turn_angle_is_bracketed_and_safeguarded() {
+        let p = |phi: f64| cubic_point(phi, 0.3);
+        let mut used = false;
+        let m = next_turn_angle(&[p(0.0), p(0.5)], 1.0, &mut used).unwrap();
+        assert!((m - 0.3).abs() < 1e-12 && used, "{m}, {used}");
+        // A bracket of two trials: the cubic.
+        let m = next_turn_angle(&[p(0.0), p(0.2), p(0.4), p(0.5)], 1.0, &mut used).unwrap();
+        assert!((m - 0.3).abs() < 1e-12, "{m}");
+        // The start bounds the bracket again: the midpoint.
+        let m = next_turn_angle(&[p(0.0), p(0.5), p(0.45)], 1.0, &mut used).unwrap();
+        assert!((m - 0.225).abs() < 1e-15, "{m}");
+        // All descend: the cubic's minimum beyond (0.3), clamped to [0.25, 3] intervals.
+        let mut last = false;
+        let m = next_turn_angle(&[p(0.0), p(0.1)], 1.0, &mut last).unwrap();
+        assert!((m - 0.3).abs() < 1e-12, "{m}");
+        let m = next_turn_angle(&[p(0.0), p(0.2), p(0.28)], 1.0, &mut last).unwrap();
+        assert!((m - 0.3).abs() < 1e-12, "{m}");
+        let far = |phi: f64| cubic_point(phi, 2.0);
+        let m = next_turn_angle(&[far(0.5), far(0.6)], 1.0, &mut last).unwrap();
+        assert!((m - 0.9).abs() < 1e-12, "three intervals at most: {m}");
+        // Mirrored: the energy E(−φ) searched on the negative side.
+        let q = |phi: f64| {
+            let t = cubic_point(-phi, 0.3);
+            TurnPoint { phi, energy: t.energy, slope: -t.slope }
+        };
+        let mut last = false;
+        let m = next_turn_angle(&[q(0.0), q(-0.5)], -1.0, &mut last).unwrap();
+        assert!((m + 0.3).abs() < 1e-12, "{m}");
+        // A start that ascends (here at −0.5, below the maximum at −1/3) is left out: the
+        // two trials beyond it descend, towards the minimum at 1.
+        let r = |phi: f64| cubic_point(phi, 1.0);
+        let m = next_turn_angle(&[r(-0.5), r(0.0), r(0.5)], 1.0, &mut last).unwrap();
+        assert!((m - 1.0).abs() < 1e-12, "{m}");
+        assert_eq!(next_turn_angle(&[r(-0.5), r(0.25)], 1.0, &mut last), Some(0.5), "one trial: twice its angle");
+        // Past the bottom: the start ascends and so does the trial.
+        let t = |phi: f64| cubic_point(phi, -0.1);
+        assert_eq!(next_turn_angle(&[t(0.0), t(0.5)], 1.0, &mut last), None);
+    }
 
     /// The probe lets Newton skip only factorizations that fail. At the main job's one-fold
     /// start the exact H is indefinite (it does not factor at MU_EXACT). Its lowest mode, by
