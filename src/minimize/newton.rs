@@ -475,7 +475,6 @@ impl NewtonState {
             slope: turn.tangent(&x0, &held).iter().zip(&g0).map(|(t, g)| t * g).sum(),
         };
         let mut trials: Vec<Trial> = Vec::new();
-        let mut record = Vec::new();
         let mut phi = d;
         let mut start_bracketed = false;
         for _ in 0..TURN_TRIALS {
@@ -487,12 +486,6 @@ impl NewtonState {
                 };
             let Some(mut t) = self.turn_trial(b, &turn, &base, phi - base_phi, tol, e0) else { break };
             t.phi = phi;
-            record.push(super::TurnTrialRecord {
-                degrees: phi.to_degrees(),
-                energy: t.energy,
-                slope: t.slope,
-                steps: t.progress.steps,
-            });
             let relaxed = t.relaxed;
             trials.push(t);
             // A trial that did not settle tells no slope to trust (`dcone.toml` at R/h = 50:
@@ -525,6 +518,15 @@ impl NewtonState {
             }
             phi = next;
         }
+        let record = trials
+            .iter()
+            .map(|t| super::TurnTrialRecord {
+                degrees: t.phi.to_degrees(),
+                energy: t.energy,
+                slope: t.slope,
+                steps: t.progress.steps,
+            })
+            .collect();
         let best = trials.into_iter().filter(|t| t.energy < e0).min_by(|a, c| a.energy.total_cmp(&c.energy));
         let kept = best.is_some();
         self.s.turns.push(super::TurnRecord {
