@@ -500,9 +500,9 @@ impl NewtonState {
                 Some(next) => next,
                 // The start ascends towards the side already and so does the nearest trial:
                 // halve twice in any case (the paper lattice's 4° turn at R/h = 1732
-                // has its 8° trial above the start's energy), then only while the nearest
-                // trial lies below the start (`dcone-force.toml`: 162 iterations with eight
-                // halvings to 0.06°, 102 so).
+                // had its 8° trial above the start's energy), then only while the nearest
+                // trial lies below the start (measured 2026-12-20, before the cubic:
+                // `dcone-force.toml` 162 iterations with eight halvings to 0.06°, 102 so).
                 None => {
                     let near = trials.iter().min_by(|a, c| a.phi.abs().total_cmp(&c.phi.abs())).unwrap();
                     if near.energy < e0 || trials.len() < 3 {
