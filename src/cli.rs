@@ -556,10 +556,12 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 s.reaction_force.map(|f| format!(", reaction force {f:.6e}")).unwrap_or_default()
             );
             println!("  ({}); outputs in {}", s.stop_reason, out.display());
-            if let Some(p) = s.preconditioner.as_ref().filter(|p| p.pattern_turns > 0) {
+            if let (Some(p), Some(last)) = (s.preconditioner.as_ref(), s.pattern_turns.last()) {
                 println!(
-                    "  Newton left {} saddle(s) along the negative mode and turned the pattern {} time(s), last by {:.2}° (minimize::turn)",
-                    p.negative_curvature_steps, p.pattern_turns, p.turn_degrees
+                    "  Newton left {} saddle(s) along the negative mode and turned the pattern {} time(s), last {} (minimize::turn; summary.json pattern_turns)",
+                    p.negative_curvature_steps,
+                    s.pattern_turns.len(),
+                    last.kept_degrees.map_or("not kept: no trial below the start".into(), |d| format!("by {d:.2}°"))
                 );
             }
             if let Some(c) = &s.certificate {

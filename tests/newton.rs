@@ -188,7 +188,7 @@ fn newton_turns_the_main_jobs_fold_to_the_same_minimum_in_fewer_iterations() {
         assert_eq!(r.summary.certificate.as_ref().unwrap().stability, Stability::Minimum, "{what}");
     }
     let p = with.summary.preconditioner.as_ref().unwrap();
-    assert_eq!(p.pattern_turns, 1, "one saddle left, one turn");
+    assert_eq!(with.summary.pattern_turns.len(), 1, "one saddle left, one turn");
     // Inside the held trials the exact H was indefinite but definite on the hold's plane:
     // LDLᵀ steps there instead of Gauss–Newton ones.
     assert!(p.ldlt_factorizations >= 1, "{} LDLᵀ factorizations", p.ldlt_factorizations);
@@ -196,16 +196,16 @@ fn newton_turns_the_main_jobs_fold_to_the_same_minimum_in_fewer_iterations() {
     // The probe skips only exact factorizations that would fail, so at most one per
     // Gauss–Newton step (since 2026-12-21 it skips none here; its unit test is in newton.rs).
     assert!(p.indefinite_by_probe <= p.gauss_newton_steps, "{} skipped", p.indefinite_by_probe);
-    assert!((9.0..13.0).contains(&p.turn_degrees.abs()), "turned by {}°", p.turn_degrees);
     // summary.json lists the turn's trials: the one kept is the lowest, below the start,
     // and every trial was relaxed by at least one held step.
     let [turn] = &with.summary.pattern_turns[..] else { panic!("{:?}", with.summary.pattern_turns) };
-    assert_eq!(turn.kept_degrees, Some(p.turn_degrees));
+    let kept = turn.kept_degrees.expect("a trial kept");
+    assert!((9.0..13.0).contains(&kept.abs()), "turned by {kept}°");
     let lowest = turn.trials.iter().min_by(|a, b| a.energy.total_cmp(&b.energy)).unwrap();
-    assert_eq!(lowest.degrees, p.turn_degrees);
+    assert_eq!(lowest.degrees, kept);
     assert!(lowest.energy < turn.start_energy);
     assert!(turn.trials.iter().all(|t| t.steps >= 1), "{:?}", turn.trials);
-    assert_eq!(without.summary.preconditioner.as_ref().unwrap().pattern_turns, 0);
+    assert!(without.summary.pattern_turns.is_empty());
     assert!(
         with.summary.iterations < without.summary.iterations,
         "{} iterations with the turn against {} without",

@@ -110,7 +110,8 @@ fn gauss_newton_and_newton_iterations_at_r_over_h_33_50_100() {
         let gn = relax(&s, (Method::Lbfgs, PreconditionerKind::GaussNewton));
         let nt = relax(&s, (Method::Newton, PreconditionerKind::Diagonal));
         let p = nt.summary.preconditioner.as_ref().unwrap();
-        let (steps, neg, turns) = (p.gauss_newton_steps, p.negative_curvature_steps, p.pattern_turns);
+        let (steps, neg, turns) =
+            (p.gauss_newton_steps, p.negative_curvature_steps, nt.summary.pattern_turns.len() as u64);
         println!(
             "R/h = {:.0}: Gauss–Newton {} it (E {:.9e}), Newton {} it ({steps}, {neg}; E {:.9e})",
             1.0 / h,

@@ -66,12 +66,6 @@ pub struct FactorStats {
     /// Newton steps along the negative mode of a nearby saddle.
     #[serde(default)]
     pub negative_curvature_steps: u64,
-    /// Newton's pattern turns (`turn.rs`) and the angle of the last one kept (degrees;
-    /// 0 where every trial angle was worse than not turning).
-    #[serde(default)]
-    pub pattern_turns: u64,
-    #[serde(default)]
-    pub turn_degrees: f64,
     /// Bytes the preconditioner holds: the factor (with the matrix's shifted copy and its
     /// workspace), or the multigrid hierarchy (operators, transfers, smoother blocks, work
     /// vectors and the coarsest factor).

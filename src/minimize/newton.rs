@@ -81,7 +81,7 @@ const TURN_RELAX: usize = 12;
 const TURN_SETTLED: f64 = 1e-4;
 const TURN_TRIALS: usize = 8;
 const TURN_PRECISION_DEG: f64 = 0.05;
-const MAX_TURNS: u64 = 1;
+const MAX_TURNS: usize = 1;
 
 /// A point of the energy along the turn: angle φ, energy, slope dE/dφ.
 #[derive(Clone, Copy)]
@@ -458,7 +458,6 @@ impl NewtonState {
     /// step counts as an iteration; `pattern_turns` in summary.json lists the trials.
     fn turn_search<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, saddle: &[f64]) -> bool {
         let Some(turn) = self.turn.take() else { return false };
-        self.s.stats.pattern_turns += 1;
         let x0 = b.download(self.x);
         let g0 = b.download(self.g);
         let (e0, last0, p0) = (self.last.energy.total(), self.last, *p);
@@ -543,7 +542,6 @@ impl NewtonState {
                 let steps = p.steps;
                 *p = t.progress;
                 p.steps += steps;
-                self.s.stats.turn_degrees = t.phi.to_degrees();
             }
             None => {
                 b.upload_positions(self.x, &x0);
@@ -803,7 +801,7 @@ impl<B: Backend> super::Solver<B> for NewtonState {
             }
             match self.iterate(b, tol, &mut p, true) {
                 Step::Failed => break,
-                Step::Escape(saddle) if self.turn.is_some() && self.s.stats.pattern_turns < MAX_TURNS => {
+                Step::Escape(saddle) if self.turn.is_some() && self.s.turns.len() < MAX_TURNS => {
                     // The trial kept was relaxed with the turn held; however small its
                     // forces, one free step releases it to the minimum itself.
                     if self.turn_search(b, tol, &mut p, &saddle) {
