@@ -239,3 +239,51 @@ fn newton_leaves_a_long_gauss_newton_crawl_along_the_negative_mode() {
     assert!(rel < 1e-9, "energy {:e}", r.summary.energy_total);
     assert_eq!(r.summary.certificate.as_ref().unwrap().stability, Stability::Minimum);
 }
+
+#[test]
+fn newton_turns_a_fold_that_crawls_along_its_valley_without_a_saddle() {
+    // A thickness series started each from the last minimum (`sweep` continuation) begins
+    // with the fold a few degrees off the new minimum's: no saddle to leave, and straight
+    // Newton steps crawl along the turn's valley (the paper lattice at R/h = 866 from 433's
+    // minimum: 30 steps watched, each gaining ~3·10⁻⁶ of the energy). Three crawling steps
+    // in a row — mostly the turn, the force not falling (`newton.rs`, TURN_CRAWL) — start
+    // the pattern turn instead. Here the start is the main job's minimum turned by 5°
+    // (measured 2026-12-21: 21 iterations with the turn, 30 without).
+    let text = |turn: bool| format!("{}\n[solver]\nturn_pattern = {turn}\n", thinsheet::config::DEFAULT_SCENE);
+    let s = scene(&text(true));
+    let relax = |s: &thinsheet::scene::Scene, start: Option<Vec<f64>>| {
+        let dir = tempfile::tempdir().unwrap();
+        let mut o = RunOptions::new(dir.path().to_path_buf());
+        o.write = false;
+        o.start = start;
+        (o.method, o.preconditioner) = (Method::Newton, PreconditionerKind::Diagonal);
+        run(s, "newton", &o).unwrap()
+    };
+    let minimum = relax(&s, None);
+    let turn = thinsheet::minimize::turn::PatternTurn::new(&s.lattice).unwrap();
+    let start = turn.turned(&minimum.positions, 5f64.to_radians(), &s.model.held);
+    let with = relax(&s, Some(start.clone()));
+    let without = relax(&scene(&text(false)), Some(start));
+    for (r, what) in [(&with, "with the turn"), (&without, "without")] {
+        assert_eq!(r.summary.status, Status::Converged, "{what}: {}", r.summary.stop_reason);
+        let rel = (r.summary.energy_total - minimum.summary.energy_total).abs() / minimum.summary.energy_total;
+        // Converged to the force tolerance, the crawl stops 2·10⁻¹⁰ above the bottom.
+        assert!(rel < 1e-9, "{what}: energy {:e} against {:e}", r.summary.energy_total, minimum.summary.energy_total);
+    }
+    let p = with.summary.preconditioner.as_ref().unwrap();
+    assert_eq!(p.negative_curvature_steps, 0, "no saddle on the way");
+    let [t] = &with.summary.pattern_turns[..] else { panic!("one turn: {:?}", with.summary.pattern_turns) };
+    let kept = t.kept_degrees.expect("a trial kept");
+    // Back towards the minimum, after the steps that showed the crawl (measured: −3.6°).
+    assert!((-5.5..-2.0).contains(&kept), "turned back by {kept}°");
+    println!(
+        "from the turned minimum: {} iterations with the turn, {} without",
+        with.summary.iterations, without.summary.iterations
+    );
+    assert!(
+        with.summary.iterations < without.summary.iterations,
+        "{} iterations with the turn against {} without",
+        with.summary.iterations,
+        without.summary.iterations
+    );
+}

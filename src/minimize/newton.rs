@@ -82,6 +82,16 @@ const TURN_SETTLED: f64 = 1e-4;
 const TURN_TRIALS: usize = 8;
 const TURN_PRECISION_DEG: f64 = 0.05;
 const MAX_TURNS: usize = 1;
+/// Free exact Newton steps that are mostly the turn (cos² of their direction with its
+/// tangent at least TURN_CRAWL_SHARE) and leave the max force above TURN_CRAWL_RATE of
+/// what it was, TURN_CRAWL in a row all turning the same way, crawl along the turn's
+/// valley: search the turn instead. Near convergence the softest mode, the turn, dominates
+/// the Newton step too, but there the force falls fast (`dcone-thin.toml`: three such steps
+/// in a row, the force falling 12× at the second; turned, the valley's bottom lay 0.09°
+/// away and the search cost 6 to 66 iterations).
+const TURN_CRAWL_SHARE: f64 = 0.5;
+const TURN_CRAWL_RATE: f64 = 0.25;
+const TURN_CRAWL: u32 = 3;
 
 /// A point of the energy along the turn: angle φ, energy, slope dE/dφ.
 #[derive(Clone, Copy)]
@@ -161,7 +171,8 @@ fn remove_along(h: &SystemHessian, v: &mut [f64], r: &[f64]) {
 
 /// What one Newton iteration did.
 enum Step {
-    Newton,
+    /// A step with the exact Hessian (true) or the Gauss–Newton one.
+    Newton(bool),
     /// A step along the negative mode of a saddle (the positions it left).
     Escape(Vec<f64>),
     Failed,
@@ -193,6 +204,10 @@ pub struct NewtonScalars {
     /// Gauss–Newton steps in a row (the exact H indefinite at each).
     #[serde(default)]
     pub gn_streak: u32,
+    /// Free exact steps in a row that were mostly the pattern turn, all turning the same
+    /// way (negative: towards −φ), for TURN_CRAWL.
+    #[serde(default)]
+    pub turn_streak: i32,
     pub stats: FactorStats,
     /// Each pattern turn's trials, for summary.json (`turn_search`).
     #[serde(default)]
@@ -241,6 +256,7 @@ impl NewtonState {
                 mu: MU_MIN,
                 streak: 0,
                 gn_streak: 0,
+                turn_streak: 0,
                 stats,
                 turns: Vec::new(),
             },
@@ -456,15 +472,12 @@ impl NewtonState {
     /// line search's cubic, bracketed), until an angle lies within TURN_PRECISION_DEG of one
     /// tried. Each trial starts from the relaxed trial nearest in angle. Every relaxation
     /// step counts as an iteration; `pattern_turns` in summary.json lists the trials.
-    fn turn_search<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, saddle: &[f64]) -> bool {
+    fn turn_search<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, side: f64) -> bool {
         let Some(turn) = self.turn.take() else { return false };
         let x0 = b.download(self.x);
         let g0 = b.download(self.g);
         let (e0, last0, p0) = (self.last.energy.total(), self.last, *p);
         let held = b.model().held.clone();
-        let t0 = turn.tangent(saddle, &held);
-        let side =
-            if x0.iter().zip(saddle).zip(&t0).map(|((a, s), t)| (a - s) * t).sum::<f64>() < 0.0 { -1.0 } else { 1.0 };
         let d = side * TURN_PROBE_DEG.to_radians();
         // The valley's bottom along the turn, from the energies and slopes of the start and
         // the relaxed trials (`next_turn_angle`).
@@ -598,6 +611,55 @@ impl NewtonState {
         }
         let n = self.hessian.dot(&c, &c).sqrt();
         (n > 0.0 && n.is_finite()).then(|| c.iter().map(|a| a / n).collect())
+    }
+
+    /// The side to turn after an escape from `saddle`: the escape's step projected on the
+    /// turn's tangent at the saddle.
+    fn escape_side<B: Backend>(&self, b: &mut B, saddle: &[f64]) -> f64 {
+        let Some(turn) = &self.turn else { return 1.0 };
+        let x = b.download(self.x);
+        let t = turn.tangent(saddle, &b.model().held);
+        let along: f64 = x.iter().zip(saddle).zip(&t).map(|((a, s), t)| (a - s) * t).sum();
+        if along < 0.0 {
+            -1.0
+        } else {
+            1.0
+        }
+    }
+
+    /// After a free Newton step that took the max force from `before` to `after`: the side
+    /// to turn where this step completes TURN_CRAWL crawling steps in a row. A crawling step
+    /// is exact, its direction d mostly the turn — cos² of d with the turn's tangent t at x,
+    /// both without the rotation about the axis, at least TURN_CRAWL_SHARE — and it left
+    /// the force above TURN_CRAWL_RATE of what it was; the side is the sign of t·d.
+    fn crawl_side<B: Backend>(&mut self, b: &mut B, exact: bool, before: f64, after: f64) -> Option<f64> {
+        let side = match (&self.turn, exact && after >= TURN_CRAWL_RATE * before) {
+            (Some(turn), true) => {
+                let x = b.download(self.x);
+                let mut t = turn.tangent(&x, &b.model().held);
+                let mut d = b.download(self.d);
+                if let Some(r) = self.hessian.rotation(b.model(), &x) {
+                    remove_along(&self.hessian, &mut d, &r);
+                    remove_along(&self.hessian, &mut t, &r);
+                }
+                let h = &self.hessian;
+                let td = h.dot(&t, &d);
+                let share = td * td / (h.dot(&t, &t) * h.dot(&d, &d));
+                if share >= TURN_CRAWL_SHARE {
+                    td.signum() as i32
+                } else {
+                    0
+                }
+            }
+            _ => 0,
+        };
+        let streak = self.s.turn_streak;
+        self.s.turn_streak = if side != 0 && streak.signum() == side { streak + side } else { side };
+        if self.s.turn_streak.unsigned_abs() < TURN_CRAWL {
+            return None;
+        }
+        self.s.turn_streak = 0;
+        Some(side as f64)
     }
 
     /// The pattern of x0 turned by φ and relaxed (e0: the energy the turn started from);
@@ -784,7 +846,7 @@ impl NewtonState {
         let steps = p.steps + 1;
         *p = Progress::measured(b, acc.eval, self.g);
         p.steps = steps;
-        Step::Newton
+        Step::Newton(!gauss_newton)
     }
 }
 
@@ -799,18 +861,21 @@ impl<B: Backend> super::Solver<B> for NewtonState {
             if p.meets(tol) {
                 break;
             }
-            match self.iterate(b, tol, &mut p, true) {
+            let force = p.max_force;
+            let side = match self.iterate(b, tol, &mut p, true) {
                 Step::Failed => break,
-                Step::Escape(saddle) if self.turn.is_some() && self.s.turns.len() < MAX_TURNS => {
-                    // The trial kept was relaxed with the turn held; however small its
-                    // forces, one free step releases it to the minimum itself.
-                    if self.turn_search(b, tol, &mut p, &saddle) {
-                        if let Step::Failed = self.iterate(b, tol, &mut p, true) {
-                            break;
-                        }
+                _ if self.turn.is_none() || self.s.turns.len() >= MAX_TURNS => None,
+                Step::Escape(saddle) => Some(self.escape_side(b, &saddle)),
+                Step::Newton(exact) => self.crawl_side(b, exact, force, p.max_force),
+            };
+            // The trial kept was relaxed with the turn held; however small its forces, one
+            // free step releases it to the minimum itself.
+            if let Some(side) = side {
+                if self.turn_search(b, tol, &mut p, side) {
+                    if let Step::Failed = self.iterate(b, tol, &mut p, true) {
+                        break;
                     }
                 }
-                _ => {}
             }
         }
         p.meets(tol);
