@@ -17,11 +17,12 @@
 //!
 //! Leaving a symmetric saddle, a d-cone's fold must still turn about the axis to its place,
 //! 9–13° off the lattice's mirror line; straight Newton steps follow that curved valley in
-//! displacements of about b/70 (250 iterations on the paper sheet). After an escape the
-//! iteration therefore turns the whole pattern (`turn.rs`) to the energy's minimum along the
-//! turn, found from a few trials relaxed with the turn held (so that they converge
-//! quadratically instead of crawling on along the valley), and goes on from the best trial
-//! (`[solver] turn_pattern`, on by default where it applies).
+//! displacements of about b/70 (250 iterations on the paper sheet). After an escape, and
+//! where free steps crawl along the turn without a saddle (a thickness continuation's start:
+//! TURN_CRAWL), the iteration therefore turns the whole pattern (`turn.rs`) to the energy's
+//! minimum along the turn, found from a few trials relaxed with the turn held (so that they
+//! converge quadratically instead of crawling on along the valley), and goes on from the
+//! best trial (`[solver] turn_pattern`, on by default where it applies).
 //!
 //! The factor lives on the host: a GPU backend pays one download of x and g and one upload
 //! of d per iteration. The symbolic analysis and all factor storage are reused.
