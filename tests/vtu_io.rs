@@ -310,3 +310,18 @@ fn errors_implement_std_error() {
     let err = read_vtu(Path::new("/nonexistent/dir/x.vtu")).unwrap_err();
     takes(&err);
 }
+
+#[test]
+fn a_state_with_a_non_finite_point_is_refused_by_name() {
+    // A start state (`run --start`, `eval`) with a NaN or infinite coordinate would relax,
+    // and write, NaN: refused with the file, the field and the point.
+    let dir = tempfile::tempdir().unwrap();
+    for (bad, what) in [("nan", "NaN"), ("inf", "infinite")] {
+        let path = dir.path().join(format!("{what}.vtu"));
+        fs::write(&path, PARAVIEW_STYLE.replace("          1 1 0 0 1\n", &format!("          1 1 0 0 {bad}\n")))
+            .unwrap();
+        let e = thinsheet::io::state::read_positions(&path, 4).unwrap_err();
+        let want = format!("{}: field `Points`: point 3 is not finite", path.display());
+        assert_eq!(e, want, "{what}");
+    }
+}

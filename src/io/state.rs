@@ -88,9 +88,7 @@ pub struct Start {
 pub fn read_start(path: &Path, lat: &Lattice) -> Result<Start, String> {
     let d = read_vtu(path).map_err(|e| e.to_string())?;
     let at = |field: &str, rule: String| format!("{}: field `{field}`: {rule}", path.display());
-    if let Some(i) = d.points.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
-        return Err(at("Points", format!("point {i} is not finite")));
-    }
+    finite_points(path, &d.points)?;
     let rest: Option<Vec<[f64; 2]>> = match d.point_field("rest_position") {
         Some((3, v)) if v.len() == 3 * d.points.len() => Some(v.chunks(3).map(|c| [c[0], c[1]]).collect()),
         Some((c, v)) => {
@@ -152,8 +150,14 @@ pub fn read_positions(path: &Path, n_points: usize) -> Result<Vec<f64>, String> 
             d.points.len()
         ));
     }
-    if let Some(i) = d.points.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
-        return Err(format!("{}: field `Points`: point {i} is not finite", path.display()));
-    }
+    finite_points(path, &d.points)?;
     Ok(d.points.iter().flat_map(|p| *p).collect())
+}
+
+/// A state file's points must all be finite: a NaN start would run, and write, NaN.
+fn finite_points(path: &Path, points: &[[f64; 3]]) -> Result<(), String> {
+    match points.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+        Some(i) => Err(format!("{}: field `Points`: point {i} is not finite", path.display())),
+        None => Ok(()),
+    }
 }
