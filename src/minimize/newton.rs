@@ -25,7 +25,9 @@
 //! best trial (`[solver] turn_pattern`, on by default where it applies).
 //!
 //! The factor lives on the host: a GPU backend pays one download of x and g and one upload
-//! of d per iteration. The symbolic analysis and all factor storage are reused.
+//! of d per iteration (and, where the scene has a turn, a download of the new x and of d
+//! for the crawl test, whose two turns of the tangent cost ~13 ms each at 68k points). The
+//! symbolic analysis and all factor storage are reused.
 
 use super::line_search::LineSearch;
 use super::{FactorStats, Progress, Saved};
