@@ -248,7 +248,8 @@ fn newton_turns_a_fold_that_crawls_along_its_valley_without_a_saddle() {
     // minimum: 30 steps watched, each gaining ~3·10⁻⁶ of the energy). Three crawling steps
     // in a row — mostly the turn, the force not falling (`newton.rs`, TURN_CRAWL) — start
     // the pattern turn instead. Here the start is the main job's minimum turned by 5°
-    // (measured 2026-12-21: 21 iterations with the turn, 30 without).
+    // (measured 2026-12-21: 20 iterations with the turn, 30 without; 21 with the crawl's
+    // first trial at 8°).
     let text = |turn: bool| format!("{}\n[solver]\nturn_pattern = {turn}\n", thinsheet::config::DEFAULT_SCENE);
     let s = scene(&text(true));
     let relax = |s: &thinsheet::scene::Scene, start: Option<Vec<f64>>| {

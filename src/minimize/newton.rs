@@ -76,10 +76,14 @@ const GN_CRAWL: u32 = 50;
 /// probe still showed negative curvature.
 const PROBE_KRYLOV: usize = 4;
 const PROBE_KRYLOV_KEPT: usize = 2;
-/// The pattern turn (`turn.rs`) after an escape from a saddle: the first trial angle, the
-/// most Newton steps that relax a trial and when it counts as relaxed, and how many turns a
-/// run may make.
+/// The pattern turn (`turn.rs`): the first trial angle after an escape from a saddle and
+/// after a crawl (TURN_CRAWL), the most Newton steps that relax a trial and when it counts
+/// as relaxed, and how many turns a run may make. A crawl starts near the valley's bottom
+/// (the turns kept after crawls: 3.5°, 4.9° and 4.2° on the paper lattice at R/h = 866,
+/// 1732 and 3464 by continuation); at 3464 a first trial at 8° ran into the relaxation cap,
+/// which ends the search, and was kept: 321 iterations, against 60 from 4°.
 const TURN_PROBE_DEG: f64 = 8.0;
+const TURN_CRAWL_PROBE_DEG: f64 = 4.0;
 const TURN_RELAX: usize = 12;
 const TURN_SETTLED: f64 = 1e-4;
 const TURN_TRIALS: usize = 8;
@@ -466,22 +470,23 @@ impl NewtonState {
 }
 
 impl NewtonState {
-    /// After an escape from a saddle: turn the pattern by a few angles φ (`turn.rs`), relax
-    /// each trial by Newton steps with the turn held (`turn_trial`), and keep the trial of
-    /// lowest energy if it lies below the present energy (true then; the caller releases
-    /// it with one free step). The side is the escape's (its step projected on the turn's
-    /// tangent); the first angle TURN_PROBE_DEG, the next ones from the energies and slopes
-    /// along the turn, g·∂x/∂φ, of the start and the relaxed trials (`next_turn_angle`: a
-    /// line search's cubic, bracketed), until an angle lies within TURN_PRECISION_DEG of one
-    /// tried. Each trial starts from the relaxed trial nearest in angle. Every relaxation
-    /// step counts as an iteration; `pattern_turns` in summary.json lists the trials.
-    fn turn_search<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, side: f64) -> bool {
+    /// After an escape from a saddle or a crawl along the turn: turn the pattern by a few
+    /// angles φ (`turn.rs`), relax each trial by Newton steps with the turn held
+    /// (`turn_trial`), and keep the trial of lowest energy if it lies below the present
+    /// energy (true then; the caller releases it with one free step). The first angle
+    /// `first` (signed: TURN_PROBE_DEG to the escape's side, TURN_CRAWL_PROBE_DEG to the
+    /// crawl's), the next ones from the energies and slopes along the turn, g·∂x/∂φ, of the
+    /// start and the relaxed trials (`next_turn_angle`: a line search's cubic, bracketed),
+    /// until an angle lies within TURN_PRECISION_DEG of one tried. Each trial starts from
+    /// the relaxed trial nearest in angle. Every relaxation step counts as an iteration;
+    /// `pattern_turns` in summary.json lists the trials.
+    fn turn_search<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, first: f64) -> bool {
         let Some(turn) = self.turn.take() else { return false };
         let x0 = b.download(self.x);
         let g0 = b.download(self.g);
         let (e0, last0, p0) = (self.last.energy.total(), self.last, *p);
         let held = b.model().held.clone();
-        let d = side * TURN_PROBE_DEG.to_radians();
+        let (side, d) = (first.signum(), first);
         // The valley's bottom along the turn, from the energies and slopes of the start and
         // the relaxed trials (`next_turn_angle`).
         let start = TurnPoint {
@@ -865,16 +870,18 @@ impl<B: Backend> super::Solver<B> for NewtonState {
                 break;
             }
             let force = p.max_force;
-            let side = match self.iterate(b, tol, &mut p, true) {
+            let first = match self.iterate(b, tol, &mut p, true) {
                 Step::Failed => break,
                 _ if self.turn.is_none() || self.s.turns.len() >= MAX_TURNS => None,
-                Step::Escape(saddle) => Some(self.escape_side(b, &saddle)),
-                Step::Newton(exact) => self.crawl_side(b, exact, force, p.max_force),
+                Step::Escape(saddle) => Some(self.escape_side(b, &saddle) * TURN_PROBE_DEG.to_radians()),
+                Step::Newton(exact) => {
+                    self.crawl_side(b, exact, force, p.max_force).map(|side| side * TURN_CRAWL_PROBE_DEG.to_radians())
+                }
             };
             // The trial kept was relaxed with the turn held; however small its forces, one
             // free step releases it to the minimum itself.
-            if let Some(side) = side {
-                if self.turn_search(b, tol, &mut p, side) {
+            if let Some(first) = first {
+                if self.turn_search(b, tol, &mut p, first) {
                     if let Step::Failed = self.iterate(b, tol, &mut p, true) {
                         break;
                     }
