@@ -486,7 +486,7 @@ impl NewtonState {
         let g0 = b.download(self.g);
         let (e0, last0, p0) = (self.last.energy.total(), self.last, *p);
         let held = b.model().held.clone();
-        let (side, d) = (first.signum(), first);
+        let side = first.signum();
         // The valley's bottom along the turn, from the energies and slopes of the start and
         // the relaxed trials (`next_turn_angle`).
         let start = TurnPoint {
@@ -495,7 +495,7 @@ impl NewtonState {
             slope: turn.tangent(&x0, &held).iter().zip(&g0).map(|(t, g)| t * g).sum(),
         };
         let mut trials: Vec<Trial> = Vec::new();
-        let mut phi = d;
+        let mut phi = first;
         let mut start_bracketed = false;
         for _ in 0..TURN_TRIALS {
             // From the relaxed trial nearest in angle, turned by the difference (or the start).
@@ -533,7 +533,7 @@ impl NewtonState {
                 }
             };
             let nearest = points.iter().map(|q| (q.phi - next).abs()).fold(f64::INFINITY, f64::min);
-            if nearest < TURN_PRECISION_DEG.to_radians() || (next * side) > 4.0 * d * side {
+            if nearest < TURN_PRECISION_DEG.to_radians() || (next * side) > 4.0 * first * side {
                 break;
             }
             phi = next;
@@ -643,20 +643,17 @@ impl NewtonState {
     fn crawl_side<B: Backend>(&mut self, b: &mut B, exact: bool, before: f64, after: f64) -> Option<f64> {
         let side = match (&self.turn, exact && after >= TURN_CRAWL_RATE * before) {
             (Some(turn), true) => {
+                let held = b.model().held.clone();
+                let c = self.turn_constraint(b, turn, &held);
                 let x = b.download(self.x);
-                let mut t = turn.tangent(&x, &b.model().held);
                 let mut d = b.download(self.d);
                 if let Some(r) = self.hessian.rotation(b.model(), &x) {
                     remove_along(&self.hessian, &mut d, &r);
-                    remove_along(&self.hessian, &mut t, &r);
                 }
                 let h = &self.hessian;
-                let td = h.dot(&t, &d);
-                let share = td * td / (h.dot(&t, &t) * h.dot(&d, &d));
-                if share >= TURN_CRAWL_SHARE {
-                    td.signum() as i32
-                } else {
-                    0
+                match c.map(|c| h.dot(&c, &d)) {
+                    Some(cd) if cd * cd >= TURN_CRAWL_SHARE * h.dot(&d, &d) => cd.signum() as i32,
+                    _ => 0,
                 }
             }
             _ => 0,
