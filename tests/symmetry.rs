@@ -9,7 +9,7 @@ use thinsheet::backend::cpu::CpuBackend;
 use thinsheet::backend::symmetric::SymmetricBackend;
 use thinsheet::backend::Backend;
 use thinsheet::model::hessian::{HessianKind, HessianPattern};
-use thinsheet::model::symmetry::ReducedHessian;
+use thinsheet::model::symmetry::{ReducedHessian, SystemHessian};
 use thinsheet::run::{run, RunOptions};
 use thinsheet::scene::Scene;
 
@@ -113,7 +113,22 @@ fn the_reduced_hessian_is_pt_h_p_for_both_kinds() {
             let pattern = HessianPattern::new(&s.model, kind);
             let k = ReducedHessian::new(&sym, &pattern, &s.model.held);
             let h = pattern.assemble(&s.model, &x);
-            let kv = k.multiply(&k.reduce(&sym, &h), &v);
+            let kval = k.reduce(&sym, &h);
+            let kv = k.multiply(&kval, &v);
+            // The system's K assembles one triangle of each orbit, counted for all: the same
+            // K to rounding, from a 1/|G| share of the elements.
+            let system = SystemHessian::new(&s.model, kind, Some(&sym));
+            let kw = system.assemble_as(&s.model, &y, kind);
+            let kmax = kval.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+            for (i, (a, b)) in kw.iter().zip(&kval).enumerate() {
+                assert!((a - b).abs() <= 1e-12 * kmax, "{} {kind:?}: K[{i}] {a:e} vs {b:e}", sym.describe());
+            }
+            let (shown, all) = (system.triangles_assembled(&s.model), s.model.n_triangles());
+            let share = match s.config.lattice.symmetry {
+                thinsheet::config::SymmetryKind::Mirror => 0.6,
+                _ => 0.25,
+            };
+            assert!((shown as f64) < share * all as f64, "{}: {shown} of {all} triangles assembled", sym.describe());
             // Pᵀ(H P v) = M · average(H P v).
             let hpv = pattern.multiply(&h, &sym.expand(&v));
             let avg = sym.average(&hpv);

@@ -29,6 +29,14 @@ type Patch = ([u32; MAX_PATCH], usize);
 /// A dense element matrix over a patch's 3·6 components.
 type Element = [[f64; 3 * MAX_PATCH]; 3 * MAX_PATCH];
 
+/// How many times each triangle's element and each point's wall and push terms enter an
+/// assembly (0: not evaluated).
+#[derive(Debug, Clone)]
+pub(crate) struct ElementWeights {
+    pub triangle: Vec<f64>,
+    pub point: Vec<f64>,
+}
+
 /// Which approximation of the energy's Hessian to assemble.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum HessianKind {
@@ -337,6 +345,13 @@ impl HessianPattern {
     }
 
     /// The Hessian of either kind (the pattern is the same for both).
+    pub fn assemble_as(&self, m: &Model, x: &[f64], kind: HessianKind) -> Vec<f64> {
+        self.assemble_weighted(m, x, kind, None)
+    }
+
+    /// The Hessian with each triangle's element and each point's wall and push terms counted
+    /// `weights` times, a weight 0 not evaluated: on a symmetric state one member of each
+    /// orbit, counted for all (`symmetry::orbit_weights`), gives the same reduction PᵀHP.
     ///
     /// The triangles' elements are summed in parallel by column ranges: the value array is
     /// stored by columns, so each task owns a contiguous slice of it — the columns of a run
@@ -344,7 +359,15 @@ impl HessianPattern {
     /// reaches those columns. A triangle on the boundary of two ranges is evaluated by both
     /// (each keeps its own columns' entries). The sum in every slot runs in the same order
     /// as a serial loop over the triangles, so the values do not depend on the threads.
-    pub fn assemble_as(&self, m: &Model, x: &[f64], kind: HessianKind) -> Vec<f64> {
+    pub(crate) fn assemble_weighted(
+        &self,
+        m: &Model,
+        x: &[f64],
+        kind: HessianKind,
+        weights: Option<&ElementWeights>,
+    ) -> Vec<f64> {
+        let tri_weight = |t: usize| weights.map_or(1.0, |w| w.triangle[t]);
+        let point_weight = |v: usize| weights.map_or(1.0, |w| w.point[v]);
         let mut val = vec![0.0; self.nnz()];
         let n = m.n_points;
         // A few ranges per thread balance the load; each should hold many rings' points.
@@ -364,7 +387,8 @@ impl HessianPattern {
             let mut el: Element = [[0.0; 3 * MAX_PATCH]; 3 * MAX_PATCH];
             for (t, (pv, k)) in self.patches.iter().enumerate() {
                 let pv = &pv[..*k];
-                if !pv.iter().any(|&v| (lo..hi).contains(&(v as usize))) {
+                let weight = tri_weight(t);
+                if weight == 0.0 || !pv.iter().any(|&v| (lo..hi).contains(&(v as usize))) {
                     continue;
                 }
                 self.element(m, x, t, kind, &mut el);
@@ -380,7 +404,7 @@ impl HessianPattern {
                                 if vi == vj && b < a {
                                     continue;
                                 }
-                                out[self.slot(vj, a, vi, b) - offset] += el[3 * li + b][3 * lj + a];
+                                out[self.slot(vj, a, vi, b) - offset] += weight * el[3 * li + b][3 * lj + a];
                             }
                         }
                     }
@@ -389,12 +413,12 @@ impl HessianPattern {
         });
         let exact = kind == HessianKind::Exact;
         if let Some(wall) = m.wall {
-            for v in (0..m.n_points).filter(|&v| !m.held[v]) {
+            for v in (0..m.n_points).filter(|&v| !m.held[v] && point_weight(v) != 0.0) {
                 let xv = [x[3 * v], x[3 * v + 1], x[3 * v + 2]];
                 let h = if exact { wall.hessian(xv) } else { wall.normal_hessian(xv) };
                 for a in 0..3 {
                     for b in a..3 {
-                        val[self.slot(v, a, v, b)] += h[a][b];
+                        val[self.slot(v, a, v, b)] += point_weight(v) * h[a][b];
                     }
                 }
             }
@@ -404,7 +428,7 @@ impl HessianPattern {
                 let h = push.hessian([x[3 * v], x[3 * v + 1], x[3 * v + 2]]);
                 for a in 0..3 {
                     for b in a..3 {
-                        val[self.slot(v, a, v, b)] += h[a][b];
+                        val[self.slot(v, a, v, b)] += point_weight(v) * h[a][b];
                     }
                 }
             }

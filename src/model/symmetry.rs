@@ -21,7 +21,7 @@
 //! symmetric states. Hessians reduce as K = PᵀHP, and a Newton-type solve H d = −g on the
 //! symmetric subspace is K d = −M g̃.
 
-use super::hessian::{block_slot, lower_block_pattern, HessianKind, HessianPattern};
+use super::hessian::{block_slot, lower_block_pattern, ElementWeights, HessianKind, HessianPattern};
 use super::Model;
 use crate::config::SymmetryKind;
 use crate::lattice::{hexagon, Lattice};
@@ -390,16 +390,73 @@ impl ReducedHessian {
 
 /// The Hessian in a backend's coordinates, for the solvers that factor it (the Gauss–Newton
 /// preconditioner, Newton): the whole sheet's pattern, or its reduction K = PᵀHP.
+/// One triangle of each orbit, and one point of each orbit for the wall and push terms,
+/// counted as many times as the orbit has members. On a symmetric state the members'
+/// elements land in K = PᵀHP as the same blocks, so K needs 1/|G| of the elements. None
+/// where the image of some triangle is not one of the model's (then all are assembled).
+fn orbit_weights(sym: &Symmetry, m: &Model) -> Option<ElementWeights> {
+    let compose = |g: usize, k: u8| match sym.kind {
+        SymmetryKind::Mirror => g ^ k as usize,
+        _ => (g + k as usize) % sym.group.len(),
+    };
+    let member: HashMap<(u32, usize), u32> =
+        (0..sym.n_points()).map(|p| ((sym.rep_of[p], sym.element[p] as usize), p as u32)).collect();
+    // The point that group element g takes p to (a point fixed by g: itself).
+    let image = |p: u32, g: usize| -> Option<u32> {
+        let r = sym.rep_of[p as usize];
+        match member.get(&(r, compose(g, sym.element[p as usize]))) {
+            Some(&q) => Some(q),
+            None if sym.orbit[r as usize] == 1 => Some(p),
+            None => None,
+        }
+    };
+    let corners = |t: usize| -> [u32; 3] {
+        let mut c: Vec<u32> = m.tri_edges[t].iter().flat_map(|&e| m.edges[e as usize]).collect();
+        c.sort_unstable();
+        c.dedup();
+        [c[0], c[1], c[2]]
+    };
+    let index: HashMap<[u32; 3], usize> = (0..m.n_triangles()).map(|t| (corners(t), t)).collect();
+    let mut triangle = vec![0.0; m.n_triangles()];
+    for t in 0..m.n_triangles() {
+        let mut orbit = Vec::with_capacity(sym.group.len());
+        for g in 0..sym.group.len() {
+            let mut c = corners(t).map(|p| image(p, g));
+            if c.iter().any(Option::is_none) {
+                return None;
+            }
+            c.sort_unstable();
+            orbit.push(*index.get(&c.map(Option::unwrap))?);
+        }
+        orbit.sort_unstable();
+        orbit.dedup();
+        if orbit[0] == t {
+            triangle[t] = orbit.len() as f64;
+        }
+    }
+    let point = (0..sym.n_points())
+        .map(|v| {
+            let r = sym.rep_of[v] as usize;
+            if sym.reps[r] as usize == v {
+                sym.orbit[r] as f64
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    Some(ElementWeights { triangle, point })
+}
+
 #[derive(Debug, Clone)]
 pub struct SystemHessian {
     pub pattern: HessianPattern,
-    reduction: Option<(Arc<Symmetry>, ReducedHessian)>,
+    reduction: Option<(Arc<Symmetry>, ReducedHessian, Option<ElementWeights>)>,
 }
 
 impl SystemHessian {
     pub fn new(m: &Model, kind: HessianKind, symmetry: Option<&Arc<Symmetry>>) -> SystemHessian {
         let pattern = HessianPattern::new(m, kind);
-        let reduction = symmetry.map(|s| (s.clone(), ReducedHessian::new(s, &pattern, &m.held)));
+        let reduction = symmetry.map(|s| (s.clone(), ReducedHessian::new(s, &pattern, &m.held), orbit_weights(s, m)));
         SystemHessian { pattern, reduction }
     }
 
@@ -407,9 +464,18 @@ impl SystemHessian {
         self.reduction.is_some()
     }
 
+    /// How many of the model's triangles an assembly evaluates (one of each orbit where the
+    /// reduction has its orbits' weights).
+    pub fn triangles_assembled(&self, m: &Model) -> usize {
+        match &self.reduction {
+            Some((_, _, Some(w))) => w.triangle.iter().filter(|&&c| c != 0.0).count(),
+            _ => m.n_triangles(),
+        }
+    }
+
     pub fn nnz(&self) -> usize {
         match &self.reduction {
-            Some((_, k)) => k.nnz(),
+            Some((_, k, _)) => k.nnz(),
             None => self.pattern.nnz(),
         }
     }
@@ -417,7 +483,7 @@ impl SystemHessian {
     /// The symbolic factorization (refused where the factor would not fit).
     pub fn factor(&self) -> Result<SparseFactor, String> {
         match &self.reduction {
-            Some((_, k)) => k.factor(self.pattern.kind()),
+            Some((_, k, _)) => k.factor(self.pattern.kind()),
             None => self.pattern.factor(),
         }
     }
@@ -425,7 +491,7 @@ impl SystemHessian {
     /// The whole sheet's vector for one in these coordinates (a state or a direction).
     pub fn whole<'a>(&self, x: &'a [f64]) -> Cow<'a, [f64]> {
         match &self.reduction {
-            Some((s, _)) => Cow::Owned(s.expand(x)),
+            Some((s, _, _)) => Cow::Owned(s.expand(x)),
             None => Cow::Borrowed(x),
         }
     }
@@ -437,7 +503,7 @@ impl SystemHessian {
     /// The Hessian of either kind at x (in these coordinates), as values on this pattern.
     pub fn assemble_as(&self, m: &Model, x: &[f64], kind: HessianKind) -> Vec<f64> {
         match &self.reduction {
-            Some((s, k)) => k.reduce(s, &self.pattern.assemble_as(m, &s.expand(x), kind)),
+            Some((s, k, w)) => k.reduce(s, &self.pattern.assemble_weighted(m, &s.expand(x), kind, w.as_ref())),
             None => self.pattern.assemble_as(m, x, kind),
         }
     }
@@ -445,7 +511,7 @@ impl SystemHessian {
     /// A v for values `val` of this system's matrix (the whole sheet's H or K).
     pub fn multiply(&self, val: &[f64], v: &[f64]) -> Vec<f64> {
         match &self.reduction {
-            Some((_, k)) => k.multiply(val, v),
+            Some((_, k, _)) => k.multiply(val, v),
             None => self.pattern.multiply(val, v),
         }
     }
@@ -453,7 +519,7 @@ impl SystemHessian {
     /// A gradient in these coordinates made the right-hand side of a solve: on a reduction
     /// the metric's gradient g̃ becomes Pᵀg = M g̃ (so K d = −M g̃ is H d = −g).
     pub fn weight_rhs(&self, v: &mut [f64]) {
-        if let Some((s, _)) = &self.reduction {
+        if let Some((s, _, _)) = &self.reduction {
             for (r, &k) in s.orbit.iter().enumerate() {
                 v[3 * r..3 * r + 3].iter_mut().for_each(|c| *c *= k as f64);
             }
@@ -463,7 +529,7 @@ impl SystemHessian {
     /// ⟨a, b⟩ of the whole sheet, for vectors in these coordinates.
     pub fn dot(&self, a: &[f64], b: &[f64]) -> f64 {
         match &self.reduction {
-            Some((s, _)) => (0..s.n_reduced())
+            Some((s, _, _)) => (0..s.n_reduced())
                 .map(|r| s.orbit[r] as f64 * (0..3).map(|c| a[3 * r + c] * b[3 * r + c]).sum::<f64>())
                 .sum(),
             None => a.iter().zip(b).map(|(x, y)| x * y).sum(),
@@ -476,7 +542,7 @@ impl SystemHessian {
         let r = m.rotation_generator(&self.whole(x))?;
         match &self.reduction {
             None => Some(r),
-            Some((s, _)) => {
+            Some((s, _, _)) => {
                 let red = s.average(&r);
                 // In the subspace only if averaging kept it (unit norm in the whole metric).
                 let n2 = self.dot(&red, &red);
