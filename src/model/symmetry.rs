@@ -418,7 +418,7 @@ fn orbit_weights(sym: &Symmetry, m: &Model) -> Option<ElementWeights> {
     };
     let index: HashMap<[u32; 3], usize> = (0..m.n_triangles()).map(|t| (corners(t), t)).collect();
     let mut triangle = vec![0.0; m.n_triangles()];
-    for t in 0..m.n_triangles() {
+    for (t, weight) in triangle.iter_mut().enumerate() {
         let mut orbit = Vec::with_capacity(sym.group.len());
         for g in 0..sym.group.len() {
             let mut c = corners(t).map(|p| image(p, g));
@@ -431,7 +431,7 @@ fn orbit_weights(sym: &Symmetry, m: &Model) -> Option<ElementWeights> {
         orbit.sort_unstable();
         orbit.dedup();
         if orbit[0] == t {
-            triangle[t] = orbit.len() as f64;
+            *weight = orbit.len() as f64;
         }
     }
     let point = (0..sym.n_points())
