@@ -388,8 +388,6 @@ impl ReducedHessian {
     }
 }
 
-/// The Hessian in a backend's coordinates, for the solvers that factor it (the Gauss–Newton
-/// preconditioner, Newton): the whole sheet's pattern, or its reduction K = PᵀHP.
 /// One triangle of each orbit, and one point of each orbit for the wall and push terms,
 /// counted as many times as the orbit has members. On a symmetric state the members'
 /// elements land in K = PᵀHP as the same blocks, so K needs 1/|G| of the elements. None
@@ -447,6 +445,8 @@ fn orbit_weights(sym: &Symmetry, m: &Model) -> Option<ElementWeights> {
     Some(ElementWeights { triangle, point })
 }
 
+/// The Hessian in a backend's coordinates, for the solvers that factor it (the Gauss–Newton
+/// preconditioner, Newton): the whole sheet's pattern, or its reduction K = PᵀHP.
 #[derive(Debug, Clone)]
 pub struct SystemHessian {
     pub pattern: HessianPattern,
