@@ -30,9 +30,16 @@ impl Default for RimSettings {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Buckle {
-    /// Azimuth of the buckled region's centre line and its angular width (rad).
+    /// Azimuth of the buckled region's centre line (the middle of its run of lifted bins,
+    /// which places the profile sectors) and its angular width (rad).
     pub center: f64,
     pub width: f64,
+    /// The fold's azimuth (rad, in (−π, π]): the mean angle of the lifted bins weighted by
+    /// how far each stands above the contact rule's threshold. Unlike `center` it moves
+    /// continuously with the state, not in half-bin jumps, so it resolves a fold turned by
+    /// less than a bin (the paper lattice's fold sits 0–15° off the lattice's mirror line
+    /// by thickness, README "Model no more than a scene needs").
+    pub azimuth: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -116,7 +123,7 @@ impl RingContact {
     /// [`lifted_regions`] of these bins.
     fn lifted_regions(&self) -> Vec<Buckle> {
         let bins = self.near.len();
-        let lifted: Vec<bool> = self.near.iter().map(|&(d, _)| d > self.limit).collect();
+        let lifted: Vec<bool> = self.near.iter().map(|&(d, _, _)| d > self.limit).collect();
         let Some(start) = lifted.iter().position(|&l| !l) else {
             return Vec::new(); // lifted everywhere: not touching the ring at all
         };
@@ -134,7 +141,28 @@ impl RingContact {
             } else if run > 0 {
                 if run >= 2 && (run as f64) * w >= 0.1 {
                     let center = ((run_start as f64 + run as f64 / 2.0) * w).rem_euclid(TAU);
-                    runs.push(Buckle { center, width: run as f64 * w });
+                    // ∫ lift·e^{iψ} dψ by the trapezoid rule through each bin's closest point
+                    // (its lift above the threshold at its own azimuth), from the contact bin
+                    // before the run to the one after it (lift 0 there).
+                    let (mut sx, mut sy) = (0.0, 0.0);
+                    let mut last: Option<(f64, f64)> = None;
+                    for j in run_start + bins - 1..=run_start + bins + run {
+                        let (d, _, psi) = self.near[j % bins];
+                        let lift = if (bins..bins + run).contains(&(j - run_start)) { d - self.limit } else { 0.0 };
+                        let psi = if psi.is_finite() { psi } else { (j as f64 + 0.5) * w };
+                        // Unwrapped along the run: the run may cross the angle origin.
+                        let psi = match last {
+                            Some((p0, _)) => p0 + angle_diff(psi, p0),
+                            None => psi,
+                        };
+                        if let Some((p0, l0)) = last {
+                            let dp = 0.5 * (psi - p0);
+                            sx += dp * (l0 * p0.cos() + lift * psi.cos());
+                            sy += dp * (l0 * p0.sin() + lift * psi.sin());
+                        }
+                        last = Some((psi, lift));
+                    }
+                    runs.push(Buckle { center, width: run as f64 * w, azimuth: sy.atan2(sx) });
                 }
                 run = 0;
             }
@@ -144,10 +172,10 @@ impl RingContact {
     }
 }
 
-/// The ring's azimuthal bins (closest approach and its height, [`ring_bins`]) and the
-/// contact rule's threshold on the closest approach ([`lift_limit`]).
+/// The ring's azimuthal bins (closest approach, its height and azimuth, [`ring_bins`]) and
+/// the contact rule's threshold on the closest approach ([`lift_limit`]).
 struct RingContact {
-    near: Vec<(f64, f64)>,
+    near: Vec<(f64, f64, f64)>,
     limit: f64,
 }
 
@@ -161,7 +189,7 @@ impl RingContact {
 
     /// The bins in contact: (closest approach, height).
     fn touching(&self) -> Vec<(f64, f64)> {
-        self.near.iter().copied().filter(|b| b.0.is_finite() && b.0 <= self.limit).collect()
+        self.near.iter().filter(|b| b.0.is_finite() && b.0 <= self.limit).map(|b| (b.0, b.1)).collect()
     }
 }
 
@@ -176,23 +204,23 @@ fn lift_limit(dmin: f64, roughness: f64) -> f64 {
     dmin + dmin.max(roughness)
 }
 
-/// Per azimuthal bin around the ring, the closest approach of the sheet to the ring line
-/// and the height z of the point that makes it (∞ and NaN for an empty bin). Bins are
-/// coarse enough that each holds several points near the ring.
-fn ring_bins(x: &[f64], rim: f64, max_bins: usize) -> Vec<(f64, f64)> {
+/// Per azimuthal bin around the ring, the closest approach of the sheet to the ring line,
+/// the height z of the point that makes it and that point's azimuth (∞, NaN, NaN for an
+/// empty bin). Bins are coarse enough that each holds several points near the ring.
+fn ring_bins(x: &[f64], rim: f64, max_bins: usize) -> Vec<(f64, f64, f64)> {
     let close = x.chunks(3).filter(|p| ((p[0] * p[0] + p[1] * p[1]).sqrt() - rim).abs() < 0.1 * rim).count();
     let bins = (close / 4).clamp(8, max_bins.max(8));
-    let mut near = vec![(f64::INFINITY, f64::NAN); bins];
+    let mut near = vec![(f64::INFINITY, f64::NAN, f64::NAN); bins];
     for p in x.chunks(3) {
         let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
         if rho == 0.0 {
             continue;
         }
-        let psi = p[1].atan2(p[0]).rem_euclid(TAU);
-        let k = ((psi / TAU * bins as f64) as usize).min(bins - 1);
+        let psi = p[1].atan2(p[0]);
+        let k = ((psi.rem_euclid(TAU) / TAU * bins as f64) as usize).min(bins - 1);
         let d = ((rho - rim).powi(2) + p[2] * p[2]).sqrt();
         if d < near[k].0 {
-            near[k] = (d, p[2]);
+            near[k] = (d, p[2], psi);
         }
     }
     near
@@ -712,7 +740,14 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<RimReport, Analy
                 .unwrap_or_default(),
             rep.buckled_region
                 .as_ref()
-                .map(|b| format!(", buckled region at {:.3} rad, width {:.3} rad", b.center, b.width))
+                .map(|b| {
+                    format!(
+                        ", buckled region at {:.3} rad, width {:.3} rad, fold azimuth {:.2}°",
+                        b.center,
+                        b.width,
+                        b.azimuth.to_degrees()
+                    )
+                })
                 .unwrap_or_default()
         );
         if rep.sector_ratios.len() > 1 {
@@ -777,11 +812,40 @@ mod tests {
         assert!((z + 1e-3).abs() < 1e-12 && standoff >= 1e-3, "contact at z = {z}, stand-off {standoff}");
     }
 
+    /// A ring of points in contact but for a smooth bump of lift centred at `fold` (rad).
+    fn bumped_ring(fold: f64) -> Vec<f64> {
+        (0..1440)
+            .flat_map(|k| {
+                let psi = k as f64 * TAU / 1440.0;
+                let lift = 0.05 * (-(angle_diff(psi, fold) / 0.3).powi(2)).exp();
+                [psi.cos(), psi.sin(), -1e-3 - lift]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_fold_azimuth_follows_a_turn_smaller_than_a_bin() {
+        // 120 bins are 3° wide: the run's centre moves in half-bin steps, the weighted
+        // azimuth with the bump itself, also across the angle origin.
+        for fold_deg in [0.0f64, 0.7, 1.3, 10.4, -7.9, 180.0] {
+            let fold = fold_deg.to_radians();
+            let regions = lifted_regions(&bumped_ring(fold), 1.0, 120, 0.0);
+            assert_eq!(regions.len(), 1, "fold at {fold_deg}°: {regions:?}");
+            let b = &regions[0];
+            let off = angle_diff(b.azimuth, fold).to_degrees();
+            assert!(off.abs() < 0.02, "fold at {fold_deg}°: azimuth {:.3}°", b.azimuth.to_degrees());
+            assert!(angle_diff(b.center, fold).abs() <= 1.5f64.to_radians() + 1e-12, "centre {}", b.center);
+        }
+        // The centre cannot tell 0.7° from 1.3° (the same bins are lifted); the azimuth can.
+        let at = |deg: f64| lifted_regions(&bumped_ring(deg.to_radians()), 1.0, 120, 0.0)[0].azimuth.to_degrees();
+        assert!((at(1.3) - at(0.7) - 0.6).abs() < 0.02);
+    }
+
     #[test]
     fn the_back_sectors_are_those_facing_away_from_the_fold_and_no_edge_decides() {
         // 8 sectors: those 150°, 195° and 240° from the fold; 48: every 7.5° from 120° to 240°.
         // Each sector's ratio is its offset from the fold in degrees, so the selection reads off.
-        let buckle = Buckle { center: 1.0, width: 0.6 };
+        let buckle = Buckle { center: 1.0, width: 0.6, azimuth: 1.0 };
         for (n, want) in [(8, vec![150.0, 195.0, 240.0]), (BACK_SECTORS, (16..=32).map(|k| 7.5 * k as f64).collect())] {
             let centers = sector_centers(Some(&buckle), TAU, &RimSettings { sectors: n, ..Default::default() });
             let offsets: Vec<f64> = centers

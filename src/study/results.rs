@@ -205,6 +205,7 @@ fn rim_columns(row: &mut Row, r: Option<&Value>) {
         ("lifted_regions", r["lifted_regions"].clone()),
         ("buckled_center", r["buckled_region"]["center"].clone()),
         ("buckled_width", r["buckled_region"]["width"].clone()),
+        ("fold_azimuth", r["buckled_region"]["azimuth"].clone()),
         ("effective_deflection", r["effective_deflection"].clone()),
         ("reaction_deflection", r["reaction_deflection"].clone()),
         ("lift_peak", r["lift"]["peak"].clone()),
@@ -248,7 +249,9 @@ pub struct SectorValues {
 fn back_ratios(s: &SectorValues, rim: Option<&Value>) -> Option<Vec<f64>> {
     use std::f64::consts::TAU;
     let b = &rim?["buckled_region"];
-    let buckle = Buckle { center: b["center"].as_f64()?, width: b["width"].as_f64()? };
+    // The sectors are placed from the run's centre; the fold's azimuth plays no part.
+    let center = b["center"].as_f64()?;
+    let buckle = Buckle { center, width: b["width"].as_f64()?, azimuth: center };
     if s.asked == 0 {
         return None;
     }
