@@ -148,7 +148,9 @@ impl RingContact {
                     let mut last: Option<(f64, f64)> = None;
                     for j in run_start + bins - 1..=run_start + bins + run {
                         let (d, _, psi) = self.near[j % bins];
-                        let lift = if (bins..bins + run).contains(&(j - run_start)) { d - self.limit } else { 0.0 };
+                        // (An empty bin, d = ∞, adds nothing rather than NaN.)
+                        let inside = (bins..bins + run).contains(&(j - run_start));
+                        let lift = if inside && d.is_finite() { d - self.limit } else { 0.0 };
                         let psi = if psi.is_finite() { psi } else { (j as f64 + 0.5) * w };
                         // Unwrapped along the run: the run may cross the angle origin.
                         let psi = match last {
