@@ -733,7 +733,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             let (cfg, name) = load(Some(&config))?;
             let scene = Scene::build(&cfg).map_err(|e| e.in_file(&name))?;
             let extra = crate::io::state::curvature_fields(&scene.lattice, &scene.model, &scene.initial);
-            crate::io::state::write_state(&out, &scene.lattice, &scene.model, &scene.initial, None, &extra)
+            crate::io::state::write_state(&out, &scene.lattice, &scene.model, &scene.initial, None, None, &extra)
                 .map_err(|e| fail(EXIT_ERROR, e.to_string()))?;
             // The rim band's width, b ≈ 1.5√(hR) (fitted to the c-cone study's b, README
             // "Results: the c-cone grid"; the d-cones of fig. 3 give 1.3–1.5), in rim spacings.

@@ -795,7 +795,8 @@ pub fn run_with<B: Backend>(
             StopReason::WriteFailed(_) => Ok(()), // the relaxation's write failed: nothing more
             _ => {
                 let state = (!diverged).then_some((positions.as_slice(), gradient.as_slice()));
-                write_final(b, m.as_ref(), scene, state, &hash, &book, &ck_path, &opts.out)
+                let mode = summary.certificate.as_ref().and_then(|c| c.negative_mode.as_deref());
+                write_final(b, m.as_ref(), scene, state, mode, &hash, &book, &ck_path, &opts.out)
             }
         };
         if let Err(e) = written {
@@ -817,13 +818,14 @@ pub fn run_with<B: Backend>(
 
 /// The outputs of a finished relaxation but summary.json. `state` (positions, gradient) is
 /// None for a diverged run: only finite states are written, so it keeps its last good
-/// checkpoint.
+/// checkpoint. `mode`: a saddle's unstable mode, for state.vtu.
 #[allow(clippy::too_many_arguments)] // the run's context, one call site
 fn write_final<B: Backend>(
     b: &mut B,
     m: &dyn Solver<B>,
     scene: &Scene,
     state: Option<(&[f64], &[f64])>,
+    mode: Option<&[f64]>,
     hash: &str,
     book: &RunBook,
     ck_path: &Path,
@@ -832,7 +834,7 @@ fn write_final<B: Backend>(
     if let Some((positions, gradient)) = state {
         write_checkpoint(b, m, hash, book, ck_path)?;
         let extra = crate::io::state::curvature_fields(&scene.lattice, &scene.model, positions);
-        write_state(&out.join("state.vtu"), &scene.lattice, &scene.model, positions, Some(gradient), &extra)
+        write_state(&out.join("state.vtu"), &scene.lattice, &scene.model, positions, Some(gradient), mode, &extra)
             .map_err(|e| RunError(e.to_string()))?;
     }
     write_history(&out.join("convergence.csv"), &book.history).map_err(|e| RunError(e.to_string()))

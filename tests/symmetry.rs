@@ -228,12 +228,32 @@ fn a_symmetric_saddle_is_certified_as_one_and_the_whole_sheet_goes_lower() {
     // On 14 rings with a rim-dense map the one-fold d-cone at R/h = 33 breaks the mirror:
     // the reduction's state is stationary, and the whole sheet's certificate finds the
     // negative mode that the reduction cannot follow.
-    let r = relax(&dcone_text(14, 0.03, "mirror"));
+    // Written out: state.vtu carries the mode that breaks the symmetry (max point norm 1,
+    // antisymmetric under the mirror), the minimum's none.
+    let dir = tempfile::tempdir().unwrap();
+    let written = |text: &str, name: &str| {
+        let s = scene(text);
+        let mut o = RunOptions::for_scene(dir.path().join(name), &s.config.solver);
+        o.quiet = true;
+        let r = run(&s, "test", &o).unwrap_or_else(|e| panic!("{e}"));
+        let v = thinsheet::io::vtu::read_vtu(&dir.path().join(name).join("state.vtu")).unwrap();
+        (r, v.point_field("unstable_mode").map(|(c, d)| (c, d.to_vec())), s)
+    };
+    let (r, mode, s) = written(&dcone_text(14, 0.03, "mirror"), "mirror");
     assert!(r.summary.converged, "{}", r.summary.stop_reason);
     let c = r.summary.certificate.as_ref().expect("a certificate");
     assert_eq!(c.stability, thinsheet::certificate::Stability::Saddle, "λ = {:?}", c.lowest_eigenvalues);
-    let w = relax(&dcone_text(14, 0.03, "none"));
+    let (components, mode) = mode.expect("a saddle's state.vtu has its unstable_mode");
+    assert_eq!((components, mode.len()), (3, 3 * s.model.n_points));
+    let norms: Vec<f64> = mode.chunks(3).map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()).collect();
+    assert!((norms.iter().cloned().fold(0.0, f64::max) - 1.0).abs() < 1e-12);
+    let sym = s.symmetry.as_ref().unwrap();
+    let symmetric_part = sym.expand(&sym.average(&mode));
+    let share = symmetric_part.iter().map(|a| a * a).sum::<f64>() / mode.iter().map(|a| a * a).sum::<f64>();
+    assert!(share < 1e-6, "the mode breaks the mirror: its symmetric part has {share:e} of its norm²");
+    let (w, mode, _) = written(&dcone_text(14, 0.03, "none"), "whole");
     assert_eq!(w.summary.certificate.as_ref().unwrap().stability, thinsheet::certificate::Stability::Minimum);
+    assert!(mode.is_none(), "a minimum's state.vtu has no unstable mode");
     assert!(
         w.summary.energy_total < r.summary.energy_total * (1.0 - 1e-7),
         "{:e} vs {:e}",

@@ -49,12 +49,16 @@ pub fn triangle_fields(model: &Model, x: &[f64]) -> CellFields {
     ]
 }
 
+/// `mode`: a saddle's unstable mode (the certificate's lowest eigenvector as a displacement
+/// field, max point norm 1), written as the point field `unstable_mode` — in ParaView, Warp
+/// By Vector shows which way the state falls.
 pub fn write_state(
     path: &Path,
     lat: &Lattice,
     model: &Model,
     x: &[f64],
     g: Option<&[f64]>,
+    mode: Option<&[f64]>,
     extra: &CellFields,
 ) -> Result<(), VtuError> {
     let points: Vec<[f64; 3]> = x.chunks(3).map(|p| [p[0], p[1], p[2]]).collect();
@@ -63,6 +67,9 @@ pub fn write_state(
     let mut pd = vec![Field { name: "rest_position", components: 3, data: &rest }];
     if g.is_some() {
         pd.push(Field { name: "force", components: 3, data: &force });
+    }
+    if let Some(mode) = mode.filter(|m| m.len() == x.len()) {
+        pd.push(Field { name: "unstable_mode", components: 3, data: mode });
     }
     let mut cells = triangle_fields(model, x);
     cells.extend(extra.iter().cloned());
