@@ -27,5 +27,6 @@ for rh in 1900 2000 2100 2200; do
 done
 run m2100b mirror 2100 "$out/m2000/state.vtu"
 run m2100c mirror 2100 "$out/m2000/state.vtu"   # again, with state.vtu's unstable_mode (mode-largest-points.csv from it)
+for rh in 2050 2150; do run m$rh mirror $rh "$out/m2000/state.vtu"; done
 for rh in 1900 2000 2100; do run w$rh whole $rh "$w1732"; done
 run w2200 whole 2200 "$out/w2000/state.vtu"
