@@ -146,10 +146,11 @@ impl RingContact {
                     // before the run to the one after it (lift 0 there).
                     let (mut sx, mut sy) = (0.0, 0.0);
                     let mut last: Option<(f64, f64)> = None;
-                    for j in run_start + bins - 1..=run_start + bins + run {
-                        let (d, _, psi) = self.near[j % bins];
+                    for k in -1..=run as isize {
+                        let j = (run_start as isize + k).rem_euclid(bins as isize) as usize;
+                        let (d, _, psi) = self.near[j];
                         // (An empty bin, d = ∞, adds nothing rather than NaN.)
-                        let inside = (bins..bins + run).contains(&(j - run_start));
+                        let inside = (0..run as isize).contains(&k);
                         let lift = if inside && d.is_finite() { d - self.limit } else { 0.0 };
                         let psi = if psi.is_finite() { psi } else { (j as f64 + 0.5) * w };
                         // Unwrapped along the run: the run may cross the angle origin.
