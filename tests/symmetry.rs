@@ -224,6 +224,24 @@ fn newton_on_a_wedge_converges_to_the_whole_sheets_c_cone() {
 }
 
 #[test]
+fn newton_bends_its_steps_on_a_mirror_half_only_and_ends_in_the_whole_sheets_minimum() {
+    // The curved step (`minimize/newton/curve.rs`) runs on a reduction, where the pattern
+    // cannot turn; on the whole sheet it would ride the fold's turn.
+    let newton = Some(thinsheet::config::Method::Newton);
+    let (w, r) = (relax_with(&uniform_dcone("none"), newton), relax_with(&uniform_dcone("mirror"), newton));
+    for res in [&w, &r] {
+        assert!(res.summary.converged, "{}", res.summary.stop_reason);
+        assert_eq!(res.summary.certificate.as_ref().unwrap().stability, thinsheet::certificate::Stability::Minimum);
+    }
+    let curve = |s: &thinsheet::run::Summary| s.preconditioner.as_ref().unwrap().curve_steps;
+    assert_eq!(curve(&w.summary), 0, "the whole sheet takes no curved step");
+    assert!(curve(&r.summary) > 0, "the mirror half takes curved steps");
+    let (ew, er) = (w.summary.energy_total, r.summary.energy_total);
+    assert!(((ew - er) / ew).abs() < 1e-10, "energies {ew:e} (whole) and {er:e} (mirror)");
+    assert!(r.summary.iterations <= w.summary.iterations, "{} vs {}", r.summary.iterations, w.summary.iterations);
+}
+
+#[test]
 fn a_symmetric_saddle_is_certified_as_one_and_the_whole_sheet_goes_lower() {
     // On 14 rings with a rim-dense map the one-fold d-cone at R/h = 33 breaks the mirror:
     // the reduction's state is stationary, and the whole sheet's certificate finds the
@@ -319,6 +337,8 @@ fn a_reduced_run_cut_and_resumed_ends_bit_for_bit_where_an_uninterrupted_one_doe
     let dir = tempfile::tempdir().unwrap();
     let cfg = write(dir.path(), "mirror.toml", &uniform_dcone("mirror"));
     assert_cut_and_resumed_run_is_bit_exact(&cfg, dir.path(), 17);
+    // Newton, whose curved steps run inside an iteration.
+    common::assert_cut_and_resumed_run_is_bit_exact_with(&cfg, &dir.path().join("newton"), 9, &["--method", "newton"]);
 }
 
 #[test]

@@ -60,7 +60,7 @@ pub struct FactorStats {
     #[serde(default)]
     pub indefinite_by_probe: u64,
     /// LDLᵀ factorizations of an indefinite exact Hessian, inside the pattern turn's held
-    /// trials (`newton.rs`, `held_definite`); counted in `factorizations` too.
+    /// trials (`newton/mod.rs`, `held_definite`); counted in `factorizations` too.
     #[serde(default)]
     pub ldlt_factorizations: u64,
     /// Newton steps along the negative mode of a nearby saddle.
@@ -75,9 +75,13 @@ pub struct FactorStats {
     /// cycle on a GPU); the rest of `solves` ran on the host.
     #[serde(default)]
     pub device_solves: u64,
+    /// Newton's curved steps accepted after an exact step (`newton/curve.rs`), each one
+    /// trial point x₀ + td + ½t²a.
+    #[serde(default)]
+    pub curve_steps: u64,
 }
 
-/// One pattern turn of Newton's method (`newton.rs`, `turn_search`), for summary.json: the
+/// One pattern turn of Newton's method (`newton/mod.rs`, `turn_search`), for summary.json: the
 /// state it started from and its relaxed trials in the order tried.
 #[derive(Debug, Clone, Default, Serialize, serde::Deserialize, PartialEq)]
 pub struct TurnRecord {

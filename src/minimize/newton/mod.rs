@@ -29,6 +29,8 @@
 //! for the crawl test, whose two turns of the tangent cost ~13 ms each at 68k points). The
 //! symbolic analysis and all factor storage are reused.
 
+mod curve;
+
 use super::line_search::LineSearch;
 use super::{FactorStats, Progress, Saved};
 use crate::backend::{Backend, Eval, Vector};
@@ -228,6 +230,11 @@ pub struct NewtonState {
     pub d: Vector,
     pub xt: Vector,
     pub gt: Vector,
+    /// The curved step's trial point and its gradient (`curve.rs`).
+    xa: Vector,
+    ga: Vector,
+    /// Whether exact steps go on along a curve (`curve.rs`): on a symmetric reduction.
+    curved: bool,
     /// The whole sheet's exact H, or on a symmetric reduction K = PᵀHP.
     hessian: SystemHessian,
     factor: SparseFactor,
@@ -272,6 +279,9 @@ impl NewtonState {
             d: b.alloc(),
             xt: b.alloc(),
             gt: b.alloc(),
+            xa: b.alloc(),
+            ga: b.alloc(),
+            curved: b.symmetry().is_some(),
             hessian,
             factor,
             max_move,
@@ -851,6 +861,9 @@ impl NewtonState {
         let steps = p.steps + 1;
         *p = Progress::measured(b, acc.eval, self.g);
         p.steps = steps;
+        if self.curved && escape && !gauss_newton {
+            self.curve(b, tol, p, &xh, acc.alpha);
+        }
         Step::Newton(!gauss_newton)
     }
 }

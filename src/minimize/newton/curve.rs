@@ -1,0 +1,95 @@
+//! The curved step: after a free exact Newton step on a symmetric reduction, go on along
+//! the parabola x₀ + t·d + ½t²·a that bends with the valley.
+//!
+//! At the thin end the mirror half's last iterations crawl down a curved valley: each
+//! exact step aims at the minimum (cos 0.996–0.9998 with x* − x) but stops at its line's
+//! minimum, because a straight chord of a near-isometric motion (the flap outside the ring
+//! sinking) stretches the sheet by its sagitta, and along d the energy rises like t⁴ past
+//! the step (README "Newton's method", the symmetric crawl; raw data in
+//! `docs/measurements/newton/thin-crawl/`). The bend is the geodesic acceleration of the
+//! Newton flow, a = −H⁻¹ ∂³E[d, d], with ∂³E[d, d] from the gradient's central second
+//! difference over ±αd (one evaluation more: g(x₀ + αd) and g(x₀) are known; exact for the
+//! stretching energy, a quartic of the positions). Its part along d is removed in the
+//! energy's slope (a − (g₀·a / g₀·d)·d): along d the line search has already found the best
+//! progress, and left in, that part doubled or undid it. The curve is then searched at
+//! t = α, 2α, 4α, … while the energy falls.
+//!
+//! Only on a reduction: on the whole sheet the fold's turn about the axis is a second curved
+//! valley, and the curve rode it in a slow two-cycle and kept the pattern turn from starting
+//! (measured on the paper lattice at R/h = 3464: not converged in 64 against 60); a
+//! reduction pins the pattern's azimuth. Measured on that lattice's mirror half from the
+//! whole sheet's 1732 minimum: 40 iterations without the curve.
+
+use super::{remove_along, NewtonState, Progress};
+use crate::backend::Backend;
+
+/// The largest bend used, |a| / |d|: beyond it the parabola's second-order term is no
+/// longer a correction of the step (the small d-cones met |a| up to 500|d| on their way
+/// through buckling, where the quadratic model says little).
+const CURVE_GATE: f64 = 0.5;
+/// Trials along the curve, t = α·2ᵏ for k below this.
+const CURVE_TRIALS: usize = 8;
+
+impl NewtonState {
+    /// From x₀ (`x0`, the state before the accepted exact step α·d; self.x holds x₀ + αd,
+    /// self.gt g(x₀)), move along the curve while it goes down; `p` is updated to the state
+    /// kept.
+    pub(super) fn curve<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, x0: &[f64], alpha: f64) {
+        if p.meets(tol) || !(alpha > 0.0) {
+            return;
+        }
+        let d = b.download(self.d);
+        let (g1, g0) = (b.download(self.g), b.download(self.gt));
+        let back: Vec<f64> = x0.iter().zip(&d).map(|(x, d)| x - alpha * d).collect();
+        b.upload_positions(self.xa, &back);
+        let before = b.evaluate(self.xa, self.ga);
+        self.s.evaluations += 1;
+        if !before.energy.total().is_finite() {
+            return;
+        }
+        let gm = b.download(self.ga);
+        let mut a: Vec<f64> =
+            g1.iter().zip(&gm).zip(&g0).map(|((p, m), z)| (p + m - 2.0 * z) / (alpha * alpha)).collect();
+        self.hessian.weight_rhs(&mut a);
+        self.factor.solve(&mut a);
+        self.s.stats.solves += 1;
+        a.iter_mut().for_each(|c| *c = -*c);
+        if let Some(r) = self.hessian.rotation(b.model(), x0) {
+            remove_along(&self.hessian, &mut a, &r);
+        }
+        let slope = self.hessian.dot(&g0, &d);
+        if slope != 0.0 {
+            let k = self.hessian.dot(&g0, &a) / slope;
+            a.iter_mut().zip(&d).for_each(|(a, d)| *a -= k * d);
+        }
+        let (na, nd) = (self.hessian.dot(&a, &a).sqrt(), self.hessian.dot(&d, &d).sqrt());
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must count as "too large"
+        if !(na <= CURVE_GATE * nd) {
+            return;
+        }
+        let mut best = self.last.energy.total();
+        let mut t = alpha;
+        let mut y = vec![0.0; x0.len()];
+        for _ in 0..CURVE_TRIALS {
+            for (((y, x), d), a) in y.iter_mut().zip(x0).zip(&d).zip(&a) {
+                *y = x + t * d + 0.5 * t * t * a;
+            }
+            b.upload_positions(self.xa, &y);
+            let e = b.evaluate(self.xa, self.ga);
+            self.s.evaluations += 1;
+            #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must end the search
+            if !(e.energy.total() < best) {
+                break;
+            }
+            best = e.energy.total();
+            self.s.stats.curve_steps += 1;
+            std::mem::swap(&mut self.x, &mut self.xa);
+            std::mem::swap(&mut self.g, &mut self.ga);
+            self.last = e;
+            t *= 2.0;
+        }
+        let steps = p.steps;
+        *p = Progress::measured(b, self.last, self.g);
+        p.steps = steps;
+    }
+}
