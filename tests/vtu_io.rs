@@ -325,3 +325,23 @@ fn a_state_with_a_non_finite_point_is_refused_by_name() {
         assert_eq!(e, want, "{what}");
     }
 }
+
+#[test]
+fn a_state_with_an_unstable_mode_of_the_wrong_length_is_refused_not_written_without_it() {
+    let text = "[lattice]\nkind = \"disk\"\nrings = 4\nside = 1.5\n[material]\nyoung = 1.0\npoisson = 0.3\n\
+                thickness = 0.03\n[container]\nradius = 1.0\n[loading]\nmode = \"deflection\"\ndeflection = 0.1\n[initial]\nshape = \"cone\"\ndepth = 0.1\n";
+    let s = thinsheet::scene::Scene::build(&thinsheet::config::SceneConfig::from_toml(text, "test").unwrap()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("state.vtu");
+    let write = |mode: &[f64]| {
+        thinsheet::io::state::write_state(&path, &s.lattice, &s.model, &s.initial, None, Some(mode), &Vec::new())
+    };
+    let short = vec![0.0; s.initial.len() - 3];
+    match write(&short) {
+        Err(VtuError::InvalidInput { message, .. }) => assert!(message.contains("unstable_mode"), "{message}"),
+        other => panic!("expected InvalidInput, got {other:?}"),
+    }
+    assert!(!path.exists(), "nothing is written");
+    write(&vec![0.0; s.initial.len()]).unwrap();
+    assert!(read_vtu(&path).unwrap().point_field("unstable_mode").is_some());
+}

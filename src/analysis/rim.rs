@@ -165,7 +165,9 @@ impl RingContact {
                         }
                         last = Some((psi, lift));
                     }
-                    runs.push(Buckle { center, width: run as f64 * w, azimuth: sy.atan2(sx) });
+                    // A run of empty bins alone has no lift to weigh: its middle stands in.
+                    let azimuth = if sx == 0.0 && sy == 0.0 { angle_diff(center, 0.0) } else { sy.atan2(sx) };
+                    runs.push(Buckle { center, width: run as f64 * w, azimuth });
                 }
                 run = 0;
             }
@@ -842,6 +844,23 @@ mod tests {
         // The centre cannot tell 0.7° from 1.3° (the same bins are lifted); the azimuth can.
         let at = |deg: f64| lifted_regions(&bumped_ring(deg.to_radians()), 1.0, 120, 0.0)[0].azimuth.to_degrees();
         assert!((at(1.3) - at(0.7) - 0.6).abs() < 0.02);
+    }
+
+    #[test]
+    fn a_run_of_empty_bins_alone_has_its_middle_for_azimuth() {
+        // Points in contact all round but for a 30° gap with no points at all, centred at
+        // 100°: its empty bins are one lifted run with no lift to weigh.
+        let gap = 100f64.to_radians();
+        let x: Vec<f64> = (0..1440)
+            .map(|k| k as f64 * TAU / 1440.0)
+            .filter(|&psi| angle_diff(psi, gap).abs() > 15f64.to_radians())
+            .flat_map(|psi| [psi.cos(), psi.sin(), -1e-3])
+            .collect();
+        let regions = lifted_regions(&x, 1.0, 120, 0.0);
+        assert_eq!(regions.len(), 1, "{regions:?}");
+        let b = &regions[0];
+        assert!(angle_diff(b.azimuth, gap).abs() < 2f64.to_radians(), "azimuth {:.2}°", b.azimuth.to_degrees());
+        assert!(b.azimuth.abs() <= std::f64::consts::PI);
     }
 
     #[test]

@@ -68,7 +68,8 @@ pub fn write_state(
     if g.is_some() {
         pd.push(Field { name: "force", components: 3, data: &force });
     }
-    if let Some(mode) = mode.filter(|m| m.len() == x.len()) {
+    // A mode of the wrong length is refused by write_vtu (InvalidInput), not dropped.
+    if let Some(mode) = mode {
         pd.push(Field { name: "unstable_mode", components: 3, data: mode });
     }
     let mut cells = triangle_fields(model, x);
