@@ -22,7 +22,9 @@
 //! TURN_CRAWL), the iteration therefore turns the whole pattern (`turn.rs`) to the energy's
 //! minimum along the turn, found from a few trials relaxed with the turn held (so that they
 //! converge quadratically instead of crawling on along the valley), and goes on from the
-//! best trial (`[solver] turn_pattern`, on by default where it applies).
+//! best trial (`[solver] turn_pattern`, on by default where it applies). On a symmetric
+//! reduction, where the pattern cannot turn, each free exact step instead goes on along a
+//! parabola that follows the thin sheet's other curved valley (`curve.rs`).
 //!
 //! The factor lives on the host: a GPU backend pays one download of x and g and one upload
 //! of d per iteration (and, where the scene has a turn, a download of the new x and of d
