@@ -18,7 +18,8 @@
 //! valley, and the curve rode it in a slow two-cycle and kept the pattern turn from starting
 //! (measured on the paper lattice at R/h = 3464: not converged in 64 against 60); a
 //! reduction pins the pattern's azimuth. Measured on that lattice's mirror half from the
-//! whole sheet's 1732 minimum: 40 iterations without the curve.
+//! whole sheet's 1732 minimum: 40 iterations without the curve, 26 with it
+//! (`docs/measurements/newton/curve/`).
 
 use super::{remove_along, NewtonState, Progress};
 use crate::backend::Backend;
