@@ -25,8 +25,9 @@ use super::{remove_along, NewtonState, Progress};
 use crate::backend::Backend;
 
 /// The largest bend used, |a| / |d|: beyond it the parabola's second-order term is no
-/// longer a correction of the step (the small d-cones met |a| up to 500|d| on their way
-/// through buckling, where the quadratic model says little).
+/// longer a correction of the step (without the projection and the gate, |a| / |d| ran from
+/// 0.03 to 527 on the mirror half at R/h = 3464, the large ones where the quadratic model
+/// says little).
 const CURVE_GATE: f64 = 0.5;
 /// Trials along the curve, t = α·2ᵏ for k below this.
 const CURVE_TRIALS: usize = 8;
@@ -34,7 +35,7 @@ const CURVE_TRIALS: usize = 8;
 impl NewtonState {
     /// From x₀ (`x0`, the state before the accepted exact step α·d; self.x holds x₀ + αd,
     /// self.gt g(x₀)), move along the curve while it goes down; `p` is updated to the state
-    /// kept.
+    /// kept. Once g(x₀) is read, the line search's trial vectors (xt, gt) hold the curve's.
     pub(super) fn curve<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, x0: &[f64], alpha: f64) {
         if p.meets(tol) || !(alpha > 0.0) {
             return;
@@ -42,13 +43,13 @@ impl NewtonState {
         let d = b.download(self.d);
         let (g1, g0) = (b.download(self.g), b.download(self.gt));
         let back: Vec<f64> = x0.iter().zip(&d).map(|(x, d)| x - alpha * d).collect();
-        b.upload_positions(self.xa, &back);
-        let before = b.evaluate(self.xa, self.ga);
+        b.upload_positions(self.xt, &back);
+        let before = b.evaluate(self.xt, self.gt);
         self.s.evaluations += 1;
         if !before.energy.total().is_finite() {
             return;
         }
-        let gm = b.download(self.ga);
+        let gm = b.download(self.gt);
         let mut a: Vec<f64> =
             g1.iter().zip(&gm).zip(&g0).map(|((p, m), z)| (p + m - 2.0 * z) / (alpha * alpha)).collect();
         self.hessian.weight_rhs(&mut a);
@@ -75,8 +76,8 @@ impl NewtonState {
             for (((y, x), d), a) in y.iter_mut().zip(x0).zip(&d).zip(&a) {
                 *y = x + t * d + 0.5 * t * t * a;
             }
-            b.upload_positions(self.xa, &y);
-            let e = b.evaluate(self.xa, self.ga);
+            b.upload_positions(self.xt, &y);
+            let e = b.evaluate(self.xt, self.gt);
             self.s.evaluations += 1;
             #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must end the search
             if !(e.energy.total() < best) {
@@ -84,8 +85,8 @@ impl NewtonState {
             }
             best = e.energy.total();
             self.s.stats.curve_steps += 1;
-            std::mem::swap(&mut self.x, &mut self.xa);
-            std::mem::swap(&mut self.g, &mut self.ga);
+            std::mem::swap(&mut self.x, &mut self.xt);
+            std::mem::swap(&mut self.g, &mut self.gt);
             self.last = e;
             t *= 2.0;
         }

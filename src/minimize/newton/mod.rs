@@ -232,9 +232,6 @@ pub struct NewtonState {
     pub d: Vector,
     pub xt: Vector,
     pub gt: Vector,
-    /// The curved step's trial point and its gradient (`curve.rs`).
-    xa: Vector,
-    ga: Vector,
     /// Whether exact steps go on along a curve (`curve.rs`): on a symmetric reduction.
     curved: bool,
     /// The whole sheet's exact H, or on a symmetric reduction K = PᵀHP.
@@ -281,8 +278,6 @@ impl NewtonState {
             d: b.alloc(),
             xt: b.alloc(),
             gt: b.alloc(),
-            xa: b.alloc(),
-            ga: b.alloc(),
             curved: b.symmetry().is_some(),
             hessian,
             factor,
