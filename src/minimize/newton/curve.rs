@@ -36,7 +36,15 @@ impl NewtonState {
     /// From x₀ (`x0`, the state before the accepted exact step α·d; self.x holds x₀ + αd,
     /// self.gt g(x₀)), move along the curve while it goes down; `p` is updated to the state
     /// kept. Once g(x₀) is read, the line search's trial vectors (xt, gt) hold the curve's.
-    pub(super) fn curve<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, x0: &[f64], alpha: f64) {
+    /// `rotation`: the iteration's rotation generator at x₀, projected out of a as out of d.
+    pub(super) fn curve<B: Backend>(
+        &mut self,
+        b: &mut B,
+        tol: (f64, f64),
+        p: &mut Progress,
+        (x0, rotation): (&[f64], Option<&[f64]>),
+        alpha: f64,
+    ) {
         if p.meets(tol) || !(alpha > 0.0) {
             return;
         }
@@ -56,8 +64,8 @@ impl NewtonState {
         self.factor.solve(&mut a);
         self.s.stats.solves += 1;
         a.iter_mut().for_each(|c| *c = -*c);
-        if let Some(r) = self.hessian.rotation(b.model(), x0) {
-            remove_along(&self.hessian, &mut a, &r);
+        if let Some(r) = rotation {
+            remove_along(&self.hessian, &mut a, r);
         }
         let slope = self.hessian.dot(&g0, &d);
         if slope != 0.0 {

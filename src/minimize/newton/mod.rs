@@ -859,7 +859,7 @@ impl NewtonState {
         *p = Progress::measured(b, acc.eval, self.g);
         p.steps = steps;
         if self.curved && escape && !gauss_newton {
-            self.curve(b, tol, p, &xh, acc.alpha);
+            self.curve(b, tol, p, (&xh, rotation.as_deref()), acc.alpha);
         }
         Step::Newton(!gauss_newton)
     }
