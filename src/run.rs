@@ -444,6 +444,8 @@ pub struct RunResult {
     pub positions: Vec<f64>,
     pub gradient: Vec<f64>,
     pub history: Vec<HistoryRow>,
+    /// Each iteration's step where the method records them (Newton; steps.csv).
+    pub steps: Vec<crate::minimize::StepRecord>,
 }
 
 #[derive(Debug)]
@@ -813,7 +815,7 @@ pub fn run_with<B: Backend>(
         }
         write_summary(&opts.out, &summary)?;
     }
-    Ok(RunResult { summary, positions, gradient, history: book.history })
+    Ok(RunResult { summary, positions, gradient, history: book.history, steps: m.step_records() })
 }
 
 /// The outputs of a finished relaxation but summary.json. `state` (positions, gradient) is
@@ -837,7 +839,21 @@ fn write_final<B: Backend>(
         write_state(&out.join("state.vtu"), &scene.lattice, &scene.model, positions, Some(gradient), mode, &extra)
             .map_err(|e| RunError(e.to_string()))?;
     }
-    write_history(&out.join("convergence.csv"), &book.history).map_err(|e| RunError(e.to_string()))
+    write_tables(m, book, out)
+}
+
+/// convergence.csv, and steps.csv where the method records its steps (Newton); another
+/// method's run removes an earlier run's steps.csv from the directory, which would no
+/// longer describe its state.
+fn write_tables<B: Backend>(m: &dyn Solver<B>, book: &RunBook, out: &Path) -> Result<(), RunError> {
+    write_history(&out.join("convergence.csv"), &book.history).map_err(|e| RunError(e.to_string()))?;
+    let (steps, path) = (m.step_records(), out.join("steps.csv"));
+    let written = if steps.is_empty() {
+        std::fs::remove_file(&path).or_else(|e| if e.kind() == std::io::ErrorKind::NotFound { Ok(()) } else { Err(e) })
+    } else {
+        crate::io::steps::write_steps(&path, &steps)
+    };
+    written.map_err(|e| RunError(format!("{}: {e}", path.display())))
 }
 
 pub const SUMMARY_FILE: &str = "summary.json";
@@ -952,9 +968,7 @@ fn relax<B: Backend>(
         let due_time = last_ck_time.elapsed().as_secs_f64() >= sol.checkpoint_seconds;
         if opts.write && (due_iter || due_time) {
             book.elapsed = secs(book);
-            let written = write_checkpoint(b, m, hash, book, ck_path).and_then(|()| {
-                write_history(&opts.out.join("convergence.csv"), &book.history).map_err(|e| RunError(e.to_string()))
-            });
+            let written = write_checkpoint(b, m, hash, book, ck_path).and_then(|()| write_tables(m, book, &opts.out));
             if let Err(e) = written {
                 return Ok((p, StopReason::WriteFailed(e.0)));
             }

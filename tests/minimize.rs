@@ -87,6 +87,19 @@ fn a_run_stopped_and_resumed_reaches_the_uninterrupted_state() {
         assert_eq!(resumed.summary.status, Status::Converged);
         assert_eq!(resumed.summary.iterations, full.summary.iterations, "{method:?}");
         assert_eq!(resumed.positions, full.positions, "{method:?}: resumed state differs from the uninterrupted one");
+        // Newton's steps.csv: one row per iteration, the resumed run's the uninterrupted
+        // run's (kept in the checkpoint); no other method writes one.
+        assert_eq!(resumed.steps, full.steps, "{method:?}: resumed steps differ");
+        let file = std::fs::read_to_string(dir.path().join("steps.csv"));
+        if method.0 == Method::Newton {
+            assert_eq!(full.steps.len() as u64, full.summary.iterations, "one row per iteration");
+            let rows: Vec<u64> = full.steps.iter().map(|r| r.iteration).collect();
+            assert_eq!(rows, (1..=full.summary.iterations).collect::<Vec<_>>());
+            let file = file.expect("a Newton run writes steps.csv");
+            assert_eq!(file.lines().count() as u64, full.summary.iterations + 1, "a header and a row per iteration");
+        } else {
+            assert!(full.steps.is_empty() && file.is_err(), "{method:?} writes no steps.csv");
+        }
     }
 }
 

@@ -4,7 +4,7 @@
 mod common;
 use common::*;
 use thinsheet::certificate::{certify, Stability};
-use thinsheet::minimize::{Method, PreconditionerKind};
+use thinsheet::minimize::{Method, PreconditionerKind, StepKind};
 use thinsheet::model::hessian::{HessianKind, HessianPattern};
 use thinsheet::model::Model;
 use thinsheet::run::{run, RunOptions, Status};
@@ -206,6 +206,36 @@ fn newton_turns_the_main_jobs_fold_to_the_same_minimum_in_fewer_iterations() {
     assert!(lowest.energy < turn.start_energy);
     assert!(turn.trials.iter().all(|t| t.steps >= 1), "{:?}", turn.trials);
     assert!(without.summary.pattern_turns.is_empty());
+    // steps.csv's rows tell the same story as the summary's counts: one per iteration, the
+    // Gauss–Newton and negative-mode steps counted, each trial's held steps under its
+    // angle, every step downhill, the last one at the run's energy.
+    let rows = &with.steps;
+    assert_eq!(rows.len() as u64, with.summary.iterations);
+    let count = |k: StepKind| rows.iter().filter(|r| r.kind == k).count() as u64;
+    assert_eq!(count(StepKind::GaussNewton), p.gauss_newton_steps);
+    assert_eq!(count(StepKind::NegativeCurvature), p.negative_curvature_steps);
+    assert!(p.negative_curvature_steps >= 1, "the saddle was left along its mode");
+    let mut trials: Vec<(f64, u64)> = Vec::new();
+    for r in rows.iter().filter_map(|r| r.trial_degrees) {
+        match trials.last_mut() {
+            Some((d, n)) if *d == r => *n += 1,
+            _ => trials.push((r, 1)),
+        }
+    }
+    let recorded: Vec<(f64, u64)> = turn.trials.iter().map(|t| (t.degrees, t.steps)).collect();
+    assert_eq!(trials, recorded, "each trial's steps under its angle");
+    for r in rows {
+        assert!(r.energy_change <= 0.0, "iteration {} went up by {:e}", r.iteration, r.energy_change);
+        assert_eq!(r.shift.is_some(), r.kind != StepKind::NegativeCurvature, "iteration {}", r.iteration);
+        assert!(r.slope.is_none_or(|s| s < 0.0), "iteration {}: slope {:?}", r.iteration, r.slope);
+        assert!(r.turn_share.is_none_or(|c| (0.0..=1.0 + 1e-12).contains(&c)), "{:?}", r.turn_share);
+    }
+    let last = rows.last().unwrap().energy;
+    assert!(
+        (last - with.summary.energy_total).abs() <= 1e-12 * last,
+        "{last:e} against {:e}",
+        with.summary.energy_total
+    );
     assert!(
         with.summary.iterations < without.summary.iterations,
         "{} iterations with the turn against {} without",

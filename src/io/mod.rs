@@ -5,4 +5,5 @@ pub mod checkpoint;
 pub mod history;
 pub mod lock;
 pub mod state;
+pub mod steps;
 pub mod vtu;

@@ -103,6 +103,57 @@ pub struct TurnTrialRecord {
     pub steps: u64,
 }
 
+/// One Newton iteration, a row of steps.csv (`io::steps`): the step's kind, shift and
+/// length, and what it gained; every relaxation step of a pattern turn's trial is one.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct StepRecord {
+    pub iteration: u64,
+    pub kind: StepKind,
+    /// The trial's angle from the turn's start (degrees) while a pattern turn's trial
+    /// relaxes with the turn held; None for a free step.
+    pub trial_degrees: Option<f64>,
+    /// The shift μ of H + μD (relative to diag|H|) that factored; None along a negative mode.
+    pub shift: Option<f64>,
+    /// The accepted step length along the direction (1: the full Newton step).
+    pub alpha: f64,
+    /// The line search's slope at the start, g·d; None along a negative mode, where the
+    /// search starts from a flat slope.
+    pub slope: Option<f64>,
+    /// Energy evaluations the iteration made (line search and curve).
+    pub evaluations: u64,
+    pub energy: f64,
+    /// The energy after minus before (negative: a gain).
+    pub energy_change: f64,
+    pub max_force: f64,
+    /// Points of the curve (`newton/curve.rs`) kept after the step, on a symmetric reduction.
+    pub curve_steps: u64,
+    /// cos² of a free exact step with the pattern turn's tangent, where the crawl test
+    /// measured it (TURN_CRAWL in `newton/mod.rs`).
+    pub turn_share: Option<f64>,
+}
+
+/// What kind of step a Newton iteration took.
+#[derive(Debug, Clone, Copy, Serialize, serde::Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum StepKind {
+    /// With the exact Hessian (shifted).
+    Exact,
+    /// With the Gauss–Newton Hessian, where the exact one was indefinite.
+    GaussNewton,
+    /// Along the exact Hessian's lowest mode, leaving a saddle.
+    NegativeCurvature,
+}
+
+impl StepKind {
+    pub fn label(self) -> &'static str {
+        match self {
+            StepKind::Exact => "exact",
+            StepKind::GaussNewton => "gauss-newton",
+            StepKind::NegativeCurvature => "negative-curvature",
+        }
+    }
+}
+
 /// One minimization method. `B` is the backend its vectors live in.
 pub trait Solver<B: Backend> {
     /// The method (and preconditioner), as checkpoints and summaries name it.
@@ -138,6 +189,10 @@ pub trait Solver<B: Backend> {
     }
     /// Newton's pattern turns, if it made any.
     fn turns(&self) -> Vec<TurnRecord> {
+        Vec::new()
+    }
+    /// Each iteration's step, for a method that records them (Newton: steps.csv).
+    fn step_records(&self) -> Vec<StepRecord> {
         Vec::new()
     }
     /// Why the last step failed, where the method knows more than "no descent step".

@@ -34,7 +34,7 @@
 mod curve;
 
 use super::line_search::LineSearch;
-use super::{FactorStats, Progress, Saved};
+use super::{FactorStats, Progress, Saved, StepKind};
 use crate::backend::{Backend, Eval, Vector};
 use crate::model::hessian::HessianKind;
 use crate::model::symmetry::SystemHessian;
@@ -223,6 +223,10 @@ pub struct NewtonScalars {
     /// Each pattern turn's trials, for summary.json (`turn_search`).
     #[serde(default)]
     pub turns: Vec<super::TurnRecord>,
+    /// Every iteration's step, for steps.csv (kept in the checkpoint, so that a resumed
+    /// run's file is the uninterrupted run's).
+    #[serde(default)]
+    pub steps: Vec<super::StepRecord>,
 }
 
 pub struct NewtonState {
@@ -250,6 +254,8 @@ pub struct NewtonState {
     /// While a pattern-turn trial relaxes: the turn's tangent at the trial (rotation-free,
     /// unit), along which its steps may not move (`direction`).
     hold_turn: Option<Vec<f64>>,
+    /// While a pattern-turn trial relaxes: its angle from the turn's start (radians).
+    trial_at: Option<f64>,
 }
 
 impl NewtonState {
@@ -272,6 +278,7 @@ impl NewtonState {
                 turn_streak: 0,
                 stats,
                 turns: Vec::new(),
+                steps: Vec::new(),
             },
             x,
             g: b.alloc(),
@@ -288,6 +295,7 @@ impl NewtonState {
             turn,
             probe: None,
             hold_turn: None,
+            trial_at: None,
         })
     }
 
@@ -511,7 +519,10 @@ impl NewtonState {
                     Some(t) if (t.phi - phi).abs() < phi.abs() => (t.x.clone(), t.phi),
                     _ => (x0.clone(), 0.0),
                 };
-            let Some(mut t) = self.turn_trial(b, &turn, &base, phi - base_phi, tol, e0) else { break };
+            self.trial_at = Some(phi);
+            let trial = self.turn_trial(b, &turn, &base, phi - base_phi, tol, e0);
+            self.trial_at = None;
+            let Some(mut t) = trial else { break };
             t.phi = phi;
             let relaxed = t.relaxed;
             trials.push(t);
@@ -658,8 +669,12 @@ impl NewtonState {
                     remove_along(&self.hessian, &mut d, &r);
                 }
                 let h = &self.hessian;
-                match c.map(|c| h.dot(&c, &d)) {
-                    Some(cd) if cd * cd >= TURN_CRAWL_SHARE * h.dot(&d, &d) => cd.signum() as i32,
+                let (cd, dd) = (c.map(|c| h.dot(&c, &d)), h.dot(&d, &d));
+                if let (Some(cd), Some(last)) = (cd, self.s.steps.last_mut()) {
+                    last.turn_share = Some(cd * cd / dd).filter(|s| s.is_finite());
+                }
+                match cd {
+                    Some(cd) if cd * cd >= TURN_CRAWL_SHARE * dd => cd.signum() as i32,
                     _ => 0,
                 }
             }
@@ -740,6 +755,8 @@ impl NewtonState {
     /// One Newton iteration from (x, g), `p` its progress; `escape`: step along the negative
     /// mode where a saddle is near (off inside a turn's relaxations).
     fn iterate<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, escape: bool) -> Step {
+        let (energy_before, evaluations_before) = (self.last.energy.total(), self.s.evaluations);
+        let curve_before = self.s.stats.curve_steps;
         let t = Instant::now();
         let xh = b.download(self.x);
         let mut h = self.hessian.assemble(b.model(), &xh);
@@ -776,6 +793,12 @@ impl NewtonState {
                 let steps = p.steps + 1;
                 *p = Progress::measured(b, acc.eval, self.g);
                 p.steps = steps;
+                self.record(
+                    StepKind::NegativeCurvature,
+                    (None, acc.alpha, None),
+                    (energy_before, evaluations_before),
+                    p,
+                );
                 return Step::Escape(xh);
             }
         }
@@ -818,7 +841,7 @@ impl NewtonState {
                 let c = if gauss_newton && alpha0 >= 1.0 { GN_CURVATURE } else { EXACT_CURVATURE };
                 let ls = LineSearch { c, max_evals: 30 };
                 if let Some(acc) = ls.search(b, self.x, self.d, self.xt, self.gt, slope0, alpha0, alpha_max) {
-                    break Some((acc, m));
+                    break Some((acc, m, slope0));
                 }
             }
             // No acceptable step along this direction: lean towards the gradient.
@@ -827,7 +850,7 @@ impl NewtonState {
             }
             mu = self.factor_shifted(&h, &diag, (m * 100.0).min(MU_MAX), MU_MAX);
         };
-        let Some((acc, mu)) = accepted else {
+        let Some((acc, mu, slope0)) = accepted else {
             self.failure = Some(format!(
                 "Newton: no descent step at iteration {} (shift raised to {tried:.1e} × diag|H|)",
                 self.s.iteration
@@ -861,7 +884,40 @@ impl NewtonState {
         if self.curved && escape && !gauss_newton {
             self.curve(b, tol, p, (&xh, rotation.as_deref()), acc.alpha);
         }
+        let kind = if gauss_newton { StepKind::GaussNewton } else { StepKind::Exact };
+        self.record(kind, (Some(mu), acc.alpha, Some(slope0)), (energy_before, evaluations_before), p);
+        if let Some(last) = self.s.steps.last_mut() {
+            last.curve_steps = self.s.stats.curve_steps - curve_before;
+        }
         Step::Newton(!gauss_newton)
+    }
+}
+
+impl NewtonState {
+    /// steps.csv's row for the iteration just made: (shift, α, slope g·d) of its step, the
+    /// energy and evaluation count before it, `p` the progress after it.
+    fn record(
+        &mut self,
+        kind: StepKind,
+        (shift, alpha, slope): (Option<f64>, f64, Option<f64>),
+        (energy_before, evaluations_before): (f64, u64),
+        p: &Progress,
+    ) {
+        let energy = self.last.energy.total();
+        self.s.steps.push(super::StepRecord {
+            iteration: self.s.iteration,
+            kind,
+            trial_degrees: self.trial_at.map(f64::to_degrees),
+            shift,
+            alpha,
+            slope,
+            evaluations: self.s.evaluations - evaluations_before,
+            energy,
+            energy_change: energy - energy_before,
+            max_force: p.max_force,
+            curve_steps: 0,
+            turn_share: None,
+        });
     }
 }
 
@@ -921,6 +977,9 @@ impl<B: Backend> super::Solver<B> for NewtonState {
     }
     fn turns(&self) -> Vec<super::TurnRecord> {
         self.s.turns.clone()
+    }
+    fn step_records(&self) -> Vec<super::StepRecord> {
+        self.s.steps.clone()
     }
     fn failure(&self) -> Option<String> {
         self.failure.clone()
