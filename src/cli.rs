@@ -365,7 +365,13 @@ pub fn load(config: Option<&Path>) -> Result<(SceneConfig, String), Failure> {
     }
 }
 
+/// Most perturbed starts `run --starts` relaxes after the run (each a whole relaxation).
+const MAX_STARTS: usize = 100;
+
 pub fn main_with(cli: Cli) -> Result<i32, Failure> {
+    if let Command::Bench { rings, seconds, converge, r_over_h, .. } = &cli.command {
+        bench_input(rings, *seconds, converge, r_over_h).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
+    }
     match cli.command {
         Command::Run {
             config,
@@ -392,6 +398,19 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
         } => {
             if stop_when_stable.is_some_and(|t| !(t.is_finite() && t > 0.0 && t < 1.0)) {
                 return Err(fail(EXIT_BAD_INPUT, "--stop-when-stable: must be a number in (0, 1)"));
+            }
+            // Checked before the relaxation, not after it: the stability check uses them last.
+            if perturb.is_some_and(|a| !(a.is_finite() && a > 0.0 && a < 0.5)) {
+                return Err(fail(EXIT_BAD_INPUT, "--perturb: must lie in (0, 0.5) local spacings"));
+            }
+            if starts > MAX_STARTS {
+                return Err(fail(EXIT_BAD_INPUT, format!("--starts: at most {MAX_STARTS} (got {starts})")));
+            }
+            if resume && start.is_some() {
+                return Err(fail(
+                    EXIT_BAD_INPUT,
+                    "--resume and --start both say where the run begins: a resumed run continues from OUT/checkpoint.bin; drop one",
+                ));
             }
             let (mut cfg, name) = load(config.as_deref())?;
             // A lattice sized by the physics gets its rings now: the memory checks below need them.
@@ -437,7 +456,8 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                         file: name.clone(),
                         field: "solver.preconditioner".into(),
                         rule: format!(
-                            "\"gauss-newton\" needs method lbfgs, but the method is {} ({from_method}): set solver.method = \"lbfgs\" or pass --method lbfgs",
+                            "\"{}\" needs method lbfgs, but the method is {} ({from_method}): set solver.method = \"lbfgs\" or pass --method lbfgs",
+                            preconditioner.name(),
                             method.name()
                         ),
                     }
@@ -446,7 +466,8 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 return Err(fail(
                     EXIT_BAD_INPUT,
                     format!(
-                        "--preconditioner gauss-newton needs --method lbfgs (method is {}, {from_method})",
+                        "--preconditioner {} needs --method lbfgs (method is {}, {from_method})",
+                        preconditioner.name(),
                         method.name()
                     ),
                 ));
@@ -510,6 +531,19 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                         p.display(),
                         scene.lattice.rest.len()
                     );
+                }
+                // A finite start can still be no state (points on top of one another, a
+                // point at 10³⁰⁰): refuse it here, naming the file, not as a divergence.
+                let (e, mx, _, _) = crate::run::evaluate_state(&scene, &scene.loaded(s.x.clone()));
+                if !(e.energy.total().is_finite() && mx.is_finite()) {
+                    return Err(fail(
+                        EXIT_BAD_INPUT,
+                        format!(
+                            "{}: the start's energy or forces are not finite (energy {:e}, max |∇E| {mx:e}): coincident points or points far off the sheet",
+                            p.display(),
+                            e.energy.total()
+                        ),
+                    ));
                 }
                 opts.start = Some(s.x);
             }
@@ -761,8 +795,11 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if !(sector_width.is_finite() && sector_width > 0.0 && sector_width < std::f64::consts::PI) {
                 return Err(fail(EXIT_BAD_INPUT, "--sector-width: must lie in (0, π) rad"));
             }
-            if !separation.is_finite() || sectors == Some(0) {
-                return Err(fail(EXIT_BAD_INPUT, "--separation must be finite and --sectors ≥ 1"));
+            if !separation.is_finite() || sectors.is_some_and(|k| !(1..=crate::config::MAX_SECTORS).contains(&k)) {
+                return Err(fail(
+                    EXIT_BAD_INPUT,
+                    format!("--separation must be finite and --sectors in 1..={}", crate::config::MAX_SECTORS),
+                ));
             }
             let settings = crate::analysis::rim::RimSettings { sector_width, separation, ..Default::default() };
             let opts = crate::analysis::rim::AnalyzeOptions { settings, sectors, compare, color, quiet: false };
@@ -960,9 +997,6 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             Ok(EXIT_OK)
         }
         Command::Bench { rings, preconditioners, r_over_h, config, csv, .. } if preconditioners => {
-            if r_over_h.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-                return Err(fail(EXIT_BAD_INPUT, "--r-over-h: values must be finite and > 0"));
-            }
             let cfg = match &config {
                 Some(p) => Some(load(Some(p))?.0),
                 None => None,
@@ -979,9 +1013,6 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             Ok(EXIT_OK)
         }
         Command::Bench { rings, seconds, converge, gpu, bandwidth, adapter, .. } => {
-            if converge.iter().any(|h| !(h.is_finite() && *h > 0.0)) {
-                return Err(fail(EXIT_BAD_INPUT, "--converge: thicknesses must be finite and > 0"));
-            }
             if converge.is_empty() {
                 crate::bench::cpu_table(&rings, seconds);
                 if gpu {
@@ -1019,6 +1050,28 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             Ok(EXIT_OK)
         }
     }
+}
+
+/// `thinsheet bench`'s numbers checked before any work: each ring count must make a
+/// valid bench scene (`scene::uniform_dcone_config`), the time per measurement finite and
+/// at most an hour, each thickness of --converge one the small d-cone's lattice can hold,
+/// and each R/h a thin sheet's.
+fn bench_input(rings: &[usize], seconds: f64, converge: &[f64], r_over_h: &[f64]) -> Result<(), String> {
+    for &r in rings {
+        crate::scene::uniform_dcone_config(r, 0.01).map_err(|e| format!("--rings {r}: {} {}", e.field, e.rule))?;
+    }
+    if !(seconds.is_finite() && seconds > 0.0 && seconds <= 3600.0) {
+        return Err(format!("--seconds: must be finite, > 0 and ≤ 3600 (got {seconds})"));
+    }
+    if let Some(h) = converge.iter().find(|h| !(h.is_finite() && (1e-3..=0.5).contains(*h))) {
+        return Err(format!(
+            "--converge: thicknesses h/R must lie in [0.001, 0.5], what the small d-cone's lattice resolves (got {h})"
+        ));
+    }
+    if let Some(v) = r_over_h.iter().find(|v| !(v.is_finite() && **v >= 1.0 && **v <= 1e6)) {
+        return Err(format!("--r-over-h: values must be finite and in [1, 10⁶], a thin sheet's (got {v})"));
+    }
+    Ok(())
 }
 
 /// The analysis at the end of `run`, as summary.json records it; a failure is reported on

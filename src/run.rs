@@ -1094,7 +1094,15 @@ fn restore_checkpoint<B: Backend>(
     if ck.header.n_values != n {
         return Err(bad(format!("holds {} values, the scene needs {n}", ck.header.n_values)));
     }
-    let vector = |name: &str| ck.vector(name).map(|v| v.to_vec()).ok_or_else(|| format!("lacks vector `{name}`"));
+    // Every stored vector finite: a checkpoint's checksum says it was not torn, not that
+    // what was written is a state.
+    let vector = |name: &str| match ck.vector(name) {
+        None => Err(format!("lacks vector `{name}`")),
+        Some(v) if v.iter().any(|a| !a.is_finite()) => {
+            Err(format!("vector `{name}` holds non-finite values; delete the checkpoint to start afresh"))
+        }
+        Some(v) => Ok(v.to_vec()),
+    };
     b.restore_representation(&|name: &str| ck.vector(name).map(|v| v.to_vec())).map_err(bad)?;
     m.restore(b, &vector, &ck.header.scalars).map_err(bad)?;
     let mut book: RunBook = serde_json::from_value(ck.header.run.clone()).map_err(|e| bad(e.to_string()))?;

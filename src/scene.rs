@@ -325,10 +325,15 @@ pub fn stretch_gradient(e: [f64; 3]) -> [f64; 4] {
 /// ε = 0.1 from a perturbed cone (seed 1): the lattice of every benchmark and of the tests
 /// that need a sheet of a given size.
 pub fn uniform_dcone(rings: usize, thickness: f64) -> Scene {
+    Scene::build(&uniform_dcone_config(rings, thickness).expect("bench scene")).expect("bench scene builds")
+}
+
+/// The configuration of [`uniform_dcone`], validated as a scene file's would be: a command
+/// that takes ring counts or thicknesses from its user checks them here first.
+pub fn uniform_dcone_config(rings: usize, thickness: f64) -> Result<SceneConfig, crate::config::ConfigError> {
     let text = format!(
         "name = \"bench\"\n[lattice]\nkind = \"disk\"\nrings = {rings}\nside = 1.5\n[material]\nyoung = 1.0\npoisson = 0.3\nthickness = {thickness}\n\
          [container]\nradius = 1.0\n[loading]\nmode = \"deflection\"\ndeflection = 0.1\n[initial]\nshape = \"cone\"\ndepth = 0.1\nperturb = 0.01\nseed = 1\n"
     );
-    Scene::build(&crate::config::SceneConfig::from_toml(&text, "bench").expect("bench scene"))
-        .expect("bench scene builds")
+    crate::config::SceneConfig::from_toml(&text, "bench")
 }

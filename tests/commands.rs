@@ -518,3 +518,62 @@ fn a_stopped_resolution_check_resumes_to_the_uninterrupted_report() {
         assert_eq!(la["observables"], lb["observables"], "level {k}: the resumed observables differ");
     }
 }
+
+#[test]
+fn numbers_that_would_panic_hang_or_write_nan_are_refused_before_any_work() {
+    // Found by an audit (2026-12-21): `bench --rings 0` panicked, `--starts 10⁹`,
+    // `analyze --sectors 10⁸` and `bench --seconds inf` ran on without end, a bad
+    // `--perturb` was refused only after the whole relaxation, and one-level resolution
+    // checks and degenerate states wrote NaN with exit 0. Each now exits 2 naming the
+    // option, and no run begins (no state.vtu).
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write_scene(dir.path(), "d.toml", &dcone(6, 0.03, ""));
+    let c = cfg.to_str().unwrap();
+    let out = dir.path().join("never");
+    let o = out.to_str().unwrap();
+    let cases: [(&[&str], &str); 10] = [
+        (&["bench", "--rings", "0"], "--rings 0: lattice.rings"),
+        (&["bench", "--rings", "5", "--seconds", "inf"], "--seconds"),
+        (&["bench", "--converge", "1e-12"], "--converge"),
+        (&["bench", "--preconditioners", "--r-over-h", "0.001"], "--r-over-h"),
+        (&["run", c, "--out", o, "--starts", "1000000000"], "--starts"),
+        (&["run", c, "--out", o, "--perturb=-0.1"], "--perturb"),
+        (&["run", c, "--out", o, "--resume", "--start", c], "--resume and --start"),
+        (&["run", c, "--out", o, "--method", "fire", "--preconditioner", "multigrid"], "--preconditioner multigrid"),
+        (&["analyze", o, "--sectors", "100000000"], "--sectors"),
+        (&["resolution", c, "--out", o, "--levels", "0.01"], "two lattices"),
+    ];
+    for (args, what) in cases {
+        let r = thinsheet().args(args).output().unwrap();
+        let err = stderr(&r);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(what) && !err.contains("panicked"), "{args:?}: {err}");
+        assert!(!out.join("state.vtu").exists(), "{args:?} ran");
+    }
+    // A run directory whose state collapsed to a point: `analyze` refuses it, naming the
+    // file, and leaves no NaN in rim.json or profile.csv.
+    let run = dir.path().join("run");
+    let fine = write_scene(dir.path(), "f.toml", &dcone(20, 0.03, ""));
+    let st = run_command(&fine, &run).args(["--max-iters", "2"]).status().unwrap();
+    assert_eq!(st.code(), Some(3));
+    // The state's points (the ascii Points array) all moved to the origin, as another tool
+    // might write them; thinsheet itself refuses to write such a state.
+    let path = run.join("state.vtu");
+    let vtu = std::fs::read_to_string(&path).unwrap();
+    let points = vtu.find("<Points>").unwrap();
+    let start = points + vtu[points..].find('>').unwrap() + 1;
+    let start = start + vtu[start..].find('>').unwrap() + 1;
+    let end = start + vtu[start..].find("</DataArray>").unwrap();
+    let n = vtu[start..end].split_whitespace().count() / 3;
+    std::fs::write(&path, format!("{}{}{}", &vtu[..start], "0 0 0\n".repeat(n), &vtu[end..])).unwrap();
+    let r = thinsheet().args(["analyze", run.to_str().unwrap()]).output().unwrap();
+    let err = stderr(&r);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("state.vtu") && err.contains("degenerate"), "{err}");
+    let profile = std::fs::read_to_string(run.join("profile.csv")).unwrap();
+    assert!(!profile.to_lowercase().contains("nan"), "{profile}");
+    let rim: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(run.join("rim.json")).unwrap()).unwrap();
+    for k in ["c_rr_rim", "c_tt_rim", "ratio"] {
+        assert!(rim[k].as_f64().is_some_and(f64::is_finite), "rim.json {k}: {}", rim[k]);
+    }
+}

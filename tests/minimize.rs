@@ -125,6 +125,33 @@ fn damaged_or_foreign_checkpoints_give_clear_errors() {
     let o = run_command(&other, &out).args(["--resume"]).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("different scene"), "{}", String::from_utf8_lossy(&o.stderr));
+    // Crafted with a valid checksum: a header length near u64::MAX (once wrapped past the
+    // bounds test into a panic), and a NaN in every stored vector.
+    let magic = b"THINSHEETCKPT1\n".len();
+    let sealed = |mut body: Vec<u8>| {
+        body.truncate(body.len() - 8);
+        let sum = thinsheet::io::checkpoint::fnv1a(&body);
+        body.extend_from_slice(&sum.to_le_bytes());
+        body
+    };
+    let cfg = write_scene(dir.path(), &dcone(6, 0.03, ""));
+    let mut long = bytes.clone();
+    long[magic..magic + 8].copy_from_slice(&u64::MAX.to_le_bytes());
+    let hl = u64::from_le_bytes(bytes[magic..magic + 8].try_into().unwrap()) as usize;
+    let header: serde_json::Value = serde_json::from_slice(&bytes[magic + 8..magic + 8 + hl]).unwrap();
+    let (n, vectors) = (header["n_values"].as_u64().unwrap() as usize, header["vectors"].as_array().unwrap().len());
+    let mut nan = bytes.clone();
+    for k in 0..vectors {
+        let at = magic + 8 + hl + 8 * k * n;
+        nan[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
+    }
+    for (crafted, what) in [(long, "header length"), (nan, "non-finite")] {
+        std::fs::write(&ck, sealed(crafted)).unwrap();
+        let o = run_command(&cfg, &out).args(["--resume"]).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{what}: {err}");
+        assert!(err.contains(what) && err.contains("checkpoint.bin") && !err.contains("panicked"), "{err}");
+    }
     // A flipped byte.
     let k = bytes.len() / 2;
     bytes[k] ^= 0x5a;

@@ -669,6 +669,17 @@ pub fn analyze_dir(dir: &Path, opts: &AnalyzeOptions) -> Result<RimReport, Analy
     let x = crate::io::state::read_positions(&dir.join("state.vtu"), scene.resolved.n_points).map_err(input)?;
     let settings = RimSettings { sectors: opts.sectors.unwrap_or(cfg.analysis.sectors), ..opts.settings };
     let (mut rep, profile) = report(&scene, &x, settings, summary.pushing_force, summary.reaction_force)?;
+    // A degenerate state (coincident points, collapsed triangles) has no curvature to
+    // report: refuse it rather than write NaN into rim.json and profile.csv.
+    let bad = profile.iter().filter(|p| p.iter().any(|v| !v.is_finite())).count();
+    if bad > 0 || ![rep.c_rr_rim, rep.c_tt_rim, rep.ratio].iter().all(|v| v.is_finite()) {
+        return Err(input(format!(
+            "{}: the rim's curvatures are not finite ({bad} of {} profile points; C_rr at the rim {:e}): the state is degenerate (coincident points or collapsed triangles?)",
+            dir.join("state.vtu").display(),
+            profile.len(),
+            rep.c_rr_rim
+        )));
+    }
     rep.converged = Some(summary.converged);
     if rep.converged == Some(false) && !quiet {
         eprintln!("warning: {} holds a state that is NOT converged; its rim values are provisional", dir.display());

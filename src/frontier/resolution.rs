@@ -198,6 +198,21 @@ pub fn check(cfg: &SceneConfig, name: &str, opts: &CheckOptions) -> Result<Resol
     let mut fs = factors.to_vec();
     fs.sort_by(f64::total_cmp);
     fs.dedup();
+    // Levels that round to one ring count are one level; a check compares two at least.
+    let rings = |f: f64| ((cfg.lattice.rings as f64 * f).round() as usize).max(2);
+    if cfg.lattice.resolve.is_none() {
+        fs.dedup_by_key(|f| rings(*f));
+    }
+    if fs.len() < 2 {
+        return Err(CheckError::BadInput(format!(
+            "--levels: a check compares two lattices at least, and {:?} gives {}",
+            factors,
+            match cfg.lattice.resolve {
+                Some(_) => "one level".to_string(),
+                None => format!("only {} rings", rings(fs[0])),
+            }
+        )));
+    }
     let mut levels = Vec::new();
     // The relaxed state of the level before: its lattice's point location and positions.
     let mut before: Option<(RestLocator, Vec<f64>)> = None;
@@ -206,7 +221,7 @@ pub fn check(cfg: &SceneConfig, name: &str, opts: &CheckOptions) -> Result<Resol
         // A lattice sized by the physics is refined through its own knob (rings ∝ spacings per b).
         match &mut c.lattice.resolve {
             Some(r) => r.rim_spacings_per_b *= f,
-            None => c.lattice.rings = ((cfg.lattice.rings as f64 * f).round() as usize).max(2),
+            None => c.lattice.rings = rings(f),
         }
         c.validate(name).map_err(|e| CheckError::Failed(e.to_string()))?;
         let scene = build(&c, name).map_err(CheckError::Failed)?;

@@ -93,7 +93,8 @@ impl Checkpoint {
         }
         let hl = u64::from_le_bytes(body[MAGIC.len()..MAGIC.len() + 8].try_into().unwrap()) as usize;
         let hs = MAGIC.len() + 8;
-        if hs + hl > body.len() {
+        // Checked: a crafted length near usize::MAX must not wrap past the test.
+        if hs.checked_add(hl).is_none_or(|end| end > body.len()) {
             return Err(err("is damaged (header length)".into()));
         }
         let header: Header =
