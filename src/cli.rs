@@ -72,7 +72,8 @@ pub enum Command {
         /// Override solver.max_iters.
         #[arg(long)]
         max_iters: Option<usize>,
-        /// Continue from OUT/checkpoint.bin.
+        /// Continue from OUT/checkpoint.bin; where there is none, start afresh (from --start
+        /// where given), so that a scheduler can always pass it.
         #[arg(long)]
         resume: bool,
         /// No progress bar.
@@ -406,12 +407,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if starts > MAX_STARTS {
                 return Err(fail(EXIT_BAD_INPUT, format!("--starts: at most {MAX_STARTS} (got {starts})")));
             }
-            if resume && start.is_some() {
-                return Err(fail(
-                    EXIT_BAD_INPUT,
-                    "--resume and --start both say where the run begins: a resumed run continues from OUT/checkpoint.bin; drop one",
-                ));
-            }
+
             let (mut cfg, name) = load(config.as_deref())?;
             // A lattice sized by the physics gets its rings now: the memory checks below need them.
             cfg.lattice = crate::lattice::auto::resolve(&cfg).map_err(|e| e.in_file(&name))?;

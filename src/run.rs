@@ -676,11 +676,16 @@ pub fn run_with<B: Backend>(
         };
         let mut m = crate::minimize::build(b, setup).map_err(RunError)?;
         if std::mem::take(&mut resume) {
+            // Also under --quiet: a scheduler that always passes --resume (and a sweep's
+            // continuation its --start) logs where the run begins.
+            let from = if opts.start.is_some() { "the --start state" } else { "the initial state" };
             if ck_path.exists() {
                 book = restore_checkpoint(b, m.as_mut(), &ck_path, &hash, n)?;
+                if opts.start.is_some() {
+                    eprintln!("resuming from {}: --start is used only where there is no checkpoint", ck_path.display());
+                }
             } else {
-                // Also under --quiet: a scheduler that always passes --resume logs it.
-                eprintln!("no checkpoint in {}: starting from the initial state", opts.out.display());
+                eprintln!("no checkpoint in {}: starting from {from}", opts.out.display());
             }
         }
         let (p, stop) = relax(b, m.as_mut(), scene, opts, tol, &mut book, &t0, &bar, &hash, &ck_path)?;

@@ -531,14 +531,13 @@ fn numbers_that_would_panic_hang_or_write_nan_are_refused_before_any_work() {
     let c = cfg.to_str().unwrap();
     let out = dir.path().join("never");
     let o = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 10] = [
+    let cases: [(&[&str], &str); 9] = [
         (&["bench", "--rings", "0"], "--rings 0: lattice.rings"),
         (&["bench", "--rings", "5", "--seconds", "inf"], "--seconds"),
         (&["bench", "--converge", "1e-12"], "--converge"),
         (&["bench", "--preconditioners", "--r-over-h", "0.001"], "--r-over-h"),
         (&["run", c, "--out", o, "--starts", "1000000000"], "--starts"),
         (&["run", c, "--out", o, "--perturb=-0.1"], "--perturb"),
-        (&["run", c, "--out", o, "--resume", "--start", c], "--resume and --start"),
         (&["run", c, "--out", o, "--method", "fire", "--preconditioner", "multigrid"], "--preconditioner multigrid"),
         (&["analyze", o, "--sectors", "100000000"], "--sectors"),
         (&["resolution", c, "--out", o, "--levels", "0.01"], "two lattices"),
