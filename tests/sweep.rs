@@ -251,6 +251,21 @@ fn bad_study_files_are_refused_before_any_case_runs() {
         );
         assert!(!out.exists(), "nothing is written for a refused study");
     }
+    // A name that is a path would put the default output (sweeps/NAME) elsewhere.
+    for (k, name) in ["../../escape", "", ".."].iter().enumerate() {
+        let scene = root().join("configs/dcone.toml");
+        let file = dir.path().join(format!("named{k}.toml"));
+        let body = format!(
+            "name = \"{name}\"\nscene = \"{}\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [33]\n",
+            scene.display()
+        );
+        std::fs::write(&file, body).unwrap();
+        let st = thinsheet().current_dir(dir.path()).args(["sweep", file.to_str().unwrap()]).output().unwrap();
+        let err = String::from_utf8_lossy(&st.stderr);
+        assert_eq!(st.status.code(), Some(2), "{name:?}: {err}");
+        assert!(err.contains("field `name`") && err.contains("plain directory name"), "{name:?}: {err}");
+        assert!(!dir.path().join("sweeps").exists(), "nothing is written for a refused study");
+    }
 }
 
 /// Continuation along the lattice's resolution: a flat sheet's finer case starts from the

@@ -327,6 +327,14 @@ impl Study {
         let name = spec.name.clone().unwrap_or_else(|| {
             path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "study".into())
         });
+        // The default output directory is sweeps/NAME: a name that is a path would put it
+        // elsewhere ("../../x") or nowhere of its own ("").
+        if name.trim().is_empty() || name == "." || name == ".." || name.contains(['/', '\\']) {
+            return Err(err(
+                "name",
+                format!("must be a plain directory name, non-empty, without / or \\ (got {name:?})"),
+            ));
+        }
         Ok(Study {
             name,
             file,
