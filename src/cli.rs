@@ -1088,6 +1088,28 @@ fn analyze_run(out: &Path, quiet: bool) -> crate::run::AnalysisRecord {
 
 /// `thinsheet theory ccone`: the linear c-cone solution of §IV / appendix B as a C_rr(r)
 /// profile near the rim (CSV), with its peak and FWHM.
+/// A c-cone parameter error in the words of `theory ccone`'s flags.
+fn theory_flag_error(e: &crate::analysis::ccone_theory::CconeError) -> String {
+    use crate::analysis::ccone_theory::CconeError;
+    let flag = |name: &str| match name {
+        "thickness" => "--h",
+        "rim_radius" => "--radius",
+        "young" => "--young",
+        "poisson" => "--poisson",
+        "theta0" => "--half-angle-deg",
+        _ => "--force",
+    };
+    match e {
+        CconeError::NonFinite(n) => format!("{}: must be finite", flag(n)),
+        CconeError::NonPositive(n) => format!("{}: must be > 0", flag(n)),
+        CconeError::Poisson(v) => format!("--poisson: must lie in (-1, 0.5] (got {v})"),
+        CconeError::Angle(v) => format!("--half-angle-deg: must lie in (0, 90) (got {})", v.to_degrees()),
+        CconeError::Degenerate(z) => format!(
+            "--h with --force: the rim parameter ζ_c is {z}, and the paper's rim solution needs a finite ζ_c ≥ 1 (a thinner sheet or a larger force)"
+        ),
+    }
+}
+
 fn theory_command(t: Theory) -> Result<(), String> {
     use crate::analysis::ccone_theory::{params_for, CconeParams, CconeSolution};
     let (config, h, radius, young, poisson, half_angle_deg, force, out) = match t {
@@ -1123,7 +1145,13 @@ fn theory_command(t: Theory) -> Result<(), String> {
             force,
         },
     };
-    let sol = CconeSolution::new(&p).map_err(|e| e.to_string())?;
+    if !(force > 0.0) {
+        return Err(format!("--force: must be > 0, the force that pushes the cone into the ring (got {force})"));
+    }
+    let sol = CconeSolution::new(&p).map_err(|e| match &config {
+        Some(path) => format!("{}: {e}", path.display()),
+        None => theory_flag_error(&e),
+    })?;
     let rc = sol.rim_distance();
     let w = 8.0 * sol.decay_length();
     let prof = sol.profile((rc - w).max(1e-9), rc + w, 801);

@@ -85,8 +85,13 @@ fn theory_ccone_refuses_bad_input_with_exit_2() {
         (vec!["--h", "0.01"], "--force"),
         (vec!["--force", "1e-6"], "--h"),
         (vec!["--config", disk.to_str().unwrap(), "--force", "1e-6"], "lattice.kind"),
-        (vec!["--h", "-0.01", "--force", "1e-6"], ""),
-        (vec!["--h", "nan", "--force", "1e-6"], ""),
+        (vec!["--h=-0.01", "--force", "1e-6"], "--h: must be > 0"),
+        (vec!["--h", "nan", "--force", "1e-6"], "--h: must be finite"),
+        // Each error in the words of the flags, not of the library's parameters.
+        (vec!["--h", "0.01", "--force", "0"], "--force: must be > 0"),
+        (vec!["--h", "0.01", "--force=-1e-6"], "--force: must be > 0"),
+        (vec!["--h", "0.01", "--force", "1e-6", "--poisson", "0.6"], "--poisson"),
+        (vec!["--h", "0.01", "--force", "1e-6", "--half-angle-deg", "90"], "--half-angle-deg"),
     ];
     for (args, names) in cases {
         let o = thinsheet().args(["theory", "ccone"]).args(&args).output().unwrap();
