@@ -384,6 +384,20 @@ fn figures_leave_out_cases_without_a_rim_band_and_say_so() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap()).unwrap();
     assert_eq!(rows[4]["back_sectors"], 3, "{}", rows[4]);
     assert!((rows[4]["back_ratio_mean"].as_f64().unwrap() - 0.87355).abs() < 1e-4, "{}", rows[4]);
+    // An edited table: a ratio that is text and a thickness of zero are left out, each named
+    // with its field, not dropped without a word.
+    let mut damaged = rows.clone();
+    damaged[0]["ratio"] = serde_json::json!("abc");
+    damaged[1]["thickness"] = serde_json::json!(0.0);
+    std::fs::write(dir.path().join("results.json"), serde_json::to_string(&damaged).unwrap()).unwrap();
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_thinsheet")).args(["figures", dir.path().to_str().unwrap()]).output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{stdout}");
+    assert!(stdout.contains("`ratio` is \"abc\"") && stdout.contains("`thickness` is 0.0"), "{stdout}");
+    let fits: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("fits.json")).unwrap()).unwrap();
+    assert_eq!(fits["cases_used"], 3, "{fits}");
 }
 
 /// Every shipped study checks (`--dry-run`: every case's scene is built and validated) and

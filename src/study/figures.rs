@@ -93,19 +93,38 @@ pub fn draw(out: &Path) -> Result<FiguresReport, String> {
     // A rim band narrower than one rim spacing is not resolved by any lattice: no rim value
     // of that case is an observable (e.g. a thin d-cone settled in a many-fold state).
     let no_band = |r: &Row| num(r, "b_over_spacing").is_some_and(|b| b < 1.0);
+    let dir_of = |r: &Row| r.get("dir").and_then(Value::as_str).unwrap_or("?").to_string();
+    // A row the table's writer could not have written (an edited or damaged results.json):
+    // a scale that is not a positive number, an observable that is not a number.
+    let damaged = |r: &Row| -> Option<String> {
+        for k in ["thickness", "radius", "young"] {
+            if r.get(k).is_some_and(|v| !v.as_f64().is_some_and(|v| v.is_finite() && v > 0.0)) {
+                return Some(format!("{}: `{k}` is {} (must be a number > 0): the row is damaged", dir_of(r), r[k]));
+            }
+        }
+        for k in ["ratio", "back_ratio_mean", "depth_d", "width_b", "force"] {
+            if r.get(k).is_some_and(|v| !v.is_null() && !v.as_f64().is_some_and(f64::is_finite)) {
+                return Some(format!("{}: `{k}` is {} (must be a number): the row is damaged", dir_of(r), r[k]));
+            }
+        }
+        None
+    };
     let left_out: Vec<String> = converged
         .iter()
-        .filter(|r| no_band(r))
-        .map(|r| {
-            let dir = r.get("dir").and_then(Value::as_str).unwrap_or("?");
-            format!(
-                "{dir}: its rim band spans {:.2} rim spacings (< 1: no rim band to read; {} lifted regions)",
-                num(r, "b_over_spacing").unwrap_or(0.0),
-                num(r, "lifted_regions").unwrap_or(0.0)
-            )
+        .filter_map(|r| {
+            damaged(r).or_else(|| {
+                no_band(r).then(|| {
+                    format!(
+                        "{}: its rim band spans {:.2} rim spacings (< 1: no rim band to read; {} lifted regions)",
+                        dir_of(r),
+                        num(r, "b_over_spacing").unwrap_or(0.0),
+                        num(r, "lifted_regions").unwrap_or(0.0)
+                    )
+                })
+            })
         })
         .collect();
-    let rows: Vec<&Row> = converged.into_iter().filter(|r| !no_band(r)).collect();
+    let rows: Vec<&Row> = converged.into_iter().filter(|r| damaged(r).is_none() && !no_band(r)).collect();
     let mut rep = FiguresReport {
         cases_used: rows.len(),
         cases_left_out: all.len() - rows.len(),
