@@ -208,3 +208,19 @@ fn fold_azimuth_turns_the_one_fold_start() {
     }
     assert!(lifted_differs, "the fold must make the start non-axisymmetric");
 }
+
+#[test]
+fn a_mirror_reduction_refuses_a_fold_off_its_mirror_line() {
+    // The mirror half keeps y → −y exactly: a fold placed off the line would be averaged
+    // away without a word (found by an audit, 2026-12-21); on the line (0, ±π) it is kept.
+    let scene = |azimuth: f64| {
+        GOOD.replace("kind = \"disk\"", "kind = \"disk\"\nsymmetry = \"mirror\"").replace(
+            "shape = \"flat\"",
+            &format!("shape = \"cone\"\ndepth = 0.1\nfold = 0.2\nfold_azimuth = {azimuth}"),
+        )
+    };
+    expect_error(&scene(1.0), "initial.fold_azimuth", "mirror line");
+    for ok in [0.0, std::f64::consts::PI, -std::f64::consts::PI] {
+        SceneConfig::from_toml(&scene(ok), "good.toml").unwrap_or_else(|e| panic!("{ok}: {e}"));
+    }
+}

@@ -804,6 +804,19 @@ impl SceneConfig {
                 ))
             }
             SymmetryKind::Mirror
+                if self.initial.fold.is_some()
+                    && self.initial.fold_azimuth != 0.0
+                    && self.initial.fold_azimuth.abs() != std::f64::consts::PI =>
+            {
+                return Err(r.err(
+                    "initial.fold_azimuth",
+                    format!(
+                        "with lattice.symmetry = \"mirror\" (y → −y) the fold must lie on the mirror line, at 0 or ±π (got {}): off it, the reduction would average the fold away",
+                        self.initial.fold_azimuth
+                    ),
+                ))
+            }
+            SymmetryKind::Mirror
                 if shape == InitialShape::Stretched && self.initial.strain.is_some_and(|e| e[2] != 0.0) =>
             {
                 return Err(r.err(
