@@ -101,7 +101,7 @@ pub enum Command {
         start: Option<PathBuf>,
         /// When the certificate finds a saddle, step along its negative mode and re-minimize,
         /// up to N times (default 3 for newton, 0 for the other methods).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "no_certify")]
         escape: Option<u32>,
         /// Skip the stability certificate (lowest eigenvalues of the exact Hessian) of a
         /// converged state.
@@ -297,7 +297,7 @@ pub enum Command {
         /// under geometric nested dissection (issue 15); with --numeric also one factorization.
         #[arg(long)]
         orderings: bool,
-        #[arg(long)]
+        #[arg(long, requires = "orderings")]
         numeric: bool,
         /// Instead: L-BFGS with the Gauss–Newton factor and with the multigrid hierarchy,
         /// side by side, to convergence on uniform d-cones of --rings (or on --config's
@@ -306,9 +306,9 @@ pub enum Command {
         preconditioners: bool,
         #[arg(long, value_delimiter = ',', default_values_t = vec![866.0])]
         r_over_h: Vec<f64>,
-        #[arg(long)]
+        #[arg(long, requires = "preconditioners", conflicts_with = "rings")]
         config: Option<PathBuf>,
-        #[arg(long)]
+        #[arg(long, requires = "preconditioners")]
         csv: Option<PathBuf>,
         #[arg(long)]
         adapter: Option<String>,
@@ -320,7 +320,7 @@ pub enum Theory {
     /// The linear c-cone solution of §IV / appendix B: C_rr(r) near the rim.
     Ccone {
         /// Take h, R, Y, ν, θ₀ from a c-cone scene; F from --force.
-        #[arg(long)]
+        #[arg(long, conflicts_with_all = ["h", "radius", "young", "poisson", "half_angle_deg"])]
         config: Option<PathBuf>,
         #[arg(long)]
         h: Option<f64>,
@@ -467,6 +467,18 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                         method.name()
                     ),
                 ));
+            }
+            // The GPU's options mean nothing to the CPU backend: say so rather than ignore them.
+            if matches!(backend, BackendKind::Cpu) {
+                if let Some(a) = &adapter {
+                    return Err(fail(EXIT_BAD_INPUT, format!("--adapter {a:?}: chooses a GPU; add --backend gpu")));
+                }
+                if matches!(precision, PrecisionArg::F32) {
+                    return Err(fail(
+                        EXIT_BAD_INPUT,
+                        "--precision f32: the GPU's precision; the CPU backend computes in f64 (add --backend gpu)",
+                    ));
+                }
             }
             opts.backend = match backend {
                 BackendKind::Cpu => BackendChoice::Cpu,

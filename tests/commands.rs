@@ -536,7 +536,7 @@ fn numbers_that_would_panic_hang_or_write_nan_are_refused_before_any_work() {
     let c = cfg.to_str().unwrap();
     let out = dir.path().join("never");
     let o = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 9] = [
+    let cases: [(&[&str], &str); 14] = [
         (&["bench", "--rings", "0"], "--rings 0: lattice.rings"),
         (&["bench", "--rings", "5", "--seconds", "inf"], "--seconds"),
         (&["bench", "--converge", "1e-12"], "--converge"),
@@ -546,6 +546,12 @@ fn numbers_that_would_panic_hang_or_write_nan_are_refused_before_any_work() {
         (&["run", c, "--out", o, "--method", "fire", "--preconditioner", "multigrid"], "--preconditioner multigrid"),
         (&["analyze", o, "--sectors", "100000000"], "--sectors"),
         (&["resolution", c, "--out", o, "--levels", "0.01"], "two lattices"),
+        // Options that another one makes meaningless, once ignored without a word.
+        (&["run", c, "--out", o, "--no-certify", "--escape", "5"], "--no-certify"),
+        (&["run", c, "--out", o, "--precision", "f32"], "--precision f32"),
+        (&["run", c, "--out", o, "--adapter", "foo"], "--backend gpu"),
+        (&["bench", "--numeric"], "--orderings"),
+        (&["theory", "ccone", "--config", c, "--h", "0.5", "--force", "1e-6"], "cannot be used with"),
     ];
     for (args, what) in cases {
         let r = thinsheet().args(args).output().unwrap();

@@ -385,6 +385,10 @@ fn check_run(run: &RunSettings, err: &dyn Fn(&str, String) -> ConfigError) -> Re
             return Err(err("run.precision", format!("must be \"f32\" or \"f64\" (got \"{p}\")")));
         }
     }
+    // As `run` refuses it: the CPU backend computes in f64 whatever f32 asks.
+    if run.precision.as_deref() == Some("f32") && run.backend.as_deref().unwrap_or("cpu") == "cpu" {
+        return Err(err("run.precision", "\"f32\" is the GPU's precision: it needs backend = \"gpu\"".into()));
+    }
     if run.max_iters == Some(0) {
         return Err(err("run.max_iters", "must be ≥ 1".into()));
     }
