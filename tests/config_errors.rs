@@ -83,6 +83,15 @@ fn mode_requires_its_parameter() {
 }
 
 #[test]
+fn the_push_width_xi_needs_force_control() {
+    // ξ shapes the push's G(x, y) (§II): in deflection control nothing pushes, and an
+    // explicit ξ once had no effect without a word (an audit, 2026-12-21).
+    expect_error(&GOOD.replace("deflection = 0.1", "deflection = 0.1\nxi = 0.01"), "loading.xi", "mode = \"force\"");
+    let force = GOOD.replace("mode = \"deflection\"\ndeflection = 0.1", "mode = \"force\"\nforce = 1e-4\nxi = 0.01");
+    SceneConfig::from_toml(&force, "good.toml").unwrap();
+}
+
+#[test]
 fn the_effective_hold_needs_deflection_control() {
     let force =
         GOOD.replace("mode = \"deflection\"\ndeflection = 0.1", "mode = \"force\"\nforce = 1e-4\nhold = \"effective\"");

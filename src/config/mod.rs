@@ -972,6 +972,12 @@ impl SceneConfig {
             return Err(r.err("container", "is required when loading.mode is \"force\" or \"deflection\"".into()));
         }
         if let AutoOr::Value(x) = ld.xi {
+            if ld.mode != LoadingMode::Force {
+                return Err(r.err(
+                    "loading.xi",
+                    "is only allowed when mode = \"force\": it is the width of the push's G(x, y), and no other mode pushes".into(),
+                ));
+            }
             r.length("loading.xi", x)?;
         }
         Ok(())
