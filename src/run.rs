@@ -1111,6 +1111,14 @@ fn restore_checkpoint<B: Backend>(
     b.restore_representation(&|name: &str| ck.vector(name).map(|v| v.to_vec())).map_err(bad)?;
     m.restore(b, &vector, &ck.header.scalars).map_err(bad)?;
     let mut book: RunBook = serde_json::from_value(ck.header.run.clone()).map_err(|e| bad(e.to_string()))?;
+    // Counts no run could have reached: a crafted or foreign record, not a state to go on from.
+    if !(book.elapsed.is_finite() && book.elapsed >= 0.0) {
+        return Err(bad(format!("records an elapsed time of {} s; delete it to start afresh", book.elapsed)));
+    }
+    let done = book.iteration_offset.checked_add(m.iterations());
+    if done.is_none_or(|d| d > 1_000_000_000_000) {
+        return Err(bad("records more than 10¹² iterations; delete it to start afresh".into()));
+    }
     book.elapsed_at_resume = book.elapsed;
     Ok(book)
 }

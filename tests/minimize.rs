@@ -145,7 +145,15 @@ fn damaged_or_foreign_checkpoints_give_clear_errors() {
         let at = magic + 8 + hl + 8 * k * n;
         nan[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
     }
-    for (crafted, what) in [(long, "header length"), (nan, "non-finite")] {
+    // A header rewritten with an elapsed time below zero.
+    let mut edited = header.clone();
+    edited["run"]["elapsed"] = serde_json::json!(-5.0);
+    let text = serde_json::to_vec(&edited).unwrap();
+    let mut negative = bytes[..magic].to_vec();
+    negative.extend_from_slice(&(text.len() as u64).to_le_bytes());
+    negative.extend_from_slice(&text);
+    negative.extend_from_slice(&bytes[magic + 8 + hl..]);
+    for (crafted, what) in [(long, "header length"), (nan, "non-finite"), (negative, "elapsed time of -5")] {
         std::fs::write(&ck, sealed(crafted)).unwrap();
         let o = run_command(&cfg, &out).args(["--resume"]).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
