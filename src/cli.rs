@@ -401,8 +401,8 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 return Err(fail(EXIT_BAD_INPUT, "--stop-when-stable: must be a number in (0, 1)"));
             }
             // Checked before the relaxation, not after it: the stability check uses them last.
-            if perturb.is_some_and(|a| !(a.is_finite() && a > 0.0 && a < 0.5)) {
-                return Err(fail(EXIT_BAD_INPUT, "--perturb: must lie in (0, 0.5) local spacings"));
+            if let Some(a) = perturb {
+                crate::stability::check_amplitude(a).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
             }
             if starts > MAX_STARTS {
                 return Err(fail(EXIT_BAD_INPUT, format!("--starts: at most {MAX_STARTS} (got {starts})")));

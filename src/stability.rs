@@ -67,9 +67,7 @@ pub fn after_run(
     let spacing = scene.model.local_spacing();
     let mut results = Vec::new();
     if let Some(a) = amplitude {
-        if !(a.is_finite() && a > 0.0 && a < 0.5) {
-            return Err("--perturb: must lie in (0, 0.5) local spacings".into());
-        }
+        check_amplitude(a)?;
         let mut x = reference.positions.clone();
         perturb(&mut x, &scene.model.held, &spacing, a, seed);
         sub.start = Some(x);
@@ -103,4 +101,14 @@ pub fn after_run(
     }
     let js = serde_json::to_string_pretty(&results).unwrap();
     crate::io::atomic::write_atomic(&opts.out.join("stability.json"), js.as_bytes()).map_err(|e| e.to_string())
+}
+
+/// `--perturb`'s rule: a displacement of at most half a local spacing, so that the
+/// perturbed state keeps its triangles (checked by `run` before it relaxes anything).
+pub fn check_amplitude(a: f64) -> Result<(), String> {
+    if a.is_finite() && a > 0.0 && a < 0.5 {
+        Ok(())
+    } else {
+        Err("--perturb: must lie in (0, 0.5) local spacings".into())
+    }
 }
