@@ -907,9 +907,23 @@ fn relax<B: Backend>(
         let evals_left = (sol.max_evals as u64).saturating_sub(evals_done) as usize;
         // A backend that anchors positions moves its anchor on fixed iterations: batches
         // end there, so that a cut and resumed run moves it where an uninterrupted one does.
+        // Resumed at or past a limit (a scheduler resubmitting a finished job): stop where
+        // the state stands, not one iteration further.
+        if left == 0 || evals_left == 0 {
+            let e = b.evaluate(m.x(), m.g());
+            let mut p = Progress::measured(b, e, m.g());
+            let stop = if p.meets(tol) {
+                StopReason::Converged { force_tol: sol.force_tol, rms_tol: sol.rms_tol }
+            } else if left == 0 {
+                StopReason::IterationLimit(sol.max_iters)
+            } else {
+                StopReason::EvaluationLimit(sol.max_evals)
+            };
+            return Ok((p, stop));
+        }
         let recenter = b.recenter_interval();
         let to_recenter = recenter.map(|k| (k - m.iterations() % k) as usize).unwrap_or(usize::MAX);
-        let p = m.steps(b, batch.min(left.max(1)).min(evals_left.max(1)).min(to_recenter), tol);
+        let p = m.steps(b, batch.min(left).min(evals_left).min(to_recenter), tol);
         if let Some(k) = recenter {
             if m.iterations() % k == 0 && p.eval.energy.is_finite() {
                 b.recenter(m.x());

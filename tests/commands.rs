@@ -587,3 +587,22 @@ fn numbers_that_would_panic_hang_or_write_nan_are_refused_before_any_work() {
         assert!(rim[k].as_f64().is_some_and(f64::is_finite), "rim.json {k}: {}", rim[k]);
     }
 }
+
+#[test]
+fn a_run_resumed_past_its_iteration_limit_stops_where_it_stands() {
+    // A scheduler that resubmits a job stopped by its limit must not move it: before
+    // 2026-12-21 each such resume made one more iteration.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write_scene(dir.path(), "d.toml", &dcone(6, 0.03, ""));
+    let out = dir.path().join("out");
+    let st = run_command(&cfg, &out).args(["--max-iters", "8"]).status().unwrap();
+    assert_eq!(st.code(), Some(3));
+    let state = std::fs::read(out.join("state.vtu")).unwrap();
+    let st = run_command(&cfg, &out).args(["--max-iters", "2", "--resume"]).status().unwrap();
+    assert_eq!(st.code(), Some(3), "still stopped on its limit");
+    assert_eq!(summary(&out)["iterations"], 8);
+    assert_eq!(std::fs::read(out.join("state.vtu")).unwrap(), state, "the state did not move");
+    let st = run_command(&cfg, &out).args(["--max-iters", "12", "--resume"]).status().unwrap();
+    assert_eq!(st.code(), Some(3));
+    assert_eq!(summary(&out)["iterations"], 12, "a larger limit goes on");
+}
