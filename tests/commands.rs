@@ -580,6 +580,17 @@ fn numbers_that_would_panic_hang_or_write_nan_are_refused_before_any_work() {
     let err = stderr(&r);
     assert_eq!(r.status.code(), Some(2), "{err}");
     assert!(err.contains("state.vtu") && err.contains("degenerate"), "{err}");
+    // The same file as a start, with one point far off the sheet (10¹⁵⁴ R: its energy
+    // overflows): refused naming the file, not reported as a divergence.
+    let mut xyz: Vec<String> = vtu[start..end].split_whitespace().map(str::to_string).collect();
+    xyz[5] = "1e154".into(); // point 1's height (point 0, the centre, is held)
+    let far = format!("{}{}\n{}", &vtu[..start], xyz.join(" "), &vtu[end..]);
+    let far_path = dir.path().join("far.vtu");
+    std::fs::write(&far_path, far).unwrap();
+    let r = run_command(&fine, &dir.path().join("far")).args(["--start", far_path.to_str().unwrap()]).output().unwrap();
+    let err = stderr(&r);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("far.vtu") && err.contains("not finite"), "{err}");
     let profile = std::fs::read_to_string(run.join("profile.csv")).unwrap();
     assert!(!profile.to_lowercase().contains("nan"), "{profile}");
     let rim: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(run.join("rim.json")).unwrap()).unwrap();
