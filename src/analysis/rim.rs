@@ -455,9 +455,11 @@ pub fn report(
     let sectors: Vec<Vec<[f64; 3]>> = centers.iter().map(|&c| sector_profile(c)).collect();
     let fewest = sectors.iter().map(|p| p.len()).min().unwrap_or(0);
     if fewest < 8 {
+        // Plain where that is short, else in exponent form (1e-300 printed 300 digits).
+        let w = settings.sector_width;
+        let shown = if (1e-4..1e4).contains(&w.abs()) { format!("{w}") } else { format!("{w:e}") };
         return Err(format!(
-            "only {fewest} triangles in a profile sector: the lattice is too coarse for a sector of {} rad",
-            settings.sector_width
+            "only {fewest} triangles in a profile sector: the lattice is too coarse for a sector of {shown} rad"
         ));
     }
     // Rim values per sector (§II: the four largest C_rr near the peak and their C_θθ),

@@ -16,7 +16,8 @@ pub struct Fit {
     pub ssr: f64,
 }
 
-/// The straight-line fit of the finite pairs; None with fewer than two distinct x.
+/// The straight-line fit of the finite pairs; None with fewer than two distinct x (apart by
+/// more than rounding).
 pub fn linear(x: &[f64], y: &[f64]) -> Option<Fit> {
     let pts: Vec<(f64, f64)> =
         x.iter().zip(y).map(|(a, b)| (*a, *b)).filter(|(a, b)| a.is_finite() && b.is_finite()).collect();
@@ -28,7 +29,10 @@ pub fn linear(x: &[f64], y: &[f64]) -> Option<Fit> {
     let mx = pts.iter().map(|p| p.0).sum::<f64>() / nf;
     let my = pts.iter().map(|p| p.1).sum::<f64>() / nf;
     let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    if !(sxx > 0.0) {
+    // x values equal but for rounding (one thickness written twice, the logarithms then
+    // apart in the last bits) fit no line: their slope's error came out as 10¹⁵.
+    let scale = pts.iter().map(|p| p.0.abs()).fold(0.0, f64::max);
+    if !(sxx > 0.0 && (sxx / nf).sqrt() > 1e-10 * scale) {
         return None;
     }
     let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
@@ -110,6 +114,9 @@ mod tests {
         let p = power_law(&[1.0, 10.0, 100.0], &[2.0, 2.0 * 10f64.powf(0.36), 2.0 * 100f64.powf(0.36)]).unwrap();
         assert!((p.slope - 0.36).abs() < 1e-12);
         assert!(linear(&[1.0, 1.0], &[0.0, 1.0]).is_none());
+        // Equal but for the last bits: no line either (the slope's error was 4·10¹⁵).
+        let x = 0.01f64.ln();
+        assert!(linear(&[x, f64::from_bits(x.to_bits() + 1), x], &[0.1, 0.2, 0.3]).is_none());
     }
 
     #[test]
