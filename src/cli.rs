@@ -407,7 +407,6 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             if starts > MAX_STARTS {
                 return Err(fail(EXIT_BAD_INPUT, format!("--starts: at most {MAX_STARTS} (got {starts})")));
             }
-
             let (mut cfg, name) = load(config.as_deref())?;
             // A lattice sized by the physics gets its rings now: the memory checks below need them.
             cfg.lattice = crate::lattice::auto::resolve(&cfg).map_err(|e| e.in_file(&name))?;
@@ -1098,8 +1097,6 @@ fn analyze_run(out: &Path, quiet: bool) -> crate::run::AnalysisRecord {
     }
 }
 
-/// `thinsheet theory ccone`: the linear c-cone solution of §IV / appendix B as a C_rr(r)
-/// profile near the rim (CSV), with its peak and FWHM.
 /// A c-cone parameter error in the words of `theory ccone`'s flags.
 fn theory_flag_error(e: &crate::analysis::ccone_theory::CconeError) -> String {
     use crate::analysis::ccone_theory::CconeError;
@@ -1122,6 +1119,8 @@ fn theory_flag_error(e: &crate::analysis::ccone_theory::CconeError) -> String {
     }
 }
 
+/// `thinsheet theory ccone`: the linear c-cone solution of §IV / appendix B as a C_rr(r)
+/// profile near the rim (CSV), with its peak and FWHM.
 fn theory_command(t: Theory) -> Result<(), String> {
     use crate::analysis::ccone_theory::{params_for, CconeParams, CconeSolution};
     let (config, h, radius, young, poisson, half_angle_deg, force, out) = match t {

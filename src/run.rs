@@ -905,8 +905,6 @@ fn relax<B: Backend>(
         // stops FIRE (one per iteration) exactly at max_evals, not up to a batch past it.
         let evals_done = book.evaluation_offset + m.evaluations();
         let evals_left = (sol.max_evals as u64).saturating_sub(evals_done) as usize;
-        // A backend that anchors positions moves its anchor on fixed iterations: batches
-        // end there, so that a cut and resumed run moves it where an uninterrupted one does.
         // Resumed at or past a limit (a scheduler resubmitting a finished job): stop where
         // the state stands, not one iteration further.
         if left == 0 || evals_left == 0 {
@@ -921,6 +919,8 @@ fn relax<B: Backend>(
             };
             return Ok((p, stop));
         }
+        // A backend that anchors positions moves its anchor on fixed iterations: batches
+        // end there, so that a cut and resumed run moves it where an uninterrupted one does.
         let recenter = b.recenter_interval();
         let to_recenter = recenter.map(|k| (k - m.iterations() % k) as usize).unwrap_or(usize::MAX);
         let p = m.steps(b, batch.min(left).min(evals_left).min(to_recenter), tol);

@@ -109,22 +109,27 @@ pub fn draw(out: &Path) -> Result<FiguresReport, String> {
         }
         None
     };
-    let left_out: Vec<String> = converged
-        .iter()
-        .filter_map(|r| {
-            damaged(r).or_else(|| {
-                no_band(r).then(|| {
-                    format!(
-                        "{}: its rim band spans {:.2} rim spacings (< 1: no rim band to read; {} lifted regions)",
-                        dir_of(r),
-                        num(r, "b_over_spacing").unwrap_or(0.0),
-                        num(r, "lifted_regions").unwrap_or(0.0)
-                    )
-                })
+    // Each converged row once: kept, or left out with the reason.
+    let why = |r: &Row| {
+        damaged(r).or_else(|| {
+            no_band(r).then(|| {
+                format!(
+                    "{}: its rim band spans {:.2} rim spacings (< 1: no rim band to read; {} lifted regions)",
+                    dir_of(r),
+                    num(r, "b_over_spacing").unwrap_or(0.0),
+                    num(r, "lifted_regions").unwrap_or(0.0)
+                )
             })
         })
-        .collect();
-    let rows: Vec<&Row> = converged.into_iter().filter(|r| damaged(r).is_none() && !no_band(r)).collect();
+    };
+    let mut rows: Vec<&Row> = Vec::new();
+    let mut left_out: Vec<String> = Vec::new();
+    for r in converged {
+        match why(r) {
+            Some(w) => left_out.push(w),
+            None => rows.push(r),
+        }
+    }
     let mut rep = FiguresReport {
         cases_used: rows.len(),
         cases_left_out: all.len() - rows.len(),
