@@ -882,6 +882,14 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                     Some(p) => load(p)?,
                     None => (crate::config::SMALL_DCONE_NAME.to_string(), SceneConfig::small_dcone()),
                 };
+                // Each column's scene is the map's with h = R/value: refused here, before any run.
+                let radius = scene.1.container.as_ref().map_or(1.0, |c| c.radius);
+                for &rh in &map_r_over_h {
+                    let mut cfg = scene.1.clone();
+                    cfg.material.thickness = radius / rh;
+                    cfg.validate(&scene.0)
+                        .map_err(|e| fail(EXIT_BAD_INPUT, format!("--map-r-over-h {rh}: {}: {}", e.field, e.rule)))?;
+                }
                 Some(crate::frontier::map::MapOptions { scene, r_over_h: map_r_over_h, max_seconds: map_max_seconds })
             };
             let opts = FrontierOptions {
@@ -1070,13 +1078,19 @@ fn bench_input(rings: &[usize], seconds: f64, converge: &[f64], r_over_h: &[f64]
     if !(seconds.is_finite() && seconds > 0.0 && seconds <= 3600.0) {
         return Err(format!("--seconds: must be finite, > 0 and ≤ 3600 (got {seconds})"));
     }
-    if let Some(h) = converge.iter().find(|h| !(h.is_finite() && (1e-3..=0.5).contains(*h))) {
+    // The small d-cone's lattice resolves h down to R/1000; above a tenth of its side
+    // (1.5 R) a sheet is not thin (`config::MAX_THICKNESS_PER_SIDE`).
+    let thickest = crate::config::MAX_THICKNESS_PER_SIDE * 1.5;
+    if let Some(h) = converge.iter().find(|h| !(h.is_finite() && (1e-3..=thickest).contains(*h))) {
         return Err(format!(
-            "--converge: thicknesses h/R must lie in [0.001, 0.5], what the small d-cone's lattice resolves (got {h})"
+            "--converge: thicknesses h/R must lie in [0.001, {thickest}], thin sheets the small d-cone's lattice resolves (got {h})"
         ));
     }
-    if let Some(v) = r_over_h.iter().find(|v| !(v.is_finite() && **v >= 1.0 && **v <= 1e6)) {
-        return Err(format!("--r-over-h: values must be finite and in [1, 10⁶], a thin sheet's (got {v})"));
+    let thinnest_ratio = 1.0 / thickest;
+    if let Some(v) = r_over_h.iter().find(|v| !(v.is_finite() && **v >= thinnest_ratio && **v <= 1e6)) {
+        return Err(format!(
+            "--r-over-h: values must be finite and in [{thinnest_ratio:.2}, 10⁶], a thin sheet's on the bench lattice (got {v})"
+        ));
     }
     Ok(())
 }

@@ -536,8 +536,10 @@ fn numbers_that_would_panic_hang_or_write_nan_are_refused_before_any_work() {
     let c = cfg.to_str().unwrap();
     let out = dir.path().join("never");
     let o = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 14] = [
+    let cases: [(&[&str], &str); 15] = [
         (&["bench", "--rings", "0"], "--rings 0: lattice.rings"),
+        // h = R/2 is no thin sheet: refused before the map's first run, not in its column.
+        (&["frontier", "--out", o, "--map-r-over-h", "33,2"], "--map-r-over-h 2: material.thickness"),
         (&["bench", "--rings", "5", "--seconds", "inf"], "--seconds"),
         (&["bench", "--converge", "1e-12"], "--converge"),
         (&["bench", "--preconditioners", "--r-over-h", "0.001"], "--r-over-h"),

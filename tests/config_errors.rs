@@ -55,6 +55,14 @@ fn non_positive_thickness() {
     expect_error(&GOOD.replace("thickness = 0.01", "thickness = -0.01"), "material.thickness", "> 0");
 }
 
+/// Thin-plate theory holds for h ≪ the sheet's size: a tenth of lattice.side is the most.
+#[test]
+fn a_sheet_as_thick_as_its_size_is_outside_the_model() {
+    SceneConfig::from_toml(&GOOD.replace("thickness = 0.01", "thickness = 0.15"), "ok.toml").unwrap();
+    expect_error(&GOOD.replace("thickness = 0.01", "thickness = 0.16"), "material.thickness", "0.1 × lattice.side");
+    expect_error(&GOOD.replace("thickness = 0.01", "thickness = 1e6"), "material.thickness", "thin sheet");
+}
+
 #[test]
 fn poisson_out_of_range() {
     expect_error(&GOOD.replace("poisson = 0.3", "poisson = 0.5"), "material.poisson", "(−1, 0.5)");

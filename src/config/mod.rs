@@ -637,6 +637,8 @@ impl AnalysisConfig {
 
 /// Most sectors `[analysis] sectors` may ask for (each is a sector_width-wide band of the rim).
 pub const MAX_SECTORS: usize = 60;
+/// The thickest sheet, as a fraction of `lattice.side`: thin-plate theory needs h ≪ size.
+pub const MAX_THICKNESS_PER_SIDE: f64 = 0.1;
 
 /// Rough resident bytes per lattice point for the CPU path (positions, operators, per-edge
 /// derivative caches, minimizer vectors); used to refuse lattices that cannot fit.
@@ -645,6 +647,16 @@ pub const BYTES_PER_POINT: u64 = 2_000;
 impl SceneConfig {
     /// Parse TOML text; `file` names it in errors.
     pub fn from_toml(text: &str, file: &str) -> Result<SceneConfig, ConfigError> {
+        Self::parse(text, file, true)
+    }
+
+    /// A scene the program wrote (a study's case: its base scene with the varied values set):
+    /// errors name the file and the field, but no line, since the text's lines are not the file's.
+    pub fn from_generated_toml(text: &str, file: &str) -> Result<SceneConfig, ConfigError> {
+        Self::parse(text, file, false)
+    }
+
+    fn parse(text: &str, file: &str, with_line: bool) -> Result<SceneConfig, ConfigError> {
         let de = toml::Deserializer::new(text);
         let cfg: SceneConfig = serde_path_to_error::deserialize(de).map_err(|e| {
             let field = e.path().to_string();
@@ -652,6 +664,7 @@ impl SceneConfig {
             let msg = inner.message().to_string();
             let at = inner
                 .span()
+                .filter(|_| with_line)
                 .map(|s| {
                     let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
                     format!(" (line {line})")
@@ -893,6 +906,19 @@ impl SceneConfig {
         let m = &self.material;
         r.magnitude("material.young", m.young)?;
         r.length("material.thickness", m.thickness)?;
+        // The energy is thin-plate theory's (§II), which holds for h ≪ the sheet's size;
+        // a thicker "sheet" is outside the model (and a typo such as 1e6 runs for hours).
+        let thickest = MAX_THICKNESS_PER_SIDE * self.lattice.side;
+        if m.thickness > thickest {
+            return Err(r.err(
+                "material.thickness",
+                format!(
+                    "must be at most {MAX_THICKNESS_PER_SIDE} × lattice.side = {}: the model is a thin sheet, h ≪ its size (got {})",
+                    num(thickest),
+                    num(m.thickness)
+                ),
+            ));
+        }
         if !(m.poisson > -1.0 && m.poisson < 0.5) {
             return Err(r.err("material.poisson", format!("must lie in (−1, 0.5) (got {})", num(m.poisson))));
         }

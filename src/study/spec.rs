@@ -248,8 +248,10 @@ impl Study {
         let base_cfg = SceneConfig::from_toml(&base_text, &base_name)?;
         let base: toml::Table = base_text.parse().map_err(|e| err("scene", format!("{base_name}: {e}")))?;
         check_run(&spec.run, &err)?;
-        if spec.analysis.sectors == 0 || spec.analysis.sectors > 360 {
-            return Err(err("analysis.sectors", format!("must lie in [1, 360] (got {})", spec.analysis.sectors)));
+        // The same bound as a scene's [analysis] sectors: each case's run analyses with it.
+        let k = spec.analysis.sectors;
+        if !(1..=crate::config::MAX_SECTORS).contains(&k) {
+            return Err(err("analysis.sectors", format!("must lie in 1..={} (got {k})", crate::config::MAX_SECTORS)));
         }
         if spec.vary.is_empty() {
             return Err(err("vary", "must name at least one parameter ([[vary]] field = ..., values = [...])".into()));
@@ -545,7 +547,7 @@ fn set(t: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String
 /// The case's scene text, parsed and validated as `thinsheet run` will.
 fn validate_case(t: &toml::Table, base_name: &str) -> Result<String, String> {
     let text = toml::to_string(t).map_err(|e| format!("cannot be written as TOML: {e}"))?;
-    SceneConfig::from_toml(&text, base_name).map_err(|e| format!("field `{}`: {}", e.field, e.rule))?;
+    SceneConfig::from_generated_toml(&text, base_name).map_err(|e| format!("field `{}`: {}", e.field, e.rule))?;
     Ok(text)
 }
 
@@ -648,21 +650,32 @@ mod tests {
     fn bad_studies_name_the_field_and_the_rule() {
         let cases = [
             ("scene = \"base.toml\"\nvary = []\n", "vary", "at least one"),
-            ("scene = \"base.toml\"\nfoo = 1\n[[vary]]\nfield = \"r_over_h\"\nvalues = [3]\n", "foo", "unknown field"),
+            ("scene = \"base.toml\"\nfoo = 1\n[[vary]]\nfield = \"r_over_h\"\nvalues = [33]\n", "foo", "unknown field"),
             ("scene = \"base.toml\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = []\n", "vary[0].values", "empty"),
             ("scene = \"base.toml\"\n[[vary]]\nfield = \"material.thick\"\nvalues = [0.1]\n", "vary[0].values[0]", "unknown field"),
             ("scene = \"base.toml\"\n[[vary]]\nfield = \"material.thickness\"\nvalues = [0.1, -1.0]\n", "vary[0].values[1]", "material.thickness"),
             ("scene = \"base.toml\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [0]\n", "vary[0].values[0]", "> 0"),
             ("scene = \"base.toml\"\n[[vary]]\nfield = \"r_over_h\"\nrange = { from = 0, to = 10, count = 3, spacing = \"log\" }\n", "vary[0].range", "log"),
-            ("scene = \"nope.toml\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [3]\n", "scene", "cannot be read"),
-            ("scene = \"base.toml\"\ncombine = \"zip\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [3, 4]\n[[vary]]\nfield = \"initial.seed\"\nvalues = [1]\n", "combine", "one length"),
-            ("scene = \"base.toml\"\n[run]\nmethod = \"fire\"\npreconditioner = \"gauss-newton\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [3]\n", "run.preconditioner", "lbfgs"),
-            ("scene = \"base.toml\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [3, 3]\n", "vary[0].values[1]", "repeats"),
+            ("scene = \"nope.toml\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [33]\n", "scene", "cannot be read"),
+            ("scene = \"base.toml\"\ncombine = \"zip\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [33, 34]\n[[vary]]\nfield = \"initial.seed\"\nvalues = [1]\n", "combine", "one length"),
+            ("scene = \"base.toml\"\n[run]\nmethod = \"fire\"\npreconditioner = \"gauss-newton\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [33]\n", "run.preconditioner", "lbfgs"),
+            ("scene = \"base.toml\"\n[[vary]]\nfield = \"r_over_h\"\nvalues = [33, 33]\n", "vary[0].values[1]", "repeats"),
         ];
         for (text, field, rule) in cases {
             let e = study(text).expect_err(text);
             assert_eq!(e.field, field, "{text}: {e}");
             assert!(e.rule.contains(rule), "{text}: {e}");
         }
+        // A value of the wrong type is found in the case's generated text, whose line numbers
+        // are not the study file's (it once said "line 24" of a 4-line file).
+        let text = "scene = \"base.toml\"\n[[vary]]\nfield = \"material.thickness\"\nvalues = [\"abc\"]\n";
+        let e = study(text).expect_err(text);
+        assert_eq!(e.field, "vary[0].values[0]", "{e}");
+        assert!(e.rule.contains("invalid type") && !e.rule.contains("line"), "{e}");
+        // Each case's run analyses with the study's sectors: the scene's bound holds.
+        let text = "scene = \"base.toml\"\n[analysis]\nsectors = 61\n[[vary]]\nfield = \"r_over_h\"\nvalues = [33]\n";
+        let e = study(text).expect_err(text);
+        assert_eq!(e.field, "analysis.sectors", "{e}");
+        assert!(e.rule.contains("1..=60"), "{e}");
     }
 }
