@@ -51,7 +51,7 @@ pub enum Command {
         /// Output directory.
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// Minimizer; default solver.method of the scene, else fire.
+        /// Minimizer; default solver.method of the scene, else auto (L-BFGS with the Gauss–Newton factor where it fits the memory, else with multigrid, else diagonal).
         #[arg(long, value_enum)]
         method: Option<Method>,
         /// L-BFGS preconditioner; default solver.preconditioner of the scene, else diagonal.
@@ -212,7 +212,7 @@ pub enum Command {
         #[arg(long, default_value = "frontier")]
         out: PathBuf,
         /// Configurations METHOD[@BACKEND] (fire, cg, lbfgs, lbfgs-gn, newton; @cpu,
-        /// @gpu-f32, @gpu-f64); default every method on the CPU, plus the GPU set with --gpu.
+        /// @gpu-f32, @gpu-f32-absolute, @gpu-f64); default every method on the CPU, plus the GPU set with --gpu.
         #[arg(long, value_delimiter = ',')]
         configs: Vec<String>,
         /// Add the GPU configurations (FIRE f32/f64, L-BFGS f32, L-BFGS + Gauss–Newton f32/f64).
