@@ -82,7 +82,7 @@ const PROBE_KRYLOV: usize = 4;
 const PROBE_KRYLOV_KEPT: usize = 2;
 /// The pattern turn (`turn.rs`): the first trial angle after an escape from a saddle and
 /// after a crawl (TURN_CRAWL), the most Newton steps that relax a trial and when it counts
-/// as relaxed, and how many turns a run may make. A crawl starts near the valley's bottom
+/// as relaxed (MAX_TURNS below says how many turns a run may make). A crawl starts near the valley's bottom
 /// (the turns kept after crawls: 3.5°, 4.9° and 4.2° on the paper lattice at R/h = 866,
 /// 1732 and 3464 by continuation); at 3464 a first trial at 8° ran into the relaxation cap,
 /// which ends the search, and was kept: 321 iterations, against 60 from 4°.
@@ -92,7 +92,13 @@ const TURN_RELAX: usize = 12;
 const TURN_SETTLED: f64 = 1e-4;
 const TURN_TRIALS: usize = 8;
 const TURN_PRECISION_DEG: f64 = 0.05;
-const MAX_TURNS: usize = 1;
+/// A run's turns: the first after an escape or a crawl, later ones after crawls only. A
+/// saddle met after the first turn is left without one: with a turn at every escape,
+/// `dcone-force.toml` took 112 iterations instead of 78, and `dcone.toml` at R/h = 50 ended
+/// in a minimum 0.9% higher. A crawl after a turn is the turn's own unfinished business: the
+/// paper lattice at R/h = 2449 from 1732's minimum kept a capped 8° trial past the valley's
+/// bottom and crawled back for 180 iterations with cos² ≈ 0.9998 between step and turn.
+const MAX_TURNS: usize = 3;
 /// Free exact Newton steps that are mostly the turn (cos² of their direction with its
 /// tangent at least TURN_CRAWL_SHARE) and leave the max force above TURN_CRAWL_RATE of
 /// what it was, TURN_CRAWL in a row all turning the same way, crawl along the turn's
@@ -130,6 +136,12 @@ fn cubic_minimum(a: TurnPoint, b: TurnPoint) -> Option<f64> {
     }
     let m = a.phi - a.slope / den;
     m.is_finite().then_some(m)
+}
+
+/// Whether a run that has made `turns` pattern turns may start another, after an escape from
+/// a saddle or after a crawl along the turn (MAX_TURNS).
+fn may_turn(turns: usize, after_escape: bool) -> bool {
+    turns < MAX_TURNS && (turns == 0 || !after_escape)
 }
 
 /// The next trial angle of the turn search from the start (`points[0]`, φ = 0) and the
@@ -935,11 +947,14 @@ impl<B: Backend> super::Solver<B> for NewtonState {
             let force = p.max_force;
             let first = match self.iterate(b, tol, &mut p, true) {
                 Step::Failed => break,
-                _ if self.turn.is_none() || self.s.turns.len() >= MAX_TURNS => None,
-                Step::Escape(saddle) => Some(self.escape_side(b, &saddle) * TURN_PROBE_DEG.to_radians()),
-                Step::Newton(exact) => {
+                _ if self.turn.is_none() => None,
+                Step::Escape(saddle) if may_turn(self.s.turns.len(), true) => {
+                    Some(self.escape_side(b, &saddle) * TURN_PROBE_DEG.to_radians())
+                }
+                Step::Newton(exact) if may_turn(self.s.turns.len(), false) => {
                     self.crawl_side(b, exact, force, p.max_force).map(|side| side * TURN_CRAWL_PROBE_DEG.to_radians())
                 }
+                _ => None,
             };
             // The trial kept was relaxed with the turn held; however small its forces, one
             // free step releases it to the minimum itself.
@@ -989,6 +1004,14 @@ impl<B: Backend> super::Solver<B> for NewtonState {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_saddle_gets_the_first_turn_only_and_crawls_get_up_to_max_turns() {
+        assert!(may_turn(0, true) && may_turn(0, false));
+        assert!(!may_turn(1, true), "a second saddle turned again (dcone-force.toml: 112 iterations, not 78)");
+        assert!(may_turn(1, false) && may_turn(MAX_TURNS - 1, false), "a crawl after a turn may turn again");
+        assert!(!may_turn(MAX_TURNS, false) && !may_turn(MAX_TURNS, true));
+    }
     use crate::backend::cpu::CpuBackend;
     use crate::config::SceneConfig;
     use crate::scene::Scene;
