@@ -109,6 +109,12 @@ const MAX_TURNS: usize = 3;
 const TURN_CRAWL_SHARE: f64 = 0.5;
 const TURN_CRAWL_RATE: f64 = 0.25;
 const TURN_CRAWL: u32 = 3;
+/// After a turn, a crawl must last longer to turn again: the tail of a turn that landed
+/// near the bottom is mostly the turn as well, its force falling about 2× a step (R/h =
+/// 2449: three such steps started a second search, 19 steps for nothing, where the next
+/// free step met the tolerance), while the crawl back from an overshooting turn went on
+/// for 180 steps, the force falling 0.5% a step.
+const TURN_CRAWL_AGAIN: u32 = 10;
 
 /// A point of the energy along the turn: angle φ, energy, slope dE/dφ.
 #[derive(Clone, Copy)]
@@ -666,7 +672,8 @@ impl NewtonState {
     }
 
     /// After a free Newton step that took the max force from `before` to `after`: the side
-    /// to turn where this step completes TURN_CRAWL crawling steps in a row. A crawling step
+    /// to turn where this step completes TURN_CRAWL crawling steps in a row (TURN_CRAWL_AGAIN
+    /// after a turn). A crawling step
     /// is exact, its direction d mostly the turn — cos² of d with the turn's tangent t at x,
     /// both without the rotation about the axis, at least TURN_CRAWL_SHARE — and it left
     /// the force above TURN_CRAWL_RATE of what it was; the side is the sign of t·d.
@@ -694,7 +701,8 @@ impl NewtonState {
         };
         let streak = self.s.turn_streak;
         self.s.turn_streak = if side != 0 && streak.signum() == side { streak + side } else { side };
-        if self.s.turn_streak.unsigned_abs() < TURN_CRAWL {
+        let needed = if self.s.turns.is_empty() { TURN_CRAWL } else { TURN_CRAWL_AGAIN };
+        if self.s.turn_streak.unsigned_abs() < needed {
             return None;
         }
         self.s.turn_streak = 0;
