@@ -82,10 +82,10 @@ const PROBE_KRYLOV: usize = 4;
 const PROBE_KRYLOV_KEPT: usize = 2;
 /// The pattern turn (`turn.rs`): the first trial angle after an escape from a saddle and
 /// after a crawl (TURN_CRAWL), the most Newton steps that relax a trial and when it counts
-/// as relaxed (MAX_TURNS below says how many turns a run may make). A crawl starts near the valley's bottom
-/// (the turns kept after crawls: 3.5°, 4.9° and 4.2° on the paper lattice at R/h = 866,
-/// 1732 and 3464 by continuation); at 3464 a first trial at 8° ran into the relaxation cap,
-/// which ends the search, and was kept: 321 iterations, against 60 from 4°.
+/// as relaxed (MAX_TURNS says how many turns a run may make). A crawl starts near the
+/// valley's bottom (the turns kept after crawls: 3.5°, 4.9° and 4.2° on the paper lattice at
+/// R/h = 866, 1732 and 3464 by continuation); at 3464 a first trial at 8° ran into the
+/// relaxation cap, which ends the search, and was kept: 321 iterations, against 60 from 4°.
 const TURN_PROBE_DEG: f64 = 8.0;
 const TURN_CRAWL_PROBE_DEG: f64 = 4.0;
 const TURN_RELAX: usize = 12;
@@ -673,8 +673,7 @@ impl NewtonState {
 
     /// After a free Newton step that took the max force from `before` to `after`: the side
     /// to turn where this step completes TURN_CRAWL crawling steps in a row (TURN_CRAWL_AGAIN
-    /// after a turn). A crawling step
-    /// is exact, its direction d mostly the turn — cos² of d with the turn's tangent t at x,
+    /// after a turn). A crawling step is exact, its direction d mostly the turn — cos² of d with the turn's tangent t at x,
     /// both without the rotation about the axis, at least TURN_CRAWL_SHARE — and it left
     /// the force above TURN_CRAWL_RATE of what it was; the side is the sign of t·d.
     fn crawl_side<B: Backend>(&mut self, b: &mut B, exact: bool, before: f64, after: f64) -> Option<f64> {
@@ -1012,6 +1011,9 @@ impl<B: Backend> super::Solver<B> for NewtonState {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::backend::cpu::CpuBackend;
+    use crate::config::SceneConfig;
+    use crate::scene::Scene;
 
     #[test]
     fn a_saddle_gets_the_first_turn_only_and_crawls_get_up_to_max_turns() {
@@ -1020,9 +1022,6 @@ mod tests {
         assert!(may_turn(1, false) && may_turn(MAX_TURNS - 1, false), "a crawl after a turn may turn again");
         assert!(!may_turn(MAX_TURNS, false) && !may_turn(MAX_TURNS, true));
     }
-    use crate::backend::cpu::CpuBackend;
-    use crate::config::SceneConfig;
-    use crate::scene::Scene;
 
     /// E(φ) = (φ − m)² (φ + 1) + 5 and its slope, a cubic with its local minimum at m (for m
     /// > −1/3).
