@@ -1078,19 +1078,21 @@ fn bench_input(rings: &[usize], seconds: f64, converge: &[f64], r_over_h: &[f64]
     if !(seconds.is_finite() && seconds > 0.0 && seconds <= 3600.0) {
         return Err(format!("--seconds: must be finite, > 0 and ≤ 3600 (got {seconds})"));
     }
-    // The small d-cone's lattice resolves h down to R/1000; above a tenth of its side
-    // (1.5 R) a sheet is not thin (`config::MAX_THICKNESS_PER_SIDE`).
-    let thickest = crate::config::MAX_THICKNESS_PER_SIDE * 1.5;
+    // The small d-cone's lattice resolves h down to R/1000; above a tenth of its side a
+    // sheet is not thin (`config::MIN_SIDE_PER_THICKNESS`).
+    let thickest = SceneConfig::small_dcone().lattice.side / crate::config::MIN_SIDE_PER_THICKNESS;
     if let Some(h) = converge.iter().find(|h| !(h.is_finite() && (1e-3..=thickest).contains(*h))) {
         return Err(format!(
             "--converge: thicknesses h/R must lie in [0.001, {thickest}], thin sheets the small d-cone's lattice resolves (got {h})"
         ));
     }
-    let thinnest_ratio = 1.0 / thickest;
-    if let Some(v) = r_over_h.iter().find(|v| !(v.is_finite() && **v >= thinnest_ratio && **v <= 1e6)) {
-        return Err(format!(
-            "--r-over-h: values must be finite and in [{thinnest_ratio:.2}, 10⁶], a thin sheet's on the bench lattice (got {v})"
-        ));
+    // Each R/h must make a valid bench scene (the thin-sheet bound), and stay above 10⁻⁶ R.
+    for &v in r_over_h {
+        if !(v.is_finite() && v <= 1e6) {
+            return Err(format!("--r-over-h: values must be finite and at most 10⁶ (got {v})"));
+        }
+        crate::scene::uniform_dcone_config(rings.first().copied().unwrap_or(8), 1.0 / v)
+            .map_err(|e| format!("--r-over-h {v}: {} {}", e.field, e.rule))?;
     }
     Ok(())
 }

@@ -59,7 +59,7 @@ fn non_positive_thickness() {
 #[test]
 fn a_sheet_as_thick_as_its_size_is_outside_the_model() {
     SceneConfig::from_toml(&GOOD.replace("thickness = 0.01", "thickness = 0.15"), "ok.toml").unwrap();
-    expect_error(&GOOD.replace("thickness = 0.01", "thickness = 0.16"), "material.thickness", "0.1 × lattice.side");
+    expect_error(&GOOD.replace("thickness = 0.01", "thickness = 0.16"), "material.thickness", "lattice.side / 10");
     expect_error(&GOOD.replace("thickness = 0.01", "thickness = 1e6"), "material.thickness", "thin sheet");
 }
 

@@ -637,8 +637,9 @@ impl AnalysisConfig {
 
 /// Most sectors `[analysis] sectors` may ask for (each is a sector_width-wide band of the rim).
 pub const MAX_SECTORS: usize = 60;
-/// The thickest sheet, as a fraction of `lattice.side`: thin-plate theory needs h ≪ size.
-pub const MAX_THICKNESS_PER_SIDE: f64 = 0.1;
+/// How many thicknesses a sheet's `lattice.side` must span at least: thin-plate theory needs
+/// h ≪ size.
+pub const MIN_SIDE_PER_THICKNESS: f64 = 10.0;
 
 /// Rough resident bytes per lattice point for the CPU path (positions, operators, per-edge
 /// derivative caches, minimizer vectors); used to refuse lattices that cannot fit.
@@ -908,12 +909,12 @@ impl SceneConfig {
         r.length("material.thickness", m.thickness)?;
         // The energy is thin-plate theory's (§II), which holds for h ≪ the sheet's size;
         // a thicker "sheet" is outside the model (and a typo such as 1e6 runs for hours).
-        let thickest = MAX_THICKNESS_PER_SIDE * self.lattice.side;
+        let thickest = self.lattice.side / MIN_SIDE_PER_THICKNESS;
         if m.thickness > thickest {
             return Err(r.err(
                 "material.thickness",
                 format!(
-                    "must be at most {MAX_THICKNESS_PER_SIDE} × lattice.side = {}: the model is a thin sheet, h ≪ its size (got {})",
+                    "must be at most lattice.side / {MIN_SIDE_PER_THICKNESS} = {}: the model is a thin sheet, h ≪ its size (got {})",
                     num(thickest),
                     num(m.thickness)
                 ),
