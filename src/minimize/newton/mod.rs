@@ -92,6 +92,12 @@ const TURN_RELAX: usize = 12;
 const TURN_SETTLED: f64 = 1e-4;
 const TURN_TRIALS: usize = 8;
 const TURN_PRECISION_DEG: f64 = 0.05;
+/// How far a search may turn, in multiples of its first trial: 32° after a crawl, 64° after
+/// an escape, beyond the 30° between the hexagonal lattice's mirror lines (stationary points
+/// of the turn, so no valley's bottom lies further). With 4×, the paper lattice at R/h =
+/// 3464 from the cone stopped its crawl turn at 15°, the bottom at 28° (not converged after
+/// 359 iterations); with 8× it converges in 311. No other measured search came near 4×.
+const TURN_EXTENT: f64 = 8.0;
 /// A run's turns: the first after an escape or a crawl, later ones after crawls only. A
 /// saddle met after the first turn is left without one: with a turn at every escape,
 /// `dcone-force.toml` took 112 iterations instead of 78, and `dcone.toml` at R/h = 50 ended
@@ -189,6 +195,13 @@ fn next_turn_angle(points: &[TurnPoint], side: f64, start_bracketed: &mut bool) 
             Some(((m - b.phi) / w).clamp(0.25, 3.0) * w + b.phi)
         }
     }
+}
+
+/// Whether the turn search stops rather than try `next`: it lies within TURN_PRECISION_DEG
+/// of a point tried, or beyond TURN_EXTENT times the first trial `first` (signed) on its side.
+fn turn_search_ends(points: &[TurnPoint], next: f64, first: f64) -> bool {
+    let nearest = points.iter().map(|q| (q.phi - next).abs()).fold(f64::INFINITY, f64::min);
+    nearest < TURN_PRECISION_DEG.to_radians() || next * first.signum() > TURN_EXTENT * first.abs()
 }
 
 /// v ← v − ⟨v, r⟩ r for a unit r (the whole sheet's inner product): the rotation about the
@@ -510,9 +523,10 @@ impl NewtonState {
     /// `first` (signed: TURN_PROBE_DEG to the escape's side, TURN_CRAWL_PROBE_DEG to the
     /// crawl's), the next ones from the energies and slopes along the turn, g·∂x/∂φ, of the
     /// start and the relaxed trials (`next_turn_angle`: a line search's cubic, bracketed),
-    /// until an angle lies within TURN_PRECISION_DEG of one tried. Each trial starts from
-    /// the relaxed trial nearest in angle. Every relaxation step counts as an iteration;
-    /// `pattern_turns` in summary.json lists the trials.
+    /// until an angle lies within TURN_PRECISION_DEG of one tried or beyond TURN_EXTENT
+    /// first trials. Each trial starts from the relaxed trial nearest in angle. Every
+    /// relaxation step counts as an iteration; `pattern_turns` in summary.json lists the
+    /// trials.
     fn turn_search<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, first: f64) -> bool {
         let Some(turn) = self.turn.take() else { return false };
         let x0 = b.download(self.x);
@@ -568,8 +582,7 @@ impl NewtonState {
                     }
                 }
             };
-            let nearest = points.iter().map(|q| (q.phi - next).abs()).fold(f64::INFINITY, f64::min);
-            if nearest < TURN_PRECISION_DEG.to_radians() || (next * side) > 4.0 * first * side {
+            if turn_search_ends(&points, next, first) {
                 break;
             }
             phi = next;
@@ -1021,6 +1034,19 @@ mod tests {
         assert!(!may_turn(1, true), "a second saddle turned again (dcone-force.toml: 112 iterations, not 78)");
         assert!(may_turn(1, false) && may_turn(MAX_TURNS - 1, false), "a crawl after a turn may turn again");
         assert!(!may_turn(MAX_TURNS, false) && !may_turn(MAX_TURNS, true));
+    }
+
+    #[test]
+    fn a_turn_search_reaches_past_the_next_mirror_line_but_not_far_beyond() {
+        let deg = f64::to_radians;
+        let tried: Vec<TurnPoint> =
+            [0.0, 4.0, 10.3, 15.0].iter().map(|&d| TurnPoint { phi: -deg(d), energy: 0.0, slope: 0.0 }).collect();
+        // The paper lattice at R/h = 3464 from the cone: its valley's bottom at 28°, 4° first.
+        assert!(!turn_search_ends(&tried, -deg(16.6), -deg(4.0)), "stopped at 16°, 4× the first trial");
+        assert!(!turn_search_ends(&tried, -deg(28.3), -deg(4.0)));
+        assert!(turn_search_ends(&tried, -deg(33.0), -deg(4.0)), "a crawl's search went past 32°");
+        assert!(turn_search_ends(&tried, -deg(15.03), -deg(4.0)), "a point within 0.05° of a trial");
+        assert!(!turn_search_ends(&tried, deg(2.0), -deg(4.0)), "the far side is the start's, not bounded");
     }
 
     /// E(φ) = (φ − m)² (φ + 1) + 5 and its slope, a cubic with its local minimum at m (for m
