@@ -99,6 +99,12 @@ pub enum Command {
         /// sheet (a coarser one), whose displacement is interpolated onto this lattice.
         #[arg(long)]
         start: Option<PathBuf>,
+        /// Start from the mirror-symmetric part of the --start state (its average with its
+        /// image under y → −y): a continuation past the thickness where the fold's tilt off
+        /// the mirror line vanishes (README, "Iterations against thickness"). The certificate
+        /// still says whether the symmetric state is the minimum.
+        #[arg(long, requires = "start")]
+        symmetrize_start: bool,
         /// When the certificate finds a saddle, step along its negative mode and re-minimize,
         /// up to N times (default 3 for newton, 0 for the other methods).
         #[arg(long, conflicts_with = "no_certify")]
@@ -392,6 +398,7 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
             dt0,
             max_step,
             start,
+            symmetrize_start,
             escape,
             no_certify,
             memory_limit,
@@ -530,7 +537,11 @@ pub fn main_with(cli: Cli) -> Result<i32, Failure> {
                 opts.observer = Some(crate::run::SharedObserver(std::sync::Arc::new(std::sync::Mutex::new(watch))));
             }
             if let Some(p) = &start {
-                let s = crate::io::state::read_start(p, &scene.lattice).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
+                let mut s = crate::io::state::read_start(p, &scene.lattice).map_err(|e| fail(EXIT_BAD_INPUT, e))?;
+                if symmetrize_start {
+                    s.x = crate::run::symmetrized_start(&scene, &s.x)
+                        .map_err(|e| fail(EXIT_BAD_INPUT, format!("{name}: {e}")))?;
+                }
                 // Said even under --quiet: the state a run starts from belongs in its log.
                 if let Some(n) = s.interpolated_from {
                     eprintln!(

@@ -673,6 +673,7 @@ pub fn run_with<B: Backend>(
                 && scene.config.container.is_some())
             .then(|| crate::minimize::turn::PatternTurn::new(&scene.lattice))
             .flatten(),
+            mirror: (opts.method == Method::Newton).then(|| scene.mirror()).flatten(),
         };
         let mut m = crate::minimize::build(b, setup).map_err(RunError)?;
         if std::mem::take(&mut resume) {
@@ -1059,6 +1060,24 @@ fn hold_report(cfg: &SceneConfig, book: &RunBook) -> crate::deflection_hold::Def
         tolerance: HOLD_TOLERANCE,
         passes: book.deflection_passes.clone(),
     }
+}
+
+/// The mirror-symmetric part of a start (`run --symmetrize-start`, a sweep's branch
+/// prediction): the scene must be a whole sheet in a ring, which the mirror maps onto itself.
+/// Said in the log even under --quiet, with the asymmetry removed.
+pub fn symmetrized_start(scene: &Scene, x: &[f64]) -> Result<Vec<f64>, String> {
+    let Some(mirror) = scene.mirror() else {
+        return Err(if scene.symmetry.is_some() {
+            "--symmetrize-start: the scene is a symmetric reduction (lattice.symmetry), whose start is symmetrized already".into()
+        } else {
+            "--symmetrize-start: needs a sheet in a ring ([container]), which the mirror y → −y maps onto itself".into()
+        });
+    };
+    eprintln!(
+        "thinsheet run: the start symmetrized about the mirror y → −y (its asymmetry, max over points |x − mirror image|, was {:.3e} R)",
+        2.0 * mirror.asymmetry(x) / scene.config.container.as_ref().map_or(1.0, |c| c.radius)
+    );
+    Ok(mirror.symmetric_part(x))
 }
 
 /// A backend vector as the whole sheet's (expanded from a symmetric reduction's

@@ -48,6 +48,19 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// The lattice's mirror y → −y on a whole sheet in a ring (None on a reduction, whose
+    /// states are symmetric already, and without a ring): the ring, the push and the lattice
+    /// are invariant under it (the rule of `lattice.symmetry = "mirror"`, whose other
+    /// conditions concern the initial state), so a symmetric state stays symmetric under
+    /// exact steps.
+    pub fn mirror(&self) -> Option<std::sync::Arc<crate::model::symmetry::Symmetry>> {
+        if self.symmetry.is_some() || self.config.container.is_none() {
+            return None;
+        }
+        crate::model::symmetry::Symmetry::build(&self.lattice, crate::config::SymmetryKind::Mirror)
+            .map(std::sync::Arc::new)
+    }
+
     /// Build a scene from a config that passed [`SceneConfig::validate`] (every config
     /// read by [`SceneConfig::from_toml`] did; the `unwrap`s below on optional fields rely on
     /// it). What validation cannot see without building — the mapped lattice, the model's

@@ -297,6 +297,70 @@ fn continuation_in_resolution_interpolates_the_coarser_case() {
 }
 
 #[test]
+fn branch_continuation_symmetrizes_where_the_tilt_runs_out_and_ends_in_the_same_minimum() {
+    // A 14-ring d-cone with a rim-dense map whose fold, continued from R/h = 36, tilts off
+    // the mirror line by 0.13, 0.023 and 0.044 R (asymmetry) at R/h = 36, 33 and 25. Under
+    // `continuation = "branch"` every continued case writes branch.json: the second has one
+    // case before it (no trend), the third the two tilts and the secant of their squares in
+    // ln R/h, below zero at 25, so it starts symmetrized (its run.log and the table's column say so). The
+    // prediction is wrong — the symmetric state is a saddle there — and the guard holds:
+    // Newton leaves the saddle and ends in the minimum that plain continuation finds
+    // (measured: 31 iterations against 37).
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("rim-dense.toml");
+    std::fs::write(
+        &scene,
+        "[lattice]\nkind = \"disk\"\nrings = 14\nside = 1.5\n[[lattice.density]]\nr = 1.0\nw = 0.1\ns = -0.004\n\
+         [material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.03\n[container]\nradius = 1.0\n\
+         [loading]\nmode = \"deflection\"\ndeflection = 0.1\n\
+         [initial]\nshape = \"cone\"\ndepth = 0.1\nfold = 0.2\nperturb = 0.01\n[solver]\nmethod = \"newton\"\n",
+    )
+    .unwrap();
+    let sweep = |continuation: &str| {
+        let name = format!("chain-{continuation}");
+        let file = dir.path().join(format!("{name}.toml"));
+        std::fs::write(
+            &file,
+            format!(
+                "name = \"{name}\"\nscene = \"{}\"\ncontinuation = \"{continuation}\"\n\
+                 [[vary]]\nfield = \"r_over_h\"\nvalues = [36, 33, 25]\n",
+                scene.display()
+            ),
+        )
+        .unwrap();
+        let out = dir.path().join(&name);
+        let st = thinsheet().args(["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+        assert_eq!(st.status.code(), Some(0), "{}", String::from_utf8_lossy(&st.stderr));
+        let rows = results(&out);
+        assert!(rows.iter().all(|r| r["state"] == "converged" && r["stability"] == "minimum"), "{rows:?}");
+        (out, rows)
+    };
+    let (out, rows) = sweep("branch");
+    let case = |i: usize| out.join("cases").join(rows[i]["dir"].as_str().unwrap());
+    assert!(!case(0).join("branch.json").exists(), "a cold start has no prediction");
+    assert_eq!(rows[0]["start_symmetrized"], Value::Null);
+    let b1 = json(&case(1).join("branch.json"));
+    assert_eq!(b1["symmetrized"], false);
+    assert!(b1["why"].as_str().unwrap().contains("one case before"), "{b1}");
+    let b2 = json(&case(2).join("branch.json"));
+    let a: Vec<f64> = b2["asymmetry"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let p: Vec<f64> = b2["values"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(p, [36.0, 33.0, 25.0]);
+    assert!(a[0] > a[1] && a[1] > 1e-3, "a tilt that shrinks: {b2}");
+    let (s0, s1) = (a[0] * a[0], a[1] * a[1]);
+    let predicted = s1 + (s1 - s0) * (25f64 / 33.0).ln() / (33f64 / 36.0).ln();
+    assert!((b2["predicted_square"].as_f64().unwrap() - predicted).abs() <= 1e-12, "{b2}");
+    assert!(predicted < 0.0 && b2["symmetrized"] == true, "{b2}");
+    assert_eq!(rows[2]["start_symmetrized"], true);
+    let log = std::fs::read_to_string(case(2).join("run.log")).unwrap();
+    assert!(log.contains("start symmetrized about the mirror"), "{log}");
+    let (_, plain) = sweep("previous");
+    assert_eq!(plain[2]["start_symmetrized"], Value::Null);
+    let (e, e_plain) = (rows[2]["energy_total"].as_f64().unwrap(), plain[2]["energy_total"].as_f64().unwrap());
+    assert!(((e - e_plain) / e_plain).abs() < 1e-10, "branch {e:e} vs previous {e_plain:e}");
+}
+
+#[test]
 fn continuation_starts_each_case_from_its_finished_neighbour() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("continued");

@@ -224,17 +224,23 @@ fn newton_on_a_wedge_converges_to_the_whole_sheets_c_cone() {
 }
 
 #[test]
-fn newton_bends_its_steps_on_a_mirror_half_only_and_ends_in_the_whole_sheets_minimum() {
+fn newton_bends_its_steps_on_symmetric_states_only_and_ends_in_the_whole_sheets_minimum() {
     // The curved step (`minimize/newton/curve.rs`) runs on a reduction, where the pattern
-    // cannot turn; on the whole sheet it would ride the fold's turn.
+    // cannot turn, and on a whole sheet while its state is mirror-symmetric (the unperturbed
+    // c-cone); on the perturbed whole d-cone it would ride the fold's turn.
     let newton = Some(thinsheet::config::Method::Newton);
+    let c = relax_with(&ccone_text(16, "none"), newton);
+    assert!(
+        c.summary.preconditioner.as_ref().unwrap().curve_steps > 0,
+        "the symmetric whole c-cone takes curved steps"
+    );
     let (w, r) = (relax_with(&uniform_dcone("none"), newton), relax_with(&uniform_dcone("mirror"), newton));
     for res in [&w, &r] {
         assert!(res.summary.converged, "{}", res.summary.stop_reason);
         assert_eq!(res.summary.certificate.as_ref().unwrap().stability, thinsheet::certificate::Stability::Minimum);
     }
     let curve = |s: &thinsheet::run::Summary| s.preconditioner.as_ref().unwrap().curve_steps;
-    assert_eq!(curve(&w.summary), 0, "the whole sheet takes no curved step");
+    assert_eq!(curve(&w.summary), 0, "the perturbed whole sheet takes no curved step");
     assert!(curve(&r.summary) > 0, "the mirror half takes curved steps");
     let (ew, er) = (w.summary.energy_total, r.summary.energy_total);
     assert!(((ew - er) / ew).abs() < 1e-10, "energies {ew:e} (whole) and {er:e} (mirror)");
@@ -278,6 +284,67 @@ fn a_symmetric_saddle_is_certified_as_one_and_the_whole_sheet_goes_lower() {
         w.summary.energy_total,
         r.summary.energy_total
     );
+}
+
+#[test]
+fn a_symmetrized_start_on_a_saddle_ends_in_the_tilted_minimum() {
+    // The scene above whose minimum breaks the mirror, relaxed whole with Newton, then
+    // started again from that minimum symmetrized (`run --symmetrize-start`, what a sweep's
+    // `continuation = "branch"` passes where it predicts the tilt gone): a wrong prediction,
+    // here the symmetric state is a saddle, which Newton leaves along its negative mode and
+    // ends in the tilted minimum (or its mirror twin: the same energy).
+    let dir = tempfile::tempdir().unwrap();
+    let text = dcone_text(14, 0.03, "none")
+        .replace("method = \"lbfgs\"\npreconditioner = \"gauss-newton\"", "method = \"newton\"");
+    let cfg = write(dir.path(), "whole.toml", &text);
+    let summary = |out: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+    };
+    let tilted = dir.path().join("tilted");
+    let o = run_command(&cfg, &tilted).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = scene(&text);
+    let mirror = s.mirror().expect("a whole sheet in a ring has the mirror");
+    let x = thinsheet::io::state::read_positions(&tilted.join("state.vtu"), s.model.n_points).unwrap();
+    assert!(2.0 * mirror.asymmetry(&x) > 1e-2, "the minimum is tilted: asymmetry {:e} R", 2.0 * mirror.asymmetry(&x));
+    assert!(mirror.asymmetry(&mirror.symmetric_part(&x)) < 1e-14);
+    let first = summary(&tilted);
+    assert_eq!(first["certificate"]["stability"], "minimum");
+
+    let again = dir.path().join("again");
+    let o = run_command(&cfg, &again)
+        .args(["--start", tilted.join("state.vtu").to_str().unwrap(), "--symmetrize-start"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("start symmetrized about the mirror"), "the log says so: {err}");
+    let second = summary(&again);
+    assert_eq!(second["certificate"]["stability"], "minimum");
+    // Left inside the run (a negative-curvature step) or after its certificate (an escape).
+    let left =
+        second["escapes"].as_u64().unwrap() + second["preconditioner"]["negative_curvature_steps"].as_u64().unwrap();
+    assert!(left >= 1, "the symmetric saddle was left: {second}");
+    let (e1, e2) = (first["energy_total"].as_f64().unwrap(), second["energy_total"].as_f64().unwrap());
+    assert!(((e1 - e2) / e1).abs() < 1e-8, "the same minimum: {e1:e} vs {e2:e}");
+
+    // Refused, naming why: on a reduction (symmetric already), without a ring, without --start.
+    let half = write(dir.path(), "half.toml", &dcone_text(14, 0.03, "mirror"));
+    let plate =
+        "[lattice]\nkind = \"disk\"\nrings = 4\nside = 1.0\n[material]\nyoung = 1.0\npoisson = 0.3\nthickness = 0.01\n\
+                 [loading]\nmode = \"clamp-boundary\"\n[initial]\nshape = \"stretched\"\nstrain = [0.01, 0.0, 0.0]\n";
+    let plate = write(dir.path(), "plate.toml", plate);
+    let start = tilted.join("state.vtu");
+    for (cfg, args, says) in [
+        (&half, vec!["--start", start.to_str().unwrap(), "--symmetrize-start"], "symmetric reduction"),
+        (&plate, vec!["--start", start.to_str().unwrap(), "--symmetrize-start"], "ring"),
+        (&cfg, vec!["--symmetrize-start"], "--start"),
+    ] {
+        let o = run_command(cfg, &dir.path().join("refused")).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
 }
 
 fn write(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {

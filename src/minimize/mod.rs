@@ -250,6 +250,9 @@ pub struct Setup {
     pub dt0: Option<f64>,
     /// Newton's collective move along the pattern's azimuth, where the scene allows it.
     pub turn: Option<turn::PatternTurn>,
+    /// The whole sheet's mirror, where the scene has one: Newton's curved step is used while
+    /// the state is symmetric, as on the mirror reduction.
+    pub mirror: Option<std::sync::Arc<crate::model::symmetry::Symmetry>>,
 }
 
 /// Every solver `run` offers, as (method, preconditioner).
@@ -289,7 +292,7 @@ pub fn build<'a, B: Backend + 'a>(b: &mut B, s: Setup) -> Result<Box<dyn Solver<
             };
             Box::new(lbfgs::LbfgsState::new(b, s.x, pre, LBFGS_MEMORY, s.max_move))
         }
-        Method::Newton => Box::new(newton::NewtonState::new(b, s.x, s.max_move, s.turn)?),
+        Method::Newton => Box::new(newton::NewtonState::new(b, s.x, s.max_move, s.turn, s.mirror)?),
         Method::Auto => return Err("method auto is resolved by the run before a solver is built".into()),
     })
 }

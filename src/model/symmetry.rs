@@ -208,6 +208,21 @@ impl Symmetry {
         }
     }
 
+    /// P M⁻¹Pᵀx: the closest symmetric state of the whole sheet (a continuation start whose
+    /// asymmetry is predicted to vanish is replaced by it, `study::branch`).
+    pub fn symmetric_part(&self, x: &[f64]) -> Vec<f64> {
+        self.expand(&self.average(x))
+    }
+
+    /// max over points of |x_p − (P M⁻¹Pᵀx)_p|: how far x is from symmetric (a length).
+    pub fn asymmetry(&self, x: &[f64]) -> f64 {
+        let s = self.symmetric_part(x);
+        x.chunks_exact(3)
+            .zip(s.chunks_exact(3))
+            .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt())
+            .fold(0.0, f64::max)
+    }
+
     /// A per-point field at the representatives (spacings, masses, held flags).
     pub fn at_reps<T: Copy>(&self, per_point: &[T]) -> Vec<T> {
         self.reps.iter().map(|&v| per_point[v as usize]).collect()

@@ -5,6 +5,7 @@
 //! the cases, `slurm` writes and submits the job array, `results` builds the table, `fit`
 //! and `figures` draw figures 3–7 with their fits.
 
+pub mod branch;
 pub mod figures;
 pub mod fit;
 pub mod results;

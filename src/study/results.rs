@@ -82,6 +82,8 @@ pub fn collect(study: &Study, out: &Path) -> Result<(Vec<Row>, Tally), String> {
         row.push(("note".into(), json!(note)));
         let started = std::fs::read_to_string(dir.join(super::sweep::STARTED_FROM)).ok().map(|s| s.trim().to_string());
         row.push(("started_from".into(), json!(started)));
+        let branch = read_json(&dir.join(super::branch::BRANCH_FILE));
+        row.push(("start_symmetrized".into(), json!(branch.as_ref().and_then(|b| b["symmetrized"].as_bool()))));
         summary_columns(&mut row, summary.as_ref());
         rim_columns(&mut row, rim.as_ref());
         sector_columns(&mut row, sectors.ok().as_ref(), study.analysis.sectors, rim.as_ref());

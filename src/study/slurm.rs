@@ -98,13 +98,14 @@ pub const HOW_TO_GET_SLURM: &str = "sbatch was not found on PATH: run the sweep 
 /// Write the job script and submit it; returns the job id.
 pub fn submit(study: &Study, out: &Path, binary: &Path, opts: &SlurmOptions) -> Result<Option<String>, SweepError> {
     let err1 = |m: String| SweepError { code: 1, message: m };
-    if study.continuation == super::spec::Continuation::Previous {
+    if study.continuation.follows() {
         return Err(SweepError {
             code: 2,
             message: format!(
-                "{}: field `continuation`: \"previous\" runs the cases in order, each from its \
+                "{}: field `continuation`: \"{}\" runs the cases in order, each from its \
                  neighbour's state, which a job array does not; run this study locally or without continuation",
-                study.file
+                study.file,
+                study.continuation.name()
             ),
         });
     }

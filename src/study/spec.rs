@@ -65,6 +65,28 @@ pub enum Continuation {
     /// interpolation (`run --start`); a cone's only to the same lattice. Cases then run one
     /// at a time, in order.
     Previous,
+    /// As `previous`, and across a symmetry-restoring bifurcation: where the fold's tilt off
+    /// the mirror line, measured on the two cases before, extrapolates to zero by this case
+    /// (`super::branch`), the case starts from the symmetrized state (`run
+    /// --symmetrize-start`). The certificate guards a wrong prediction: a symmetric saddle is
+    /// escaped to the tilted minimum.
+    Branch,
+}
+
+impl Continuation {
+    /// Whether a case starts from its neighbour's state.
+    pub fn follows(self) -> bool {
+        self != Continuation::None
+    }
+
+    /// As written in a study file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Continuation::None => "none",
+            Continuation::Previous => "previous",
+            Continuation::Branch => "branch",
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -352,12 +374,12 @@ impl Study {
 }
 
 impl Study {
-    /// The case case `index` continues from under [`Continuation::Previous`]: the nearest
+    /// The case `index` continues from under continuation ([`Continuation::follows`]): the nearest
     /// earlier case whose parameters other than the first [[vary]]'s are all equal and, for
     /// a cone, whose lattice is the same (a flat sheet's state is interpolated onto another
     /// lattice of it; a cone's lattices share no material plane).
     pub fn neighbour(&self, index: usize) -> Option<&Case> {
-        if self.continuation != Continuation::Previous {
+        if !self.continuation.follows() {
             return None;
         }
         let first = self.parameters.first()?;

@@ -201,7 +201,7 @@ pub fn run_local(study: &Study, out: &Path, jobs: usize, binary: &Path, quiet: b
     let done = study.cases.len() - todo.len();
     // No more workers than cases left: one case left to run gets all the cores. A case that
     // continues from its neighbour waits for it: continuation runs one case at a time.
-    let jobs = if study.continuation == Continuation::Previous { 1 } else { jobs.min(todo.len()).max(1) };
+    let jobs = if study.continuation.follows() { 1 } else { jobs.min(todo.len()).max(1) };
     if !quiet {
         eprintln!(
             "sweep {}: {} cases, {} finished already, {} to run, {jobs} at a time",
@@ -248,8 +248,10 @@ pub fn run_local(study: &Study, out: &Path, jobs: usize, binary: &Path, quiet: b
 }
 
 /// Where case `case` starts under continuation: its neighbour's relaxed state, recorded in
-/// the case's STARTED_FROM file (the table's `started_from` column); None for a cold start.
-fn start_state(study: &Study, out: &Path, case: &Case) -> Result<Option<PathBuf>, SweepError> {
+/// the case's STARTED_FROM file (the table's `started_from` column), and under
+/// `continuation = "branch"` whether to symmetrize it (`super::branch`, recorded in the
+/// case's branch.json); None for a cold start.
+fn start_state(study: &Study, out: &Path, case: &Case) -> Result<Option<(PathBuf, bool)>, SweepError> {
     let Some(prev) = study.neighbour(case.index) else { return Ok(None) };
     let dir = case_path(out, prev);
     let state = dir.join("state.vtu");
@@ -259,7 +261,15 @@ fn start_state(study: &Study, out: &Path, case: &Case) -> Result<Option<PathBuf>
     }
     let p = case_path(out, case).join(STARTED_FROM);
     write_atomic(&p, format!("{}\n", prev.dir).as_bytes()).map_err(io_err(&p))?;
-    Ok(Some(state))
+    let mut symmetrize = false;
+    if study.continuation == Continuation::Branch {
+        let decision = super::branch::decide(study, out, case, prev);
+        symmetrize = decision.symmetrized;
+        let p = case_path(out, case).join(super::branch::BRANCH_FILE);
+        let text = serde_json::to_string_pretty(&decision).unwrap() + "\n";
+        write_atomic(&p, text.as_bytes()).map_err(io_err(&p))?;
+    }
+    Ok(Some((state, symmetrize)))
 }
 
 /// One case as a child process, its output appended to run.log, its exit status recorded.
@@ -271,8 +281,11 @@ fn run_case(study: &Study, out: &Path, case: &Case, binary: &Path, threads: &str
     let log2 = log.try_clone().map_err(io_err(&log_path))?;
     let mut cmd = Command::new(binary);
     cmd.args(case_args(study, dir)).stdin(Stdio::null()).stdout(log).stderr(log2);
-    if let Some(start) = start_state(study, out, case)? {
+    if let Some((start, symmetrize)) = start_state(study, out, case)? {
         cmd.arg("--start").arg(start);
+        if symmetrize {
+            cmd.arg("--symmetrize-start");
+        }
     }
     if std::env::var_os("RAYON_NUM_THREADS").is_none() {
         cmd.env("RAYON_NUM_THREADS", threads);

@@ -14,15 +14,32 @@
 //! progress, and left in, that part doubled or undid it. The curve is then searched at
 //! t = α, 2α, 4α, … while the energy falls.
 //!
-//! Only on a reduction: on the whole sheet the fold's turn about the axis is a second curved
-//! valley, and the curve rode it in a slow two-cycle and kept the pattern turn from starting
-//! (measured on the paper lattice at R/h = 3464: not converged in 64 against 60); a
-//! reduction pins the pattern's azimuth. Measured on that lattice's mirror half from the
-//! whole sheet's 1732 minimum: 40 iterations without the curve, 26 with it
-//! (`docs/measurements/newton/curve/`).
+//! Only on a reduction, or on a whole sheet while its state is mirror-symmetric: on a
+//! tilted whole sheet the fold's turn about the axis is a second curved valley, and the
+//! curve rode it in a slow two-cycle and kept the pattern turn from starting (measured on the
+//! paper lattice at R/h = 3464: not converged in 64 against 60); a reduction pins the
+//! pattern's azimuth, and on a symmetric state the turn (an antisymmetric motion) has no
+//! part in d or a. Measured on that lattice's mirror half from the whole sheet's 1732
+//! minimum: 40 iterations without the curve, 26 with it (`docs/measurements/newton/curve/`);
+//! on the whole sheet from that minimum symmetrized, 25 (README, "Iterations against
+//! thickness").
 
 use super::{remove_along, NewtonState, Progress};
 use crate::backend::Backend;
+
+/// A whole sheet's state counts as symmetric, and takes the curve, while its asymmetry is
+/// at most this fraction of its extent: rounding leaves ~10⁻¹⁵, a tilted fold 10⁻².
+const SYMMETRIC: f64 = 1e-9;
+
+/// Whether a whole sheet's state `x` is mirror-symmetric (a continuation started on the
+/// symmetric branch): there the turn is not in play (its generator is antisymmetric, so
+/// neither d nor a has a part along it) and the curve does what it does on the half.
+pub(super) fn symmetric(mirror: Option<&crate::model::symmetry::Symmetry>, x: &[f64]) -> bool {
+    mirror.is_some_and(|m| {
+        let extent = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        m.asymmetry(x) <= SYMMETRIC * extent
+    })
+}
 
 /// The largest bend used, |a| / |d|: beyond it the parabola's second-order term is no
 /// longer a correction of the step (without the projection and the gate, |a| / |d| ran from

@@ -269,6 +269,8 @@ pub struct NewtonState {
     pub gt: Vector,
     /// Whether exact steps go on along a curve (`curve.rs`): on a symmetric reduction.
     curved: bool,
+    /// The whole sheet's mirror: there the curve is used while the state is symmetric.
+    mirror: Option<std::sync::Arc<crate::model::symmetry::Symmetry>>,
     /// The whole sheet's exact H, or on a symmetric reduction K = PᵀHP.
     hessian: SystemHessian,
     factor: SparseFactor,
@@ -295,6 +297,7 @@ impl NewtonState {
         x: Vector,
         max_move: f64,
         turn: Option<super::turn::PatternTurn>,
+        mirror: Option<std::sync::Arc<crate::model::symmetry::Symmetry>>,
     ) -> Result<NewtonState, String> {
         let hessian = SystemHessian::new(b.model(), HessianKind::Exact, b.symmetry());
         let factor = hessian.factor()?;
@@ -317,6 +320,7 @@ impl NewtonState {
             xt: b.alloc(),
             gt: b.alloc(),
             curved: b.symmetry().is_some(),
+            mirror,
             hessian,
             factor,
             max_move,
@@ -913,7 +917,7 @@ impl NewtonState {
         let steps = p.steps + 1;
         *p = Progress::measured(b, acc.eval, self.g);
         p.steps = steps;
-        if self.curved && escape && !gauss_newton {
+        if (self.curved || curve::symmetric(self.mirror.as_deref(), &xh)) && escape && !gauss_newton {
             self.curve(b, tol, p, (&xh, rotation.as_deref()), acc.alpha);
         }
         let kind = if gauss_newton { StepKind::GaussNewton } else { StepKind::Exact };
@@ -1125,7 +1129,7 @@ mod tests {
         let mut b = CpuBackend::new(scene.model.clone());
         let x = b.alloc();
         b.upload_positions(x, &scene.loaded(scene.initial.clone()));
-        let mut s = NewtonState::new(&mut b, x, 0.1, None).unwrap();
+        let mut s = NewtonState::new(&mut b, x, 0.1, None, None).unwrap();
         s.last = b.evaluate(s.x, s.g);
         let xh = b.download(s.x);
         let diag_of = |s: &NewtonState, h: &[f64]| -> Vec<f64> {
