@@ -14,9 +14,10 @@
 //! logarithm of the first [[vary]] parameter (thickness or R/h: the same line either way;
 //! a study steps it geometrically), says whether this case lies past it. On the paper
 //! lattice's chain (asymmetry 0.25, 0.19, 0.091 R at R/h 433, 866, 1732) it gives a² =
-//! 0.0097 at 1732, where 0.0083 was measured, and < 0 at 3464; a secant of a itself gives
-//! 0.13 and −0.008, and on fig. 3's ladder (fold azimuths 0.163 and 0.111 rad at R/h 870
-//! and 1379, on the line at 2186) a² says symmetric at 2186 where a says tilted. It can be wrong both ways: the measured
+//! 0.0105 at 1732, where 0.0083 was measured, and −0.020 at 3464; a secant of a itself
+//! gives 0.13 and −0.009. On fig. 3's ladder (asymmetry 0.191 and 0.133 R at R/h 870 and
+//! 1379, on the line at 2186) a² gives −0.0010 at 2186, a itself +0.075: there only the
+//! square sees the pitchfork (measured: 49 iterations at 2186 against 167). It can be wrong both ways: the measured
 //! tilt ends more abruptly than a square root (about 4° from R/h 1732 to 2000, gone at
 //! 2186). Too late costs what plain continuation costs; too early starts on the symmetric
 //! saddle, which Newton leaves along its negative mode to the tilted minimum (1732 from

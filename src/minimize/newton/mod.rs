@@ -917,7 +917,9 @@ impl NewtonState {
         let steps = p.steps + 1;
         *p = Progress::measured(b, acc.eval, self.g);
         p.steps = steps;
-        if (self.curved || curve::symmetric(self.mirror.as_deref(), &xh)) && escape && !gauss_newton {
+        // The symmetry test (O(N), a pure function of x₀, so a resumed run decides alike) only
+        // where a curve could follow.
+        if escape && !gauss_newton && (self.curved || curve::symmetric(self.mirror.as_deref(), &xh)) {
             self.curve(b, tol, p, (&xh, rotation.as_deref()), acc.alpha);
         }
         let kind = if gauss_newton { StepKind::GaussNewton } else { StepKind::Exact };
