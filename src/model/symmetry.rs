@@ -214,7 +214,8 @@ impl Symmetry {
         self.expand(&self.average(x))
     }
 
-    /// max over points of |x_p − (P M⁻¹Pᵀx)_p|: how far x is from symmetric (a length).
+    /// max over points of |x_p − (P M⁻¹Pᵀx)_p|: how far x is from symmetric (a length; for
+    /// the mirror, half of max |x_p − the mirror image of its partner|).
     pub fn asymmetry(&self, x: &[f64]) -> f64 {
         let s = self.symmetric_part(x);
         x.chunks_exact(3)

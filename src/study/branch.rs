@@ -17,13 +17,14 @@
 //! 0.0105 at 1732, where 0.0083 was measured, and −0.020 at 3464; a secant of a itself
 //! gives 0.13 and −0.009. On fig. 3's ladder (asymmetry 0.191 and 0.133 R at R/h 870 and
 //! 1379, on the line at 2186) a² gives −0.0010 at 2186, a itself +0.075: there only the
-//! square sees the pitchfork (measured: 49 iterations at 2186 against 167). It can be wrong both ways: the measured
-//! tilt ends more abruptly than a square root (about 4° from R/h 1732 to 2000, gone at
-//! 2186). Too late costs what plain continuation costs; too early starts on the symmetric
-//! saddle, which Newton leaves along its negative mode to the tilted minimum (1732 from
-//! 866's minimum symmetrized: 46 iterations against 32, the same minimum). Either way the
-//! decision and its numbers are written to the case's `branch.json` and the table's
-//! `start_symmetrized` column.
+//! square sees the pitchfork (measured: 49 iterations at 2186 against 167).
+//!
+//! It can be wrong both ways: the measured tilt ends more abruptly than a square root
+//! (about 4° from R/h 1732 to 2000, gone at 2186). Too late costs what plain continuation
+//! costs; too early starts on the symmetric saddle, which Newton leaves along its negative
+//! mode to the tilted minimum (1732 from 866's minimum symmetrized: 46 iterations against
+//! 32, the same minimum). Either way the decision and its numbers are written to the case's
+//! `branch.json` and the table's `start_symmetrized` column.
 
 use super::spec::{Case, Study};
 use serde::Serialize;
