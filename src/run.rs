@@ -648,6 +648,8 @@ pub fn run_with<B: Backend>(
     let mut resume = opts.resume;
     let t0 = Instant::now();
     let bar = progress_bar(opts.quiet, sol.max_iters as u64);
+    // The whole sheet's mirror, for Newton's curved step on symmetric states: built once.
+    let mirror = (opts.method == Method::Newton).then(|| scene.mirror()).flatten();
     // One relaxation per pass; a saddle that is escaped starts the next pass from beside it.
     let (m, p, stop, certificate) = loop {
         let xv = b.alloc();
@@ -673,7 +675,7 @@ pub fn run_with<B: Backend>(
                 && scene.config.container.is_some())
             .then(|| crate::minimize::turn::PatternTurn::new(&scene.lattice))
             .flatten(),
-            mirror: (opts.method == Method::Newton).then(|| scene.mirror()).flatten(),
+            mirror: mirror.clone(),
         };
         let mut m = crate::minimize::build(b, setup).map_err(RunError)?;
         if std::mem::take(&mut resume) {

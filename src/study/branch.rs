@@ -37,7 +37,7 @@ pub const BRANCH_FILE: &str = "branch.json";
 /// minimum turned rigidly by its zero mode shows ~10⁻⁵, a tilted fold 0.05 or more.
 const SYMMETRIC_ALREADY: f64 = 1e-3;
 
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
 pub struct Decision {
     /// Start from the symmetric part of the neighbour's state.
     pub symmetrized: bool,
@@ -60,16 +60,9 @@ pub struct Decision {
 }
 
 impl Decision {
+    /// No prediction: the neighbour's state as it is, and why.
     fn plain(why: impl Into<String>) -> Decision {
-        Decision {
-            symmetrized: false,
-            why: why.into(),
-            from: Vec::new(),
-            parameter: None,
-            values: Vec::new(),
-            asymmetry: Vec::new(),
-            predicted_square: None,
-        }
+        Decision { why: why.into(), ..Default::default() }
     }
 }
 
