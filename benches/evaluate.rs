@@ -32,11 +32,19 @@ fn gauss_newton(c: &mut Criterion) {
         let x = scene.loaded(scene.initial.clone());
         let mut gn = GaussNewton::new(&scene.model, None, 10, None).unwrap();
         let n = scene.resolved.n_points;
+        let mut v: Vec<f64> = (0..3 * n).map(|i| ((i % 7) as f64 - 3.0) * 1e-3).collect();
+        // On rayon's pool, as the binary runs (`thinsheet::on_pool`), and called from
+        // outside it, as before: side by side, the cost of the thread wake-ups.
         group.bench_function(format!("factor_{n}_points"), |bench| {
+            bench.iter(|| thinsheet::on_pool(|| gn.factor(&scene.model, &x, 0).expect("finite state")))
+        });
+        group.bench_function(format!("solve_{n}_points"), |bench| {
+            bench.iter(|| thinsheet::on_pool(|| gn.solve(&mut v)))
+        });
+        group.bench_function(format!("factor_{n}_points_outside_pool"), |bench| {
             bench.iter(|| gn.factor(&scene.model, &x, 0).expect("finite state"))
         });
-        let mut v: Vec<f64> = (0..3 * n).map(|i| ((i % 7) as f64 - 3.0) * 1e-3).collect();
-        group.bench_function(format!("solve_{n}_points"), |bench| bench.iter(|| gn.solve(&mut v)));
+        group.bench_function(format!("solve_{n}_points_outside_pool"), |bench| bench.iter(|| gn.solve(&mut v)));
     }
     group.finish();
 }

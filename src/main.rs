@@ -2,7 +2,8 @@ use clap::Parser;
 
 fn main() {
     let cli = thinsheet::cli::Cli::parse();
-    let code = match thinsheet::cli::main_with(cli) {
+    // The whole command is one job on rayon's pool (why: `thinsheet::on_pool`).
+    let code = match thinsheet::on_pool(|| thinsheet::cli::main_with(cli)) {
         Ok(code) => code,
         Err(f) => {
             eprintln!("error: {}", f.message);

@@ -122,3 +122,28 @@ fn a_non_finite_state_fails_the_factorization_with_a_reason_not_a_panic() {
     assert!(e.contains("iteration 40") && e.contains("non-finite"), "{e}");
     assert_eq!(gn.failure.as_deref(), Some(e.as_str()));
 }
+
+#[test]
+fn a_refactorization_in_reused_storage_solves_as_a_fresh_factor_does() {
+    // The preconditioner keeps H's values, the shift and the factor's storage across
+    // refreshes: nothing of the first state may leak into the second one's solve.
+    let s = scene(&dcone(8, 0.03, ""));
+    let first = jiggle(&s.model, &s.loaded(s.initial.clone()), 0.3, 3);
+    let second = jiggle(&s.model, &s.loaded(s.initial.clone()), 0.5, 11);
+    let mut reused = GaussNewton::new(&s.model, None, 10, None).unwrap();
+    reused.factor(&s.model, &first, 0).unwrap();
+    reused.factor(&s.model, &second, 10).unwrap();
+    let mut fresh = GaussNewton::new(&s.model, None, 10, None).unwrap();
+    fresh.factor(&s.model, &second, 10).unwrap();
+    let r = random_vector(&s.model, 5);
+    let (mut a, mut b) = (r.clone(), r);
+    reused.solve(&mut a);
+    fresh.solve(&mut b);
+    assert!(a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits()), "the solves differ");
+    assert_eq!(reused.at_x, second);
+    // And an assembly into a buffer of stale values of the wrong length is a fresh one.
+    let p = thinsheet::model::symmetry::SystemHessian::new(&s.model, HessianKind::GaussNewton, None);
+    let mut stale = vec![f64::NAN; p.nnz() + 7];
+    p.assemble_into(&s.model, &second, HessianKind::GaussNewton, &mut stale);
+    assert_eq!(stale, p.assemble(&s.model, &second));
+}

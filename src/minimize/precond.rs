@@ -36,6 +36,10 @@ enum Inverse {
 pub struct GaussNewton {
     /// The whole sheet's H, or on a symmetric reduction K = PᵀHP (`model::symmetry`).
     hessian: SystemHessian,
+    /// H's values at the last factorization, their storage kept for the next one.
+    values: Vec<f64>,
+    /// The factor's diagonal shift, likewise.
+    shift: Vec<f64>,
     inverse: Inverse,
     pub refresh: u64,
     /// Iteration of the current factorization, and the positions it was assembled at.
@@ -80,6 +84,8 @@ impl GaussNewton {
         let stats = FactorStats { nnz: hessian.nnz(), factor_nnz, bytes, ..Default::default() };
         Ok(GaussNewton {
             hessian,
+            values: Vec::new(),
+            shift: Vec::new(),
             inverse,
             refresh: refresh.max(1),
             at_iteration: None,
@@ -93,22 +99,24 @@ impl GaussNewton {
     /// Fails only if no μ ≤ 1 does, which for a PSD H means non-finite entries.
     pub fn factor(&mut self, m: &Model, x: &[f64], iteration: u64) -> Result<(), String> {
         let t = Instant::now();
-        let mut h = self.hessian.assemble(m, x);
+        self.hessian.assemble_into(m, x, self.hessian.pattern.kind(), &mut self.values);
         self.stats.assembly_seconds += t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let bad = h.iter().filter(|v| !v.is_finite()).count();
+        let bad = self.values.iter().filter(|v| !v.is_finite()).count();
         if let Inverse::Multigrid(mg) = &mut self.inverse {
             // The hierarchy keeps its own copy: free this one before the coarse levels are built.
             let p = &self.hessian.pattern;
-            mg.load(&p.col_ptr, &p.row_idx, &h);
-            h = Vec::new();
+            mg.load(&p.col_ptr, &p.row_idx, &self.values);
+            self.values = Vec::new();
         }
         let mut mu = SHIFT;
         loop {
             let ok = match &mut self.inverse {
                 Inverse::Factor(f) => {
-                    let shift: Vec<f64> = f.diagonal_slots().map(|s| mu * h[s].abs() + f64::MIN_POSITIVE).collect();
-                    f.factor(&h, &shift)
+                    let h = &self.values;
+                    self.shift.clear();
+                    self.shift.extend(f.diagonal_slots().map(|s| mu * h[s].abs() + f64::MIN_POSITIVE));
+                    f.factor(h, &self.shift)
                 }
                 Inverse::Multigrid(mg) => {
                     let ok = bad == 0 && mg.build(mu);
@@ -140,7 +148,8 @@ impl GaussNewton {
         self.stats.factor_seconds += t.elapsed().as_secs_f64();
         self.stats.factorizations += 1;
         self.at_iteration = Some(iteration);
-        self.at_x = x.to_vec();
+        self.at_x.clear();
+        self.at_x.extend_from_slice(x);
         Ok(())
     }
 

@@ -346,7 +346,9 @@ impl HessianPattern {
 
     /// The Hessian of either kind (the pattern is the same for both).
     pub fn assemble_as(&self, m: &Model, x: &[f64], kind: HessianKind) -> Vec<f64> {
-        self.assemble_weighted(m, x, kind, None)
+        let mut val = Vec::new();
+        self.assemble_weighted(m, x, kind, None, &mut val);
+        val
     }
 
     /// The Hessian with each triangle's element and each point's wall and push terms counted
@@ -359,22 +361,27 @@ impl HessianPattern {
     /// reaches those columns. A triangle on the boundary of two ranges is evaluated by both
     /// (each keeps its own columns' entries). The sum in every slot runs in the same order
     /// as a serial loop over the triangles, so the values do not depend on the threads.
+    ///
+    /// The values go into `val`, whose storage a loop of assemblies reuses: allocated
+    /// afresh, the paper sheet's 47 MB array cost Newton 11,500 page faults an iteration.
     pub(crate) fn assemble_weighted(
         &self,
         m: &Model,
         x: &[f64],
         kind: HessianKind,
         weights: Option<&ElementWeights>,
-    ) -> Vec<f64> {
+        val: &mut Vec<f64>,
+    ) {
         let tri_weight = |t: usize| weights.map_or(1.0, |w| w.triangle[t]);
         let point_weight = |v: usize| weights.map_or(1.0, |w| w.point[v]);
-        let mut val = vec![0.0; self.nnz()];
+        val.clear();
+        val.resize(self.nnz(), 0.0);
         let n = m.n_points;
         // A few ranges per thread balance the load; each should hold many rings' points.
         let parts = (4 * rayon::current_num_threads()).min(n.div_ceil(512)).max(1);
         let bounds: Vec<usize> = (0..=parts).map(|p| p * n / parts).collect();
         let mut slices: Vec<(usize, usize, &mut [f64])> = Vec::with_capacity(parts);
-        let mut rest: &mut [f64] = &mut val;
+        let mut rest: &mut [f64] = val;
         for p in 0..parts {
             let (lo, hi) = (bounds[p], bounds[p + 1]);
             let len = self.col_ptr[3 * hi] - self.col_ptr[3 * lo];
@@ -438,7 +445,6 @@ impl HessianPattern {
                 val[self.slot(v, a, v, a)] = 1.0;
             }
         }
-        val
     }
 
     /// y = H x for values `val` on this pattern.

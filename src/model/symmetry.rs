@@ -518,9 +518,21 @@ impl SystemHessian {
 
     /// The Hessian of either kind at x (in these coordinates), as values on this pattern.
     pub fn assemble_as(&self, m: &Model, x: &[f64], kind: HessianKind) -> Vec<f64> {
+        let mut val = Vec::new();
+        self.assemble_into(m, x, kind, &mut val);
+        val
+    }
+
+    /// The same into `val`, reusing its storage on the whole sheet (a reduction, a fraction
+    /// of the sheet, assembles the whole sheet's H into a temporary first).
+    pub fn assemble_into(&self, m: &Model, x: &[f64], kind: HessianKind, val: &mut Vec<f64>) {
         match &self.reduction {
-            Some((s, k, w)) => k.reduce(s, &self.pattern.assemble_weighted(m, &s.expand(x), kind, w.as_ref())),
-            None => self.pattern.assemble_as(m, x, kind),
+            Some((s, k, w)) => {
+                let mut whole = Vec::new();
+                self.pattern.assemble_weighted(m, &s.expand(x), kind, w.as_ref(), &mut whole);
+                *val = k.reduce(s, &whole);
+            }
+            None => self.pattern.assemble_weighted(m, x, kind, None, val),
         }
     }
 

@@ -273,6 +273,9 @@ pub struct NewtonState {
     mirror: Option<std::sync::Arc<crate::model::symmetry::Symmetry>>,
     /// The whole sheet's exact H, or on a symmetric reduction K = PᵀHP.
     hessian: SystemHessian,
+    /// Storage for an iteration's exact H and, on a Gauss–Newton step, its Gauss–Newton H,
+    /// kept across iterations (`iterate`).
+    values: [Vec<f64>; 2],
     factor: SparseFactor,
     max_move: f64,
     fresh: bool,
@@ -322,6 +325,7 @@ impl NewtonState {
             curved: b.symmetry().is_some(),
             mirror,
             hessian,
+            values: [Vec::new(), Vec::new()],
             factor,
             max_move,
             fresh: false,
@@ -791,11 +795,27 @@ impl NewtonState {
     /// One Newton iteration from (x, g), `p` its progress; `escape`: step along the negative
     /// mode where a saddle is near (off inside a turn's relaxations).
     fn iterate<B: Backend>(&mut self, b: &mut B, tol: (f64, f64), p: &mut Progress, escape: bool) -> Step {
+        let [mut h, mut other] = std::mem::take(&mut self.values);
+        let step = self.iterate_in(b, tol, p, escape, &mut h, &mut other);
+        self.values = [h, other];
+        step
+    }
+
+    /// `iterate` with the storage of the two Hessians it may assemble.
+    fn iterate_in<B: Backend>(
+        &mut self,
+        b: &mut B,
+        tol: (f64, f64),
+        p: &mut Progress,
+        escape: bool,
+        h: &mut Vec<f64>,
+        other: &mut Vec<f64>,
+    ) -> Step {
         let (energy_before, evaluations_before) = (self.last.energy.total(), self.s.evaluations);
         let curve_before = self.s.stats.curve_steps;
         let t = Instant::now();
         let xh = b.download(self.x);
-        let mut h = self.hessian.assemble(b.model(), &xh);
+        self.hessian.assemble_into(b.model(), &xh, HessianKind::Exact, h);
         self.s.stats.assembly_seconds += t.elapsed().as_secs_f64();
         if h.iter().any(|v| !v.is_finite()) {
             self.failure =
@@ -808,19 +828,19 @@ impl NewtonState {
         let crawling = self.s.gn_streak >= GN_CRAWL;
         let near_saddle = |f: f64| f <= SADDLE_FORCE * tol.0 || crawling;
         let first = self.s.mu.clamp(MU_MIN, MU_EXACT);
-        let probed = self.indefinite_by_probe(&h, &diag);
+        let probed = self.indefinite_by_probe(h, &diag);
         let mut mu = if probed {
             self.s.stats.indefinite_by_probe += 1;
             None
         } else {
-            self.factor_shifted(&h, &diag, first, MU_EXACT)
+            self.factor_shifted(h, &diag, first, MU_EXACT)
         };
-        if mu.is_none() && self.hold_turn.is_some() && self.held_definite(&h, &diag) {
+        if mu.is_none() && self.hold_turn.is_some() && self.held_definite(h, &diag) {
             mu = Some(MU_EXACT);
         }
         let gauss_newton = mu.is_none();
         if gauss_newton && escape && near_saddle(p.max_force) {
-            if let Some(acc) = self.negative_curvature_step(b, &xh, &h) {
+            if let Some(acc) = self.negative_curvature_step(b, &xh, h) {
                 self.s.evaluations += acc.evals as u64;
                 std::mem::swap(&mut self.x, &mut self.xt);
                 std::mem::swap(&mut self.g, &mut self.gt);
@@ -841,17 +861,19 @@ impl NewtonState {
         if gauss_newton {
             // Indefinite: step with the Gauss–Newton Hessian this iteration.
             let t = Instant::now();
-            let exact_h = std::mem::replace(&mut h, self.hessian.assemble_as(b.model(), &xh, HessianKind::GaussNewton));
+            self.hessian.assemble_into(b.model(), &xh, HessianKind::GaussNewton, other);
+            std::mem::swap(h, other);
+            let exact_h = &*other;
             self.s.stats.assembly_seconds += t.elapsed().as_secs_f64();
             diag = self.factor.diagonal_slots().map(|s| h[s].abs().max(f64::MIN_POSITIVE)).collect();
             self.s.stats.gauss_newton_steps += 1;
-            mu = self.factor_shifted(&h, &diag, MU_GN, MU_MAX);
+            mu = self.factor_shifted(h, &diag, MU_GN, MU_MAX);
             if let Some(m) = mu {
                 let g_shift: Vec<f64> = diag.iter().map(|d| m * d).collect();
                 let g = b.download(self.g);
                 // A probe that still shows negative curvature needs only a nudge.
                 let krylov = if probed { PROBE_KRYLOV_KEPT } else { PROBE_KRYLOV };
-                self.update_probe(&g, &exact_h, &h, &g_shift, krylov);
+                self.update_probe(&g, exact_h, h, &g_shift, krylov);
             }
         }
         let mut tried = mu.unwrap_or(MU_MAX);
@@ -884,7 +906,7 @@ impl NewtonState {
             if m >= MU_MAX {
                 break None;
             }
-            mu = self.factor_shifted(&h, &diag, (m * 100.0).min(MU_MAX), MU_MAX);
+            mu = self.factor_shifted(h, &diag, (m * 100.0).min(MU_MAX), MU_MAX);
         };
         let Some((acc, mu, slope0)) = accepted else {
             self.failure = Some(format!(
