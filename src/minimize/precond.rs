@@ -36,7 +36,8 @@ enum Inverse {
 pub struct GaussNewton {
     /// The whole sheet's H, or on a symmetric reduction K = PᵀHP (`model::symmetry`).
     hessian: SystemHessian,
-    /// H's values at the last factorization, their storage kept for the next one.
+    /// H's values at the last factorization, their storage kept for the next one (empty
+    /// under multigrid, whose hierarchy keeps its own copy).
     values: Vec<f64>,
     /// The factor's diagonal shift, likewise.
     shift: Vec<f64>,
